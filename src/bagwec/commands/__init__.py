@@ -1,0 +1,11 @@
+"""CLI subcommands, one module per command.
+
+Each module ``bagwec/commands/<name>.py`` defines ``register(subparsers)``, which adds its
+parser with ``set_defaults(func=...)``; ``func(args)`` returns an exit code or None. The CLI
+(`bagwec.cli`) imports the modules listed in `COMMANDS`, in this order, and skips those that
+do not exist yet.
+"""
+
+COMMANDS = ["statics", "trajectory", "hydro", "rao", "fit"]
+
+__all__ = ["COMMANDS"]
