@@ -40,14 +40,12 @@ equations are the rest state of the nonlinear model (one discretisation everywhe
 
 In the continuous limit (h -> 0) equations (d) reduce to the paper's eq 1 for every element,
 ``T dA/ds = -2 pi R (P + rho g Z)`` with uniform T, and to eqs 2-4 for the bodies. The
-paper's own method (arc elements, shooting on T), `paper_profile` and
-`paper_equilibrium`, is kept as an independent O(h^2) check.
+paper's own method (arc elements, shooting on T, `bagwec.paper_method`) is kept as an
+independent O(h^2) check.
 
-The S trajectory
-----------------
-Pressure is not monotone along the static trajectory, so it is traced by continuation in
-the bag volume, which is (`trajectory`); its two vertical tangents are the zeros of dP/dV.
-At a pressure between them there are three equilibria (`equilibria_at_pressure`).
+The S trajectory (continuation in volume, vertical tangents, the three equilibria at one
+pressure) is in `bagwec.trajectory`; the paper's arc-element shooting in
+`bagwec.paper_method`.
 
 Depends on: device.
 """
@@ -65,18 +63,12 @@ from .device import Case, Device
 
 __all__ = [
     "Equilibrium",
-    "Trajectory",
     "StaticsError",
     "chain_equations",
     "solve_volume",
     "solve_case",
     "deflated_equilibrium",
-    "trajectory",
-    "turning_points",
-    "equilibria_at_pressure",
     "stability_limit",
-    "paper_profile",
-    "paper_equilibrium",
 ]
 
 
@@ -340,40 +332,6 @@ def basis_mode_names(n_elements: int) -> list[str]:
 __all__.append("basis_mode_names")
 
 
-@dataclass(frozen=True)
-class Trajectory:
-    """The static S trajectory traced by continuation in bag volume.
-
-    All arrays have the same length (points along the trajectory, volume increasing).
-    """
-
-    device: Device
-    bag_volume: np.ndarray  # [m3]
-    pressure: np.ndarray  # [Pa]
-    z_top: np.ndarray  # [m]
-    z_bottom: np.ndarray  # [m]
-    draught: np.ndarray  # [m]
-    angle_top: np.ndarray  # [rad]
-    tension: np.ndarray  # [N]
-    vertical_force_per_tendon: np.ndarray  # [N]
-    dp_dv: np.ndarray  # [Pa/m3]
-    states: np.ndarray = field(repr=False)  # (n_points, N+3) unknowns y = (q, P, H)
-    turning_points: tuple = ()  # (Equilibrium, Equilibrium), lower then upper volume
-
-    def branch_of(self, bag_volume: float) -> str:
-        """Section of the S containing an equilibrium of this bag volume."""
-        if len(self.turning_points) != 2:
-            raise StaticsError(f"the trajectory has {len(self.turning_points)} vertical "
-                               "tangents, not 2: branches are undefined")
-        v_low = self.turning_points[0].bag_volume
-        v_up = self.turning_points[1].bag_volume
-        if bag_volume < v_low:
-            return "lower"
-        if bag_volume > v_up:
-            return "upper"
-        return "middle"
-
-
 # --------------------------------------------------------------------------------------------
 # Solvers
 # --------------------------------------------------------------------------------------------
@@ -602,138 +560,14 @@ def _dp_dv(device, y, bag_volume):
     return float(dy[n + 1]), dy
 
 
-def trajectory(device: Device, n_points: int = 200, volume_min: float | None = None,
-               pressure_max: float | None = None) -> Trajectory:
-    """Trace the whole static trajectory by continuation in bag volume.
-
-    Parameters
-    ----------
-    device : Device
-    n_points : int
-        Number of points (>= 10), equally spaced in volume.
-    volume_min : float, optional
-        Smallest bag volume [m3]; default 0.5 L (the lower section, tendons near vertical).
-    pressure_max : float, optional
-        Stop at this bag pressure on the upper section [Pa]; default the upper vertical
-        tangent's pressure + 0.1 m of water.
-
-    Returns
-    -------
-    Trajectory
-        With both vertical tangents located (zeros of dP/dV, refined by root finding).
-    """
-    if n_points < 10:
-        raise ValueError(f"n_points = {n_points}: must be >= 10")
-    return _trajectory_cached(device, int(n_points), volume_min, pressure_max)
-
-
-@functools.lru_cache(maxsize=16)
-def _trajectory_cached(device, n_points, volume_min, pressure_max):
-    fns = _chain_functions(device)
-    n = fns["n"]
-    rho_g = device.water.rho_g
-    v_min = 0.5e-3 if volume_min is None else float(volume_min)
-    # Coarse march up in volume until the pressure has risen well past the upper tangent:
-    # the upper section is steep in P(V), so step in volume with an adaptive size.
-    v = v_min
-    y = _solve_state(device, v)
-    p_stop = None if pressure_max is None else float(pressure_max)
-    coarse_v, coarse_y = [v], [y]
-    dv = 0.5e-3
-    while p_stop is None or y[n + 1] < p_stop:
-        y = _continue(device, y, v, v + dv)
-        v += dv
-        coarse_v.append(v)
-        coarse_y.append(y)
-        if p_stop is None and len(coarse_y) > 2:
-            p = [c[n + 1] for c in coarse_y]
-            rising = p[-1] > p[-2]
-            had_min = any(p[i] < p[i - 1] and p[i] < p[i + 1] for i in range(1, len(p) - 1))
-            if had_min and rising:
-                p_stop = min(p[i] for i in range(1, len(p) - 1)) + 0.1 * rho_g
-        if len(coarse_v) > 4000:
-            raise StaticsError("trajectory continuation did not reach the upper section")
-    v_grid = np.linspace(coarse_v[0], coarse_v[-1], n_points)
-    coarse_v = np.array(coarse_v)
-    states = [coarse_y[0]]
-    for v_prev, vv in zip(v_grid[:-1], v_grid[1:]):
-        states.append(_continue(device, states[-1], v_prev, vv))
-    states = np.array(states)
-    dp = np.array([_dp_dv(device, s, vv)[0] for s, vv in zip(states, v_grid)])
-    eqs = [_equilibrium_from_state(device, s, vv) for s, vv in zip(states, v_grid)]
-    # vertical tangents: sign changes of dP/dV, refined by root finding
-    tangents = []
-    for i in np.nonzero(np.sign(dp[:-1]) != np.sign(dp[1:]))[0]:
-        def slope_at(vv, i=i):
-            return _dp_dv(device, _continue(device, states[i], v_grid[i], vv), vv)[0]
-
-        v_t = optimize.brentq(slope_at, v_grid[i], v_grid[i + 1], xtol=1e-12)
-        y_t = _continue(device, states[i], v_grid[i], v_t)
-        tangents.append(_equilibrium_from_state(device, y_t, v_t))
-    traj = Trajectory(
-        device=device, bag_volume=v_grid, pressure=states[:, n + 1],
-        z_top=np.array([e.z_top for e in eqs]), z_bottom=np.array([e.z_bottom for e in eqs]),
-        draught=states[:, 0], angle_top=states[:, 1],
-        tension=np.array([e.tension for e in eqs]),
-        vertical_force_per_tendon=np.array([e.vertical_force_per_tendon for e in eqs]),
-        dp_dv=dp, states=states, turning_points=tuple(tangents))
-    return traj
-
-
-def turning_points(device: Device) -> tuple[Equilibrium, ...]:
-    """The vertical tangents of the S trajectory (lower volume first)."""
-    return trajectory(device).turning_points
-
-
-def _label(traj: Trajectory, eq: Equilibrium) -> Equilibrium:
-    from dataclasses import replace
-    return replace(eq, branch=traj.branch_of(eq.bag_volume))
-
-
 def solve_case(device: Device, case: Case) -> Equilibrium:
     """The mean equilibrium of an operating case, fixed by its mean bag volume.
 
-    The branch label comes from the trajectory's vertical tangents. The tabulated pressure
-    of the case (if any) is only a check: compare ``eq.pressure`` with
-    ``case.pressure_table``.
+    See `bagwec.trajectory.solve_case` (the branch label needs the trajectory).
     """
-    if case.bag_volume == 0:
-        return deflated_equilibrium(device, case)
-    traj = trajectory(device)
-    i = int(np.argmin(np.abs(traj.bag_volume - case.bag_volume)))
-    eq = solve_volume(device, case.bag_volume, guess=traj.states[i],
-                      guess_volume=traj.bag_volume[i], case=case)
-    return _label(traj, eq)
+    from .trajectory import solve_case as _solve_case
 
-
-def equilibria_at_pressure(device: Device, pressure: float) -> list[Equilibrium]:
-    """All equilibria of the device at one bag pressure (1 or 3), by increasing volume.
-
-    Parameters
-    ----------
-    pressure : float
-        Bag gauge pressure [Pa].
-    """
-    if not math.isfinite(pressure):
-        raise ValueError(f"pressure = {pressure!r}: must be finite [Pa]")
-    traj = trajectory(device)
-    dp = traj.pressure - pressure
-    out = []
-    for i in np.nonzero(np.sign(dp[:-1]) != np.sign(dp[1:]))[0]:
-        guess, v_guess = traj.states[i], traj.bag_volume[i]
-
-        def p_at(vv, guess=guess, v_guess=v_guess):
-            y = _continue(device, guess, v_guess, vv)
-            return y[device.bag.n_elements + 1] - pressure
-
-        v = optimize.brentq(p_at, traj.bag_volume[i], traj.bag_volume[i + 1], xtol=1e-13)
-        out.append(_label(traj, solve_volume(device, v, guess=guess, guess_volume=v_guess)))
-    if not out:
-        raise StaticsError(f"no equilibrium at pressure {pressure / device.water.rho_g:.4f} m "
-                           f"of water within the traced range "
-                           f"{traj.pressure.min() / device.water.rho_g:.4f}.."
-                           f"{traj.pressure.max() / device.water.rho_g:.4f} m")
-    return out
+    return _solve_case(device, case)
 
 
 def stability_limit(waterplane_radius: float, cg_above_apex: float, top_to_apex: float,
@@ -771,112 +605,3 @@ def stability_limit(waterplane_radius: float, cg_above_apex: float, top_to_apex:
             * (17.0 / 36.0 - cg_above_apex / (3.0 * r_w)))
 
 
-# --------------------------------------------------------------------------------------------
-# The paper's own method: arc elements, shooting on the total tension (independent check)
-# --------------------------------------------------------------------------------------------
-
-def paper_profile(pressure: float, z_top: float, angle_top: float, tension: float,
-                  tendon_length: float, r_top: float, n_elements: int, rho_g: float,
-                  hydrostatic: bool = True, n_sub: int = 8) -> dict:
-    """Tendon profile of N arc elements from the top (paper eq 1).
-
-        2 pi h R_{n+1/2} (P + rho g Z_{n+1/2}) = T (A_n - A_{n+1}),  n = 1..N,
-
-    each element an arc of length h with constant curvature, A_n the node angles and
-    (R, Z)_{n+1/2} the arc midpoint; the implicit midpoint load is solved by fixed point.
-
-    Parameters
-    ----------
-    pressure : float
-        Bag gauge pressure P [Pa].
-    z_top, angle_top : float
-        Z_1 [m] and A_1 [rad] at the top node.
-    tension : float
-        Total tension T (sum over tendons) [N].
-    hydrostatic : bool
-        If False, the gradient rho g Z is dropped (uniform pressure, analytic check).
-    n_sub : int
-        Sub-points per arc for the volume integral.
-
-    Returns
-    -------
-    dict
-        ``r``, ``z``, ``angles`` at the N+1 nodes, ``volume`` of the closed bag [m3].
-    """
-    h = tendon_length / n_elements
-    r = np.empty(n_elements + 1)
-    z = np.empty(n_elements + 1)
-    a = np.empty(n_elements + 1)
-    r[0], z[0], a[0] = r_top, z_top, angle_top
-    volume = 0.0
-    grad = rho_g if hydrostatic else 0.0
-    for k in range(n_elements):
-        turn = 0.0
-        for _ in range(60):
-            half = 0.5 * h * np.sinc(turn / 4 / np.pi)
-            rm = r[k] + half * math.cos(a[k] - turn / 4)
-            zm = z[k] + half * math.sin(a[k] - turn / 4)
-            new = 2 * math.pi * h * rm * (pressure + grad * zm) / tension
-            if abs(new - turn) < 1e-15:
-                turn = new
-                break
-            turn = new
-        chord = h * np.sinc(turn / 2 / np.pi)
-        a[k + 1] = a[k] - turn
-        r[k + 1] = r[k] + chord * math.cos(a[k] - turn / 2)
-        z[k + 1] = z[k] + chord * math.sin(a[k] - turn / 2)
-        # volume under the arc, by points on the arc (exact arc geometry)
-        s = np.linspace(0.0, 1.0, n_sub + 1)
-        ang = a[k] - turn * s / 2
-        ch = h * s * np.sinc(turn * s / 2 / np.pi)
-        rs = r[k] + ch * np.cos(ang)
-        zs = z[k] + ch * np.sin(ang)
-        for i in range(n_sub):
-            dz = zs[i + 1] - zs[i]
-            volume += -math.pi * dz * (rs[i]**2 + rs[i] * rs[i + 1] + rs[i + 1]**2) / 3
-    return dict(r=r, z=z, angles=a, volume=volume)
-
-
-def paper_equilibrium(device: Device, bag_volume: float, n_elements: int = 400,
-                      guess: Equilibrium | None = None) -> dict:
-    """The paper's equilibrium (eqs 1, 3, 4) at a given bag volume, by shooting on T.
-
-    Unknowns (P, Z_1, A_1, T); equations R_{N+1} = R_bot, float eq 3, cylinder eq 4 and the
-    bag volume. Used as the independent check of the chain model (O(h^2) apart).
-
-    Returns
-    -------
-    dict
-        ``pressure`` [Pa], ``z_top``, ``z_bottom`` [m], ``angle_top`` [rad], ``tension`` [N],
-        ``draught`` [m], ``profile`` (from `paper_profile`).
-    """
-    fb, bag, cyl, water = device.float_body, device.bag, device.cylinder, device.water
-    rho_g = water.rho_g
-    if guess is None:
-        guess = solve_volume(device, bag_volume)
-    w_cyl = (cyl.mass - water.rho * cyl.volume) * water.g
-    scale = np.array([rho_g, 1.0, 1.0, fb.mass * water.g])
-    x0 = np.array([guess.pressure, guess.z_top,
-                   1.5 * guess.angles[0] - 0.5 * guess.angles[1], guess.tension]) / scale
-
-    def equations(x):
-        p, z1, a1, t = x * scale
-        prof = paper_profile(p, z1, a1, t, bag.tendon_length, bag.r_top, n_elements, rho_g)
-        draught = -z1 - fb.pipe_length
-        v_float = fb.cone_volume(draught) + fb.pipe_volume
-        float_eq = ((fb.mass - water.rho * v_float) * water.g - t * math.sin(a1)
-                    - math.pi * bag.r_top**2 * (rho_g * z1 + p))
-        cyl_eq = (w_cyl + t * math.sin(prof["angles"][-1])
-                  + math.pi * bag.r_bottom**2 * (rho_g * prof["z"][-1] + p))
-        return np.array([(prof["r"][-1] - bag.r_bottom) / bag.tendon_length,
-                         float_eq / (fb.mass * water.g), cyl_eq / (fb.mass * water.g),
-                         (prof["volume"] - bag_volume) / bag.tendon_length**3])
-
-    sol = optimize.root(equations, x0, method="hybr", options=dict(xtol=1e-13))
-    if not sol.success or np.max(np.abs(equations(sol.x))) > 1e-9:
-        raise StaticsError(f"paper shooting did not converge at {bag_volume * 1e3:.3f} L: "
-                           f"{sol.message}")
-    p, z1, a1, t = sol.x * scale
-    prof = paper_profile(p, z1, a1, t, bag.tendon_length, bag.r_top, n_elements, rho_g)
-    return dict(pressure=p, z_top=z1, z_bottom=prof["z"][-1], angle_top=a1, tension=t,
-                draught=-z1 - fb.pipe_length, profile=prof)
