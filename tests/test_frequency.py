@@ -1,0 +1,399 @@
+"""Tests of the linear frequency-domain model (bagwec.frequency, bagwec.response, bounds).
+
+Tiers: the hand-derived loads and stiffness against the lead's statics (round-off and an
+independent finite difference of the CasADi residual); physics identities that hold for ANY
+database (energy balance, optimal PTO, the rigid-body limit against capytaine's own RAO)
+checked on a small synthetic database that obeys the finite-depth Haskind relation; then
+the committed BEM databases (tests/data/hydro_<case>.nc) when they exist: the deflated
+natural period and the regression values of U, M, L.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bagwec import bounds, frequency, response, statics
+from bagwec.scenario import load_scenario
+
+DATA = Path(__file__).resolve().parent / "data"
+SCEN = Path(__file__).resolve().parents[1] / "scenarios"
+REGRESSION = DATA / "frequency_regression.json"
+
+
+def _scenario(name):
+    path = SCEN / ("deflated.toml" if name == "deflated" else f"case_{name}.toml")
+    return load_scenario(path)
+
+
+def _equilibrium(name):
+    s = _scenario(name)
+    return statics.solve_case(s.device, s.case)
+
+
+def synthetic_database(model, omegas=None, seed=0):
+    """Paper-convention database with rank-one B from the finite-depth Haskind relation.
+
+    X_i(w) = X_f(w) s_i e^{i phi(w)}, B_ij = k / (4 rho g v_g) Re(X_i conj(X_j)) (so the
+    absorbed power cannot exceed lambda/2pi times J), A symmetric positive definite.
+    """
+    import xarray as xr
+
+    rng = np.random.default_rng(seed)
+    eq = model.equilibrium
+    water = eq.device.water
+    names = model.mode_names
+    n = len(names)
+    w = np.linspace(1.0, 12.0, 45) if omegas is None else np.asarray(omegas, dtype=float)
+    k = bounds.wavenumber(w, water.depth, water.g)
+    vg = bounds.group_velocity(w, water.depth, water.g)
+    shape = np.concatenate([[1.0, 0.05], 0.3 * rng.standard_normal(n - 2)])
+    xf = water.rho_g * model.waterplane_area * np.exp(-0.5 * k * eq.draught)
+    x = xf[:, None] * shape[None, :] * np.exp(1j * 0.3 * k * eq.draught)[:, None]
+    b = k[:, None, None] / (4 * water.rho * water.g * vg[:, None, None]) * np.real(
+        x[:, :, None] * x[:, None, :].conj())
+    m = rng.standard_normal((n, n)) * 5
+    a0 = m @ m.T / n + np.diag(np.concatenate([[100.0, 5.0], np.full(n - 2, 3.0)]))
+    a = a0[None] * (1 + 0.2 * np.exp(-w / 3))[:, None, None]
+    dims3 = ("omega", "influenced_dof", "radiating_dof")
+    ds = xr.Dataset(
+        {"added_mass": (dims3, a), "radiation_damping": (dims3, b),
+         "excitation_force": (("omega", "wave_direction", "influenced_dof"), x[:, None, :])},
+        coords={"omega": w, "radiating_dof": names, "influenced_dof": names,
+                "wave_direction": [0.0]})
+    ds.attrs["time_convention"] = "exp(+i omega t) (paper)"
+    return ds
+
+
+def _database(name):
+    path = DATA / f"hydro_{name}.nc"
+    if not path.exists():
+        pytest.skip(f"{path.name} not committed yet (BEM database of case {name})")
+    from bagwec.hydro import load_database
+
+    return load_database(path)
+
+
+# --- the hand-derived model against the statics -------------------------------------------
+
+@pytest.mark.parametrize("name", ["U", "M", "L", "deflated"])
+def test_node_loads_balance_the_statics(name):
+    eq = _equilibrium(name)
+    device = eq.device
+    weight = (device.float_body.mass + device.cylinder.mass) * device.water.g
+    res = frequency.static_node_residual(eq)
+    assert np.max(np.abs(res)) < 1e-9 * weight
+
+
+def test_load_jacobian_matches_finite_difference():
+    eq = _equilibrium("M")
+    rho_g = eq.device.water.rho_g
+    r, z = eq.nodes_r, eq.nodes_z
+    loads, jac, d_p = frequency.bag_node_loads(r, z, eq.pressure, rho_g)
+    x0 = np.concatenate([r, z])
+    n1 = r.size
+    step = 1e-6 * eq.device.bag.tendon_length
+    fd = np.zeros_like(jac)
+    for i in range(x0.size):
+        xp, xm = x0.copy(), x0.copy()
+        xp[i] += step
+        xm[i] -= step
+        fd[:, i] = (frequency.bag_node_loads(xp[:n1], xp[n1:], eq.pressure, rho_g)[0]
+                    - frequency.bag_node_loads(xm[:n1], xm[n1:], eq.pressure, rho_g)[0]) / (
+                        2 * step)
+    assert np.max(np.abs(jac - fd)) < 1e-7 * np.max(np.abs(jac))
+    dp = 1.0
+    fd_p = (frequency.bag_node_loads(r, z, eq.pressure + dp, rho_g)[0]
+            - frequency.bag_node_loads(r, z, eq.pressure - dp, rho_g)[0]) / (2 * dp)
+    assert np.allclose(d_p, fd_p, rtol=0, atol=1e-9 * np.max(np.abs(d_p)))
+    assert np.max(np.abs(jac - jac.T)) < 1e-12 * np.max(np.abs(jac))  # exact gradient
+
+
+@pytest.mark.parametrize("name", ["U", "M", "L"])
+def test_stiffness_matches_finite_difference_of_statics_residual(name):
+    """T^T K T equals d(grad_q L)/dq of the lead's CasADi residual (numeric FD), on the
+    motions that keep the bottom node at R_bot; T^T v equals dV/dq."""
+    from scipy.linalg import null_space
+
+    eq = _equilibrium(name)
+    fns = statics.chain_equations(eq.device)
+    n = eq.n_elements
+    y0 = np.concatenate([eq.q, [eq.pressure, eq.horizontal_reaction]])
+
+    def residual(y):
+        return np.asarray(fns["residual"](y, eq.bag_volume)).ravel()
+
+    step = 1e-6
+    jac = np.zeros((n + 3, n + 1))
+    for i in range(n + 1):
+        yp, ym = y0.copy(), y0.copy()
+        yp[i] += step
+        ym[i] -= step
+        jac[:, i] = (residual(yp) - residual(ym)) / (2 * step)
+    hqq, dv_dq, dr_end = jac[:n + 1], -jac[n + 1], -jac[n + 2]
+    model = frequency.linear_model(eq)
+    t, names = eq.basis_jacobian()
+    assert names == model.mode_names
+    q = null_space(dr_end[None, :])
+    k_model = q.T @ t.T @ model.stiffness @ t @ q
+    k_fd = q.T @ hqq @ q
+    assert np.max(np.abs(k_model - k_fd)) < 1e-7 * np.max(np.abs(k_fd))
+    assert np.max(np.abs(q.T @ (t.T @ model.volume_gradient - dv_dq))) < 1e-7 * np.max(
+        np.abs(dv_dq))
+    # angle motions keep the element lengths: they satisfy the linearised constraints
+    # (on the motions that keep R_{N+1} = R_bot, the only ones the basis can represent)
+    assert np.max(np.abs(model.constraints @ t @ q)) < 1e-9
+
+
+def test_chamber_compliances():
+    eq = _equilibrium("M")
+    model = frequency.linear_model(eq)
+    water = eq.device.water
+    p_bar = water.p_atm + eq.pressure
+    assert model.compliance_v1 == pytest.approx(eq.case.v1_mean(eq.device)
+                                                / (water.gamma_air * p_bar), rel=1e-14)
+    assert model.pto_resistance == pytest.approx(eq.device.pto.tube_resistance / 9, rel=1e-14)
+
+
+# --- identities on a synthetic database ---------------------------------------------------
+
+@pytest.mark.parametrize("name", ["U", "M", "L"])
+@pytest.mark.parametrize("optimal", [False, True])
+def test_energy_balance(name, optimal):
+    """Absorbed = excitation power - radiated power, at every frequency."""
+    model = frequency.linear_model(_equilibrium(name))
+    coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
+    ds = response.response(model, coeffs, optimal_pto=optimal)
+    absorbed = ds["power"].values
+    balance = ds["excitation_power"].values - ds["radiated_power"].values
+    assert np.all(absorbed > 0)
+    assert np.max(np.abs(balance - absorbed) / absorbed) < 1e-8
+
+
+@pytest.mark.parametrize("name", ["U", "M", "L"])
+def test_capture_width_below_lambda_over_2pi(name):
+    model = frequency.linear_model(_equilibrium(name))
+    coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
+    for optimal in (False, True):
+        ds = response.response(model, coeffs, optimal_pto=optimal)
+        assert np.all(ds["capture_width"].values <= ds["bound_lambda_2pi"].values * (1 + 1e-9))
+        assert np.all(ds["rigid_capture_width_optimal"].values
+                      <= ds["bound_lambda_2pi"].values * (1 + 1e-9))
+
+
+def test_optimal_pto_is_the_maximum():
+    model = frequency.linear_model(_equilibrium("M"))
+    coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
+    w = coeffs.omega
+    g_opt = frequency.optimal_pto_conductance(model, coeffs, w)
+    best = frequency.solve(model, coeffs, w, conductance=g_opt)["power"]
+    for factor in (0.7, 0.95, 1.05, 1.4):
+        other = frequency.solve(model, coeffs, w, conductance=g_opt * factor)["power"]
+        assert np.all(other < best)
+
+
+def test_linear_constraints_hold():
+    model = frequency.linear_model(_equilibrium("M"))
+    coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
+    sol = frequency.solve(model, coeffs, coeffs.omega)
+    scale = np.max(np.abs(sol["xi"]))
+    assert np.max(np.abs(sol["xi"] @ model.constraints.T)) < 1e-10 * scale
+
+
+def _capytaine_rigid_rao(model, ds_paper):
+    """capytaine.post_pro.rao for the rigid heave combination of the same database."""
+    import capytaine as cpt  # noqa: F401  (post_pro needs the package)
+    from capytaine.post_pro import rao
+
+    from bagwec.modes import rigid_heave_combination
+
+    c = rigid_heave_combination(model.mode_names)
+    sel = dict(radiating_dof=model.mode_names, influenced_dof=model.mode_names)
+    a = np.einsum("i,wij,j->w", c, ds_paper["added_mass"].sel(**sel).transpose(
+        "omega", "influenced_dof", "radiating_dof").values, c)
+    b = np.einsum("i,wij,j->w", c, ds_paper["radiation_damping"].sel(**sel).transpose(
+        "omega", "influenced_dof", "radiating_dof").values, c)
+    fex = ds_paper["excitation_force"].sel(influenced_dof=model.mode_names)
+    x = np.conj(fex.isel(wave_direction=0).transpose("omega", "influenced_dof").values @ c)
+    import xarray as xr
+
+    w = ds_paper["omega"].values
+    one = ["rigid_heave"]
+    dims = ("omega", "influenced_dof", "radiating_dof")
+    ds = xr.Dataset(
+        {"added_mass": (dims, a[:, None, None]), "radiation_damping": (dims, b[:, None, None]),
+         "excitation_force": (("omega", "wave_direction", "influenced_dof"),
+                              x[:, None, None]),
+         "inertia_matrix": (("influenced_dof", "radiating_dof"), [[model.total_mass]]),
+         "hydrostatic_stiffness": (("influenced_dof", "radiating_dof"),
+                                   [[model.equilibrium.device.water.rho_g
+                                     * model.waterplane_area]])},
+        coords={"omega": w, "radiating_dof": one, "influenced_dof": one,
+                "wave_direction": [0.0]})
+    # capytaine's e^{-i w t}: conjugate back to the paper's convention for the comparison
+    return np.conj(rao(ds).isel(wave_direction=0).sel(radiating_dof="rigid_heave").values)
+
+
+@pytest.mark.parametrize("source", ["synthetic", "bem"])
+def test_deflated_device_is_one_rigid_body(source):
+    """Deflated bag: float, bag and cylinder heave together, equal to capytaine's RAO."""
+    model = frequency.linear_model(_equilibrium("deflated"))
+    ds = synthetic_database(model) if source == "synthetic" else _database("deflated")
+    coeffs = frequency.hydro_coefficients(ds, model.mode_names)
+    sol = frequency.solve(model, coeffs, coeffs.omega)
+    xi = sol["xi"]
+    n = model.n_elements
+    ref = _capytaine_rigid_rao(model, ds)
+    scale = np.max(np.abs(ref))
+    assert np.max(np.abs(xi[:, 0] - ref)) < 1e-10 * scale
+    assert np.max(np.abs(xi[:, 1] - ref)) < 1e-10 * scale
+    assert np.max(np.abs(xi[:, n + 1:] - ref[:, None])) < 1e-10 * scale  # bag z
+    assert np.max(np.abs(xi[:, 2:n + 1])) < 1e-10 * scale  # bag r
+    assert np.all(sol["power"] == 0)
+
+
+def test_deflated_undamped_resonance_is_the_natural_period():
+    """C33 - w^2 (M + A33(w)) = 0 of this model gives the hydro natural period (1.17 s)."""
+    from bagwec.hydro import rigid_heave_natural_period
+
+    ds = _database("deflated")
+    model = frequency.linear_model(_equilibrium("deflated"))
+    coeffs = frequency.hydro_coefficients(ds, model.mode_names)
+    # the model's rigid-heave stiffness and mass, from its matrices on the constraint null space
+    from scipy.linalg import null_space
+
+    z = null_space(model.constraints)
+    assert z.shape[1] == 1
+    z = z[:, 0] / z[0, 0]
+    stiffness = float(z @ model.stiffness @ z)
+    mass = float(z @ model.mass @ z)
+    a33 = np.einsum("i,wij,j->w", z, coeffs.added_mass, z)
+    period = 2 * math.pi / bounds.rigid_heave_resonance(coeffs.omega, a33, mass, stiffness)
+    hydro_period = rigid_heave_natural_period(ds, model.total_mass,
+                                              model.equilibrium.device.water.rho_g
+                                              * model.waterplane_area)
+    assert period == pytest.approx(hydro_period, rel=1e-6)
+    assert period == pytest.approx(1.17, abs=0.03)
+
+
+# --- bounds ---------------------------------------------------------------------------------
+
+def test_dispersion_limits():
+    depth, g = 3.0, 9.81
+    w = np.array([0.05, 8.0])
+    k = bounds.wavenumber(w, depth, g)
+    assert k[0] == pytest.approx(w[0] / math.sqrt(g * depth), rel=1e-3)  # shallow
+    assert k[1] == pytest.approx(w[1] ** 2 / g, rel=1e-9)  # deep (kh = 19.6)
+    vg = bounds.group_velocity(w, depth, g)
+    assert vg[0] == pytest.approx(math.sqrt(g * depth), rel=1e-3)
+    assert vg[1] == pytest.approx(g / (2 * w[1]), rel=1e-9)
+
+
+def test_budal_bound_formula():
+    w = np.array([2.0, 5.0])
+    sw = 0.8
+    got = bounds.budal_bound(w, 3.0, sw)
+    vg = bounds.group_velocity(w, 3.0)
+    assert np.allclose(got, 2 * math.pi * sw / (2 * math.pi / w * vg), rtol=1e-14)
+
+
+def test_bad_input():
+    model = frequency.linear_model(_equilibrium("M"))
+    coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
+    with pytest.raises(ValueError, match="omega range"):
+        frequency.solve(model, coeffs, [0.5])
+    with pytest.raises(ValueError, match="conductance"):
+        frequency.solve(model, coeffs, [2.0], conductance=-1.0)
+    with pytest.raises(ValueError, match="tanks"):
+        response.case_with_air_system(model.case, tanks="1-6")
+    from bagwec.commands.rao import parse_periods
+
+    with pytest.raises(ValueError, match="--periods"):
+        parse_periods("0.6:3.0")
+    assert parse_periods("1.2:1.2:1").tolist() == [1.2]
+
+
+def test_cli_json_keys(tmp_path, capsys):
+    """``bagwec rao`` on a synthetic database file: the keys of the issue, one per period."""
+    from bagwec import hydro
+    from bagwec.cli import main
+    from bagwec.commands.rao import JSON_KEYS
+
+    model = frequency.linear_model(_equilibrium("M"))
+    ds = synthetic_database(model)
+    ds["excitation_force"] = np.conj(ds["excitation_force"])
+    ds.attrs["time_convention"] = hydro.CAPYTAINE_CONVENTION
+    path = hydro.save_database(ds, tmp_path / "db.nc")
+    status = main(["rao", str(SCEN / "case_M.toml"), "--database", str(path), "--periods",
+                   "0.6:3.0:7", "--json", "--tanks", "1+6", "--plot", str(tmp_path / "f.png")])
+    assert status == 0
+    out = json.loads(capsys.readouterr().out)
+    assert tuple(out) == JSON_KEYS
+    assert len(out["period_s"]) == 7 and (tmp_path / "f.png").stat().st_size > 0
+    status = main(["rao", str(SCEN / "case_M.toml"), "--database", str(path), "--periods",
+                   "0.1:3.0:7", "--json"])
+    assert status == 2
+
+
+# --- regression on the committed BEM databases ---------------------------------------------
+
+REGRESSION_PERIODS = np.linspace(0.7, 2.6, 12)  # [s]
+
+
+def regression_values(scenario, database) -> dict:
+    """Values stored in frequency_regression.json for one case (case PTO and optimal PTO)."""
+    w = 2 * math.pi / REGRESSION_PERIODS
+    ds = response.scenario_response(scenario, database, w)
+    opt = response.scenario_response(scenario, database, w, optimal_pto=True)
+    return {
+        "period_s": REGRESSION_PERIODS.tolist(),
+        "top_rao": ds["top_rao"].values.tolist(),
+        "bottom_rao": ds["bottom_rao"].values.tolist(),
+        "p1_rao": ds["p1_rao"].values.tolist(),
+        "p2_rao": ds["p2_rao"].values.tolist(),
+        "pressure_phase_difference": ds["pressure_phase_difference"].values.tolist(),
+        "capture_width": ds["capture_width"].values.tolist(),
+        "capture_width_optimal_pto": opt["capture_width"].values.tolist(),
+    }
+
+
+@pytest.mark.parametrize("name", ["U", "M", "L"])
+def test_regression(name):
+    if not REGRESSION.exists():
+        pytest.skip("frequency_regression.json not generated yet")
+    stored = json.loads(REGRESSION.read_text())
+    if name not in stored:
+        pytest.skip(f"no regression values for case {name}")
+    got = regression_values(_scenario(name), _database(name))
+    for key, value in stored[name].items():
+        value = np.asarray(value)
+        assert np.allclose(got[key], value, rtol=1e-6, atol=1e-9 * np.max(np.abs(value))), key
+
+
+def _regenerate() -> None:
+    """Write tests/data/frequency_regression.json from the committed databases."""
+    from bagwec.hydro import load_database
+
+    out = {}
+    for name in ("U", "M", "L"):
+        path = DATA / f"hydro_{name}.nc"
+        if path.exists():
+            out[name] = regression_values(_scenario(name), load_database(path))
+            print(f"case {name}: {path.name}")
+        else:
+            print(f"case {name}: {path.name} missing, skipped")
+    REGRESSION.write_text(json.dumps(out, indent=1) + "\n")
+    print(f"wrote {REGRESSION}")
+
+
+if __name__ == "__main__":
+    # regenerate: .venv/bin/python tests/test_frequency.py --regenerate
+    import sys
+
+    if sys.argv[1:] != ["--regenerate"]:
+        raise SystemExit("usage: python tests/test_frequency.py --regenerate")
+    _regenerate()
