@@ -1,0 +1,380 @@
+"""Time-domain runs of the nonlinear model (`bagwec.model`) with CasADi's CVODES.
+
+One integrator with a grid of output times covers a chunk of the run (default 30 s); the
+chunks are chained, so the wall time is one BDF run and the output rate is free. BDF order
+is limited to 2 (`max_order`): orders 3-5 are not A-stable and crawl on the bag's lightly
+damped fast modes (notes/nonlinear-model-spike.md).
+
+Excitation: a regular wave enters through the model's parameters (amplitude, frequency,
+phase, ramp and X(w) at its frequency: exact in time); an irregular sea through the
+integrator's piecewise input as a cubic Hermite interpolant per output interval of the
+excitation and its exact time derivative (error O((w dt)^4)).
+
+Validity limits (`bagwec.model.LIMIT_NAMES`) are checked on every output sample; the first
+sample where one turns negative stops the run: the limit, the crossing time (linear
+interpolation between the last valid and the first invalid sample) and everything computed
+before are kept. An integration failure (CVODES error, non-finite state) also stops the run;
+the chunk is then re-run one output interval at a time to keep what was valid. The result
+never holds NaN: the time axis ends at the last valid sample.
+
+Depends on: model, waves.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .model import LIMIT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS, BagModel
+
+__all__ = ["SimulationResult", "excitation_from_database", "regular_wave_parameters",
+           "irregular_input", "simulate", "save_run", "OUTPUT_LONG_NAMES"]
+
+OUTPUT_LONG_NAMES = {
+    "eta": "incident wave elevation at the device axis",
+    "z_float": "float heave displacement from equilibrium",
+    "z_cylinder": "cylinder heave displacement from equilibrium",
+    "z_top": "displacement of the top of the bag (node 1) from equilibrium",
+    "z_bottom": "displacement of the bottom of the bag (node N+1) from equilibrium",
+    "bag_volume": "bag volume (closed by the end discs)",
+    "p1": "dynamic gauge pressure in chamber 1 (bag, pipe, V1 tanks)",
+    "p2": "dynamic gauge pressure in chamber 2 (V2 tanks)",
+    "mass_flow": "air mass flow through the PTO from V1 to V2",
+    "pto_power": "PTO power (pressure drop times volume flow)",
+    "tension": "tension of the top tendon element, sum over tendons",
+    "draught": "draught of the cone apex",
+    "excitation_power": "power of the wave excitation forces",
+    "radiation_power": "power of the radiation memory forces on the device",
+    "damping_power": "power dissipated by the optional bag damping",
+    "constraint_error": "error of the bottom radial closure R_{N+1} - R_bot",
+    "chord_ratio": "tendon chord / tendon length",
+    "min_node_radius": "smallest radius of the interior bag nodes",
+    "air_volume_transfer": "air volume moved from V2 to V1 at the mean density",
+}
+_DYNAMIC = ("p1", "p2")  # reported as deviations from the mean
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A run: the dataset and its summary."""
+
+    dataset: object
+    status: str
+    limit: str | None
+    limit_time: float | None
+    wall_time_s: float
+    n_steps: int
+
+    def summary(self) -> dict:
+        """mean_power_W, duration_s, wall_time_s, n_steps, status (+ limit, limit_time_s)."""
+        ds = self.dataset
+        t = ds["time"].values
+        power = ds["pto_power"].values
+        out = {"mean_power_W": float(np.mean(power)) if power.size else 0.0,
+               "duration_s": float(t[-1] - t[0]) if t.size else 0.0,
+               "wall_time_s": self.wall_time_s, "n_steps": int(self.n_steps),
+               "status": self.status}
+        if self.limit is not None:
+            out["limit"] = self.limit
+            out["limit_time_s"] = self.limit_time
+        return out
+
+
+def excitation_from_database(model: BagModel, ds) -> tuple[np.ndarray, np.ndarray]:
+    """X(w) of a database (paper convention) mapped to the model's excitation components.
+
+    Returns
+    -------
+    omega : ndarray, shape (n_w,)
+        [rad/s]
+    excitation : ndarray, complex, shape (n_w, n_exc)
+        Generalized forces per unit amplitude on q, then w_1^T X (top tension) [N/m].
+    """
+    from .statics import basis_mode_names
+
+    names = basis_mode_names(model.equilibrium.n_elements)
+    x = ds["excitation_force"]
+    if "wave_direction" in x.dims:
+        x = x.isel(wave_direction=0)
+    x = x.sel(influenced_dof=names).transpose("omega", "influenced_dof").values
+    return ds["omega"].values, model.excitation_vector(x)
+
+
+def regular_wave_parameters(model: BagModel, wave, omega_db, excitation) -> dict:
+    """Keyword arguments of `BagModel.parameters` for a `bagwec.waves.RegularWave`."""
+    from .waves import interpolate_excitation
+
+    x = interpolate_excitation(omega_db, excitation, [wave.omega])[0]
+    return dict(excitation=x, wave_amplitude=wave.amplitude, wave_omega=wave.omega,
+                wave_phase=wave.phase, ramp_duration=wave.ramp_duration)
+
+
+def irregular_input(model: BagModel, components, omega_db, excitation, dt: float,
+                    n_samples: int, ramp_duration: float = 0.0):
+    """Cubic Hermite input columns of an irregular sea on t_k = k dt.
+
+    F(t) = r(t) sum_k Re(a_k X(w_k) e^{i(w_k t + phi_k)}) and its exact derivative at the
+    samples (r the half-cosine ramp), then per interval [t_k, t_k+1] the coefficients of
+    F(t_k + tau) = c0 + c1 tau + c2 tau^2 + c3 tau^3.
+
+    Returns
+    -------
+    t : ndarray, shape (n_samples,)
+    eta : ndarray, shape (n_samples,)
+        Elevation at the device axis [m].
+    u : ndarray, shape (n_u, n_samples - 1)
+        Input columns, interval k in column k.
+    """
+    from .waves import WaveComponents
+
+    base = WaveComponents(omega=components.omega, amplitude=components.amplitude,
+                          phase=components.phase, repeat_period=components.repeat_period)
+    slope = WaveComponents(omega=components.omega,
+                           amplitude=components.amplitude * components.omega,
+                           phase=components.phase + 0.5 * math.pi,
+                           repeat_period=components.repeat_period)
+    t, force = base.excitation_series(dt, n_samples, omega_db, excitation)
+    _, dforce = slope.excitation_series(dt, n_samples, omega_db, excitation)
+    _, eta = base.elevation_series(dt, n_samples)
+    if ramp_duration > 0:
+        x = np.clip(t / ramp_duration, 0.0, 1.0)
+        r = 0.5 * (1 - np.cos(math.pi * x))
+        dr = np.where(t < ramp_duration, 0.5 * math.pi / ramp_duration
+                      * np.sin(math.pi * x), 0.0)
+        dforce = r[:, None] * dforce + dr[:, None] * force
+        force = r[:, None] * force
+        eta = r * eta
+    f0, f1, d0, d1 = force[:-1], force[1:], dforce[:-1], dforce[1:]
+    c2 = (3 * (f1 - f0) / dt - 2 * d0 - d1) / dt
+    c3 = (2 * (f0 - f1) / dt + d0 + d1) / dt**2
+    u = np.concatenate([f0.T, d0.T, c2.T, c3.T, t[None, :-1]], axis=0)
+    return t, eta, u
+
+
+def _integrator(model: BagModel, dt: float, n_intervals: int, rtol: float, atol: float,
+                max_steps: int, compiled: bool):
+    import casadi as ca
+
+    cache = model.__dict__.setdefault("_integrators", {})
+    key = (dt, n_intervals, rtol, atol, max_steps, compiled)
+    if key not in cache:
+        grid = dt * np.arange(1, n_intervals + 1)
+        opts = {"max_order": 2, "reltol": rtol, "abstol": atol, "max_num_steps": max_steps,
+                "print_stats": False, "disable_internal_warnings": True}
+        if compiled:
+            from .codegen import jit_options
+
+            opts.update(jit_options())
+        cache[key] = ca.integrator("bag", "cvodes", model.dae, 0.0, grid, opts)
+    return cache[key]
+
+
+def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
+             excitation=None, seed: int | None = None, parameters: dict | None = None,
+             rtol: float = 1e-6, atol: float = 1e-9, chunk_duration: float = 30.0,
+             max_steps: int = 200000, compiled: bool = False, progress: bool = False,
+             ramp_duration: float | None = None) -> SimulationResult:
+    """Run the model from its mean equilibrium.
+
+    Parameters
+    ----------
+    model : BagModel
+    duration : float
+        Simulated time [s], > 0.
+    dt : float
+        Output interval [s].
+    wave : RegularWave or WaveComponents, optional
+        The sea (None: calm water, the equilibrium should stay put).
+    excitation : (omega, X) tuple
+        From `excitation_from_database` (needed with a wave).
+    parameters : dict, optional
+        Overrides of `BagModel.parameters` (PTO conductance, tanks, ...).
+    rtol, atol : float
+        CVODES tolerances (the states are scaled: atol in m, m/s, L).
+    chunk_duration : float
+        Length of one integrator call [s].
+    compiled : bool
+        Compile the right-hand side and its Jacobian to C (`bagwec.codegen`).
+    progress : bool
+        tqdm progress bar over the chunks.
+    ramp_duration : float, optional
+        Start-up ramp of an irregular sea [s] (default 2 peak periods... 10 s).
+
+    Returns
+    -------
+    SimulationResult
+    """
+    from .waves import RegularWave, WaveComponents
+
+    if not (duration > 0 and math.isfinite(duration)):
+        raise ValueError(f"duration = {duration!r}: must be > 0 [s]")
+    if not 0 < dt <= duration:
+        raise ValueError(f"dt = {dt!r}: must be in (0, duration] [s]")
+    n_total = int(round(duration / dt))
+    params = dict(parameters or {})
+    irregular = None
+    if wave is not None:
+        if excitation is None:
+            raise ValueError("excitation: (omega, X) needed with a wave "
+                             "(see excitation_from_database)")
+        omega_db, x_model = excitation
+        if isinstance(wave, RegularWave):
+            params.update(regular_wave_parameters(model, wave, omega_db, x_model))
+        elif isinstance(wave, WaveComponents):
+            ramp = 10.0 if ramp_duration is None else float(ramp_duration)
+            irregular = irregular_input(model, wave, omega_db, x_model, dt, n_total + 1, ramp)
+        else:
+            raise ValueError(f"wave: {type(wave).__name__}: must be RegularWave or "
+                             "WaveComponents")
+    p_base = model.parameters(**params)
+    i_offset = 8  # index of t_offset in PARAMETER_NAMES
+    n_chunk = max(1, min(n_total, int(round(chunk_duration / dt))))
+    t_all = dt * np.arange(n_total + 1)
+    x_out = np.zeros((n_total + 1, model.n_x))
+    x_out[0] = model.initial_state()
+    status, limit, limit_time, n_steps = "ok", None, None, 0
+    start = time.perf_counter()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n_total, unit="sample", desc=f"simulate {model.case.name}")
+    k = 0
+    last = 0  # last valid sample
+    u_zero = model.zero_input()
+    while k < n_total:
+        m = min(n_chunk, n_total - k)
+        p = p_base.copy()
+        p[i_offset] = t_all[k]
+        if irregular is not None:
+            u = irregular[2][:, k:k + m]
+        else:
+            u = np.tile(u_zero[:, None], (1, m))
+        states, steps, failed = _run_chunk(model, dt, m, x_out[k], p, u, rtol, atol,
+                                           max_steps, compiled)
+        n_steps += steps
+        got = states.shape[0]
+        x_out[k + 1:k + 1 + got] = states
+        # limits on the new samples
+        viol = _first_violation(model, t_all[k:k + 1 + got], x_out[k:k + 1 + got], p,
+                                u if irregular is not None else None)
+        if viol is not None:
+            j, name, tcross = viol
+            status, limit, limit_time = "limit", name, tcross
+            last = k + j - 1
+            break
+        last = k + got
+        if failed:
+            status, limit, limit_time = "integration_failure", "integration_failure", \
+                float(t_all[last])
+            break
+        k += m
+        if bar is not None:
+            bar.update(m)
+    if bar is not None:
+        bar.close()
+    wall = time.perf_counter() - start
+    ds = _dataset(model, t_all[:last + 1], x_out[:last + 1], p_base, irregular, wave)
+    ds.attrs.update(status=status, limit=limit or "none",
+                    limit_time_s=float("nan") if limit_time is None else limit_time,
+                    wall_time_s=wall, n_steps=n_steps, rtol=rtol, atol=atol,
+                    case=model.case.name, n_states=model.n_x,
+                    hydrodynamics=model.hydro.source, pto_law=model.pto_law)
+    if limit_time is None:
+        del ds.attrs["limit_time_s"]
+    return SimulationResult(dataset=ds, status=status, limit=limit, limit_time=limit_time,
+                            wall_time_s=wall, n_steps=n_steps)
+
+
+def _run_chunk(model, dt, m, x0, p, u, rtol, atol, max_steps, compiled):
+    """Integrate m output intervals; on failure re-run interval by interval."""
+    integ = _integrator(model, dt, m, rtol, atol, max_steps, compiled)
+    try:
+        res = integ(x0=x0, p=p, u=u)
+        states = np.array(res["xf"]).T
+        steps = int(integ.stats().get("nsteps", 0))
+        if np.all(np.isfinite(states)):
+            return states, steps, False
+    except RuntimeError:
+        pass
+    one = _integrator(model, dt, 1, rtol, atol, max_steps, compiled)
+    states, steps, x = [], 0, np.asarray(x0, dtype=float)
+    i_offset = 8
+    for j in range(m):
+        pj = p.copy()
+        pj[i_offset] = p[i_offset] + j * dt
+        uj = u[:, j:j + 1].copy()
+        try:
+            xj = np.array(one(x0=x, p=pj, u=uj)["xf"]).ravel()
+        except RuntimeError:
+            break
+        steps += int(one.stats().get("nsteps", 0))
+        if not np.all(np.isfinite(xj)):
+            break
+        states.append(xj)
+        x = xj
+    return np.array(states).reshape(-1, model.n_x), steps, True
+
+
+def _first_violation(model, t, x, p, u):
+    """(sample index, limit name, crossing time) of the first violated limit, or None."""
+    import casadi as ca
+
+    n = x.shape[0]
+    uu = np.zeros((model.n_u, n)) if u is None else np.hstack([u[:, :1], u])[:, :n]
+    g = np.array(model.limits.map(n)(ca.DM(t).T, x.T, uu, np.tile(p[:, None], (1, n)))).T
+    bad = ~(g >= 0)
+    if not np.any(bad):
+        return None
+    j = int(np.argmax(np.any(bad, axis=1)))
+    i = int(np.argmax(bad[j]))
+    if j == 0:
+        return 0, LIMIT_NAMES[i], float(t[0])
+    g0, g1 = g[j - 1, i], g[j, i]
+    frac = g0 / (g0 - g1) if np.isfinite(g1) and g0 != g1 else 1.0
+    return j, LIMIT_NAMES[i], float(t[j - 1] + frac * (t[j] - t[j - 1]))
+
+
+def _dataset(model, t, x, p, irregular, wave):
+    import casadi as ca
+    import xarray as xr
+
+    n = t.size
+    if irregular is not None:
+        u = irregular[2]
+        cols = np.hstack([u[:, :1], u])[:, :n] if n > 1 else u[:, :1]
+        cols = cols.copy()
+        # sample k uses the interval ending at it (k >= 1): same values at t_k
+        eta = irregular[1][:n]
+    else:
+        cols = np.zeros((model.n_u, n))
+        eta = np.zeros(n) if wave is None else np.asarray(wave.elevation(t)).ravel()
+    pp = np.tile(p[:, None], (1, n))
+    y = np.array(model.outputs.map(n)(ca.DM(t).T, x.T, cols, pp)).T  # (n, n_out)
+    data = {"eta": ("time", eta, {"long_name": OUTPUT_LONG_NAMES["eta"], "units": "m"})}
+    eq = model.equilibrium
+    for i, (name, unit) in enumerate(zip(OUTPUT_NAMES, OUTPUT_UNITS)):
+        values = y[:, i]
+        if name in _DYNAMIC:
+            values = values - eq.pressure
+        data[name] = ("time", values, {"long_name": OUTPUT_LONG_NAMES[name], "units": unit})
+    data["state"] = (("time", "state_index"), x, {"long_name": "scaled model state",
+                                                   "units": "1"})
+    ds = xr.Dataset(data, coords={"time": ("time", t, {"long_name": "time", "units": "s"})})
+    if not all(np.all(np.isfinite(ds[v].values)) for v in ds.data_vars):
+        raise RuntimeError("simulate: non-finite output in a valid sample (model error)")
+    return ds
+
+
+def save_run(result: SimulationResult, path) -> Path:
+    """Write the run's dataset to netCDF [path]."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ds = result.dataset.copy()
+    ds.attrs = {k: (v if not isinstance(v, bool) else int(v)) for k, v in ds.attrs.items()}
+    ds.to_netcdf(path)
+    return path
