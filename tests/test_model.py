@@ -81,3 +81,44 @@ def test_strip_estimate_is_positive(model):
     assert np.all(np.linalg.eigvalsh(a) > 0)
     assert isinstance(model.hydro, Hydrodynamics)
     assert math.isfinite(model.air_density) and model.air_density > 1.2
+
+
+def _synthetic_coefficients(model, omegas, seed=1):
+    """Frequency-dependent symmetric A(w), B(w) >= 0 and X(w) on the basis modes.
+
+    Any coefficients serve the algebraic check that two derivations of the same linear
+    physics agree; these are scaled like the strip estimate so every coupling is active.
+    """
+    rng = np.random.default_rng(seed)
+    a0 = model.hydro.added_mass_inf
+    n_b = a0.shape[0]
+    mix = 0.05 * rng.standard_normal((n_b, n_b))
+    b0 = 2 * a0 + (mix @ mix.T) * np.mean(np.diag(a0))
+    a = np.array([a0 * (1 + 0.2 * np.sin(w)) + 0.1 * b0 / (1 + w) for w in omegas])
+    b = np.array([b0 * w * np.exp(-w / 4) for w in omegas])
+    x = 100 * (rng.standard_normal((omegas.size, n_b)) + 1j * rng.standard_normal((omegas.size,
+                                                                                     n_b)))
+    x[:, 0] += model.device.water.rho_g * math.pi * model.equilibrium.waterplane_radius**2
+    return a, b, x
+
+
+def test_linearisation_reproduces_frequency_model(model):
+    """Exact CasADi linearisation + A(w), B(w) == bagwec.frequency (node coordinates) at 20
+    periods in 0.8-2.5 s, for every output, to relative 1e-6 (two independent derivations)."""
+    from bagwec import frequency
+    from bagwec.linearise import frequency_response
+
+    eq = model.equilibrium
+    omegas = 2 * np.pi / np.linspace(2.5, 0.8, 20)  # increasing
+    a, b, x = _synthetic_coefficients(model, omegas)
+    lin = frequency.linear_model(eq, model.case)
+    coeffs = frequency.HydroCoefficients(omega=omegas, added_mass=a, damping=b, excitation=x,
+                                         mode_names=lin.mode_names)
+    ref = frequency.solve(lin, coeffs, omegas)
+    mine = frequency_response(model, omegas, a, b, x)
+    for key in ("xi", "p1", "p2", "mass_flow", "power"):
+        err = np.max(np.abs(mine[key] - ref[key])) / np.max(np.abs(ref[key]))
+        assert err < 1e-6, key
+    err = np.max(np.abs(mine["tension"] - ref["tension"][:, 0])) / np.max(
+        np.abs(ref["tension"][:, 0]))
+    assert err < 1e-6

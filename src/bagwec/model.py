@@ -62,8 +62,8 @@ PTO volume flow Q from V1 to V2 (mass flow rho_0 Q, C = rho_0 / R for the capill
     R Q + K Q |Q| = p1 - p2   ->   Q = 2 g (p1 - p2) / (1 + sqrt(1 + 4 K g^2 |p1 - p2|)),
 
 g = 1/R the volume conductance (K = 0: linear law Q = g (p1 - p2)), a1' = -Q. The PTO power
-is (p1 - p2) Q. rho_0 is the isothermal mean density rho_atm (p_atm + P)/p_atm; it cancels
-from the motion (only the reported mass flow uses it).
+is (p1 - p2) Q. rho_0 = rho_atm ((p_atm + P)/p_atm)^(1/gamma) is the mean density (as in
+`bagwec.frequency`); it cancels from the motion (only the reported mass flow uses it).
 
 Dynamic tension
 ---------------
@@ -205,6 +205,10 @@ class BagModel:
     mechanics : casadi.Function
         (t, x, u, p) -> generalized force without hydrodynamics, multiplier, accelerations,
         p1, p2, PTO flow, top tension (for checks and the linearisation).
+    parts : casadi.Function
+        (x, qdd, lam, fb1, p) -> the same force, flow, p1, p2, top tension with free
+        accelerations, multiplier and hydrodynamic part fb1 = w_1^T F_b, and G = dR/dq
+        (`bagwec.linearise`).
     dae : dict
         The SX expressions (t, x, u, p, ode) for `casadi.integrator`.
     state_scale : ndarray
@@ -224,6 +228,7 @@ class BagModel:
     outputs: object
     limits: object
     mechanics: object
+    parts: object
     dae: dict = field(repr=False)
     basis_jacobian: np.ndarray = field(repr=False)
     tension_basis: np.ndarray = field(repr=False)
@@ -432,7 +437,7 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     # ---- air chambers and PTO
     p_abs0 = water.p_atm + eq.pressure
     gamma = water.gamma_air
-    rho_air0 = water.rho_air_atm * p_abs0 / water.p_atm
+    rho_air0 = water.rho_air_atm * (p_abs0 / water.p_atm) ** (1.0 / gamma)
     v10 = eq.bag_volume + p_scalar["v1_extra"]
     v1 = v_bag + p_scalar["v1_extra"]
     v2 = p_scalar["v2"]
@@ -463,8 +468,8 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     damp_q = ca.DM(t0_bag.T @ t0_bag)
     f_rad = ca.mtimes(ca.DM(c_q), x_r) if n_r else ca.SX.zeros(n_q)
     f_damp = p_scalar["bag_damping"] * ca.mtimes(damp_q, qd)
-    f = (-du_dq + p1 * dv_dq - device.cylinder.mass * j_c * jdot_qd
-         + exc_q - f_rad - f_damp)
+    f_mech = -du_dq + p1 * dv_dq - device.cylinder.mass * j_c * jdot_qd
+    f = f_mech + exc_q - f_rad - f_damp
     m_c = device.cylinder.mass
 
     def minv(v):
@@ -481,11 +486,16 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     xdot = ca.vertcat(x[n_q:2 * n_q], qdd / scale, -flow / _LITRE, xr_dot)
 
     # ---- outputs
-    a_c = ca.dot(j_c, qdd) + jdot_qd
     f_mem_t1 = ca.dot(ca.DM(w1 @ c_b), x_r) if n_r else 0
     f_basis_t1 = (exc_t1 - ca.dot(ca.DM(w1 @ a_inf @ t0), qdd) - f_mem_t1
                   - p_scalar["bag_damping"] * ca.dot(ca.DM(w1[2:] @ t0_bag), qd))
-    tension = -(du_dh1 - p1 * dv_dh1 - lam * dr_dh1) - m_c * a_c * ca.sin(q[1]) + f_basis_t1
+    qdd_free, lam_free, fb1_free = ca.SX.sym("qdd", n_q), ca.SX.sym("lam"), ca.SX.sym("fb1")
+
+    def tension_of(qdd_, lam_, fb1_):
+        a_c_ = ca.dot(j_c, qdd_) + jdot_qd
+        return -(du_dh1 - p1 * dv_dh1 - lam_ * dr_dh1) - m_c * a_c_ * ca.sin(q[1]) + fb1_
+
+    tension = tension_of(qdd, lam, f_basis_t1)
     length = bag.tendon_length
     chord = ca.sqrt((nodes_r[-1] - nodes_r[0]) ** 2 + (nodes_z[0] - nodes_z[-1]) ** 2) / length
     min_r = ca.mmin(nodes_r[1:-1])
@@ -500,9 +510,15 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     outputs = ca.Function("bag_outputs", args, [out], arg_names, ["y"])
     limits = ca.Function("bag_limits", args, [lim], arg_names, ["g"])
     # mechanics residual (for the linearisation): forces without hydro and inertia of A_inf
-    mech = ca.Function("bag_mechanics", args, [f + f_rad - exc_q + f_damp, lam, qdd, p1, p2,
+    mech = ca.Function("bag_mechanics", args, [f_mech, lam, qdd, p1, p2,
                                                flow, tension],
                        arg_names, ["force", "lam", "qdd", "p1", "p2", "flow", "tension"])
+    # the same pieces with free accelerations, multiplier and hydrodynamic tension part
+    parts = ca.Function("bag_parts", [x, qdd_free, lam_free, fb1_free, p],
+                        [f_mech, flow, p1, p2,
+                         tension_of(qdd_free, lam_free, fb1_free), g_c],
+                        ["x", "qdd", "lam", "fb1", "p"],
+                        ["force", "flow", "p1", "p2", "tension", "g"])
     defaults = dict(
         pto_conductance=0.0 if math.isinf(case.pto_resistance(device))
         else 1.0 / case.pto_resistance(device),
@@ -512,7 +528,7 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
         ramp_duration=0.0, t_offset=0.0, bag_damping=0.0, constraint_rate=constraint_rate)
     return BagModel(device=device, case=case, equilibrium=eq, hydro=hydro, n_q=n_q, n_r=n_r,
                     n_x=2 * n_q + 1 + n_r, n_exc=n_exc, n_u=4 * n_exc + 1, ode=ode,
-                    outputs=outputs, limits=limits, mechanics=mech,
+                    outputs=outputs, limits=limits, mechanics=mech, parts=parts,
                     dae=dict(t=t, x=x, u=u, p=p, ode=xdot), basis_jacobian=t0,
                     tension_basis=w1, defaults=defaults, pto_law=law, air_density=rho_air0,
                     stretch_tolerance=stretch_tolerance)
