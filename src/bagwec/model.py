@@ -178,6 +178,67 @@ class Hydrodynamics:
         diag[n + 1:] = node_mass
         return cls(added_mass_inf=np.diag(diag), source="strip estimate (no BEM)")
 
+    @classmethod
+    def synthetic(cls, eq: Equilibrium, *, seed: int = 0, n_components: int = 4,
+                  periods=(2.0, 1.0, 0.6)) -> Hydrodynamics:
+        """`strip_estimate` plus a synthetic passive memory model (tests, benchmarks).
+
+        Sections s / (s^2 + w_k s + w_k^2) at the given periods, each with ``n_components``
+        rank-one gains lambda v v^T (v random, weighted by sqrt(diag A_inf), unit norm,
+        lambda = w_k^2 max(A_inf) / 2), so B(w) peaks near w_k at about the largest added
+        mass times w_k.
+        Its A(w), B(w) are exact (`frequency_coefficients`): a check of the time
+        integration without any fit error. Not a physical model.
+        """
+        from .radiation import RadiationStateSpace
+
+        base = cls.strip_estimate(eq)
+        a_inf = base.added_mass_inf
+        n_b = a_inf.shape[0]
+        rng = np.random.default_rng(seed)
+        weight = np.sqrt(np.diag(a_inf))
+        omegas_k = 2 * np.pi / np.asarray(periods, dtype=float)
+        alpha, beta = omegas_k.copy(), omegas_k**2
+        gains = []
+        for k, w_k in enumerate(omegas_k):
+            for _ in range(n_components):
+                v = weight * rng.standard_normal(n_b)
+                gains.append((k, 0.5 * w_k**2 * np.max(weight) ** 2, v / np.linalg.norm(v)))
+        n_x = 2 * len(gains)
+        a = np.zeros((n_x, n_x))
+        b = np.zeros((n_x, n_b))
+        c = np.zeros((n_b, n_x))
+        for j, (k, lam, v) in enumerate(gains):
+            i = 2 * j
+            a[i, i + 1] = 1.0
+            a[i + 1, i], a[i + 1, i + 1] = -beta[k], -alpha[k]
+            b[i + 1] = math.sqrt(lam) * v
+            c[:, i + 1] = math.sqrt(lam) * v
+        names = tuple(basis_mode_names(eq.n_elements))
+        ss = RadiationStateSpace(a=a, b=b, c=c, added_mass_inf=a_inf, alpha=alpha, beta=beta,
+                                 gains=tuple(gains), dofs=names)
+        return cls(added_mass_inf=a_inf, radiation=ss, radiation_dofs=names,
+                   source=f"synthetic (strip A_inf, {n_x} memory states, seed {seed})")
+
+    def frequency_coefficients(self, omegas) -> tuple[np.ndarray, np.ndarray]:
+        """A(w), B(w) on the basis modes implied by A_inf and the memory model.
+
+        K(iw) = B(w) + i w (A(w) - A_inf), so A = A_inf + Im K / w, B = Re K.
+
+        Returns
+        -------
+        added_mass, damping : ndarray, shape (n_w, 2N, 2N)
+            [kg], [kg/s]
+        """
+        w = np.atleast_1d(np.asarray(omegas, dtype=float))
+        n_b = self.added_mass_inf.shape[0]
+        k = np.zeros((w.size, n_b, n_b), dtype=complex)
+        if self.radiation is not None and self.radiation.n_states:
+            names = list(basis_mode_names(n_b // 2))
+            idx = [names.index(d) for d in self.radiation_dofs]
+            k[np.ix_(np.arange(w.size), idx, idx)] = self.radiation.transfer(w)
+        return self.added_mass_inf[None] + k.imag / w[:, None, None], k.real
+
 
 @dataclass(eq=False)
 class BagModel:
