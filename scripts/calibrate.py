@@ -2,14 +2,19 @@
 
     .venv/bin/python scripts/calibrate.py [--dry-run]
 
-1. For cone half-angles on a grid, fit the pipe length below the cone and the cylinder
-   height (radius kept) to the six (volume, pressure) pairs of Tables 1-2
-   (`bagwec.calibration.fit_tables`, residuals in metres of water at the tabulated volume).
-2. For each fitted device, the deflated heave natural period from a small BEM
-   (`bagwec.hydro.deflated_natural_period`, T = 2 pi sqrt((M + A33(w)) / C33)).
-3. The half-angle where the period is 1.17 s (paper's prediction; measured 1.19 s) is
-   interpolated, the tables refitted there, and the result written to scenarios/device.toml
+1. Fit the cone half-angle, the pipe length below the cone and the cylinder height (radius
+   kept) to the six (volume, pressure) pairs of Tables 1-2 (`bagwec.calibration.fit_tables`,
+   residuals in metres of water at the tabulated volume).
+2. The deflated heave natural period of the fitted device from a small BEM
+   (`bagwec.hydro.deflated_natural_period`, T = 2 pi sqrt((M + A33(w)) / C33)); it must lie
+   within 1.17 +- 0.03 s (paper's prediction 1.17 s, measured 1.19 s).
+3. For the record, a scan of fixed half-angles (tables refitted at each) shows the trade-off
+   between the table fit and the period. The result is written to scenarios/device.toml
    (unless --dry-run) with the residuals in its header and in scenarios/calibration.json.
+
+With the discrete model at the default N the table fit identifies the half-angle (the
+residual grows from 0.2 mm to over 1 mm 2.5 degrees away), and the period varies only by
+about 3 ms per degree, so the tables decide and the period is the check.
 """
 
 from __future__ import annotations
@@ -32,8 +37,8 @@ TARGET_PERIOD = 1.17  # [s] paper, section 4c
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dry-run", action="store_true", help="do not write scenarios/")
-    ap.add_argument("--angles-deg", default="37,38,39,40,41",
-                    help="cone half-angles to scan [deg]")
+    ap.add_argument("--angles-deg", default="38,42",
+                    help="cone half-angles of the trade-off scan [deg]")
     args = ap.parse_args()
     device = load_device(ROOT / "scenarios" / "device.toml")
     rows = []
@@ -48,16 +53,17 @@ def main() -> None:
               f"{fit.max_abs_residual_m * 1e3:.3f} mm, deflated T {period:.4f} s "
               f"(A33 {np.interp(2 * math.pi / period, info['omegas'], info['a33']):.1f} kg)",
               flush=True)
-    degs = np.array([r[0] for r in rows])
-    periods = np.array([r[2] for r in rows])
-    order = np.argsort(periods)
-    deg_star = float(np.interp(TARGET_PERIOD, periods[order], degs[order]))
-    fit = calibration.fit_tables(device, fixed={"cone_half_angle": math.radians(deg_star)})
+    fit = calibration.fit_tables(device, free=("cone_half_angle", "pipe_length",
+                                              "cylinder_height"))
+    deg_star = math.degrees(fit.parameters["cone_half_angle"])
     period, _ = hydro.deflated_natural_period(fit.device)
-    print(f"\nchosen alpha {deg_star:.3f} deg: deflated T {period:.4f} s, table residuals [mm]: "
+    print(f"\nbest fit alpha {deg_star:.3f} deg: deflated T {period:.4f} s (target 1.17 +- 0.03)"
+          ", table residuals [mm]: "
           + ", ".join(f"{c[0]} {r * 1e3:+.3f}" for c, r in zip(fit.cases, fit.residuals_m)))
     print(f"max |dP| {fit.max_abs_residual_m * 1e3:.3f} mm of water (limit 2 mm); "
           f"wall {time.perf_counter() - t0:.1f} s")
+    if abs(period - TARGET_PERIOD) > 0.03 or fit.max_abs_residual_m > 0.002:
+        raise SystemExit("calibration outside its tolerances: not written")
     result = {
         "cone_half_angle_deg": deg_star,
         "pipe_length_m": fit.parameters["pipe_length"],
@@ -79,7 +85,7 @@ def main() -> None:
         "0.58 m ending at radius 0.02 m, 3 m of fresh water, 220 L tanks, capillary PTO of about\n"
         "660 kPa s/m3 per open tube. NOT in the paper (the dimension figure is missing): cone\n"
         "half-angle, pipe length below the cone, cylinder height: CALIBRATED by\n"
-        "`python scripts/calibrate.py` (Tables 1-2 + deflated heave period 1.17 s):\n"
+        "`python scripts/calibrate.py` (Tables 1-2; deflated heave period checked):\n"
         f"  cone half-angle {deg_star:.3f} deg, deflated heave natural period {period:.4f} s,\n"
         f"  max |P_model - P_table| at the tabulated volumes {fit.max_abs_residual_m * 1e3:.3f}"
         " mm of water\n"

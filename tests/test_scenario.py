@@ -34,12 +34,17 @@ def test_every_case_file_loads(case_file):
 
 
 def test_device_file_loads_with_si_conversions(scenario_dir):
+    import tomllib
+
+    raw = tomllib.loads((scenario_dir / "device.toml").read_text())
     device = load_device(scenario_dir / "device.toml")
-    assert device.float_body.cone_half_angle == pytest.approx(math.radians(37.5), rel=1e-15)
-    assert device.air.tank_volume == pytest.approx(0.220, rel=1e-15)
-    assert device.air.pipe_air_volume == pytest.approx(0.002, rel=1e-15)
-    # about 4.1 L of bottom cylinder (DESIGN.md trial calibration)
-    assert device.cylinder.volume == pytest.approx(4.1e-3, rel=0.01)
+    assert device.float_body.cone_half_angle == pytest.approx(
+        math.radians(raw["float"]["cone_half_angle_deg"]), rel=1e-15)
+    assert device.air.tank_volume == pytest.approx(raw["air"]["tank_volume_L"] * 1e-3, rel=1e-15)
+    assert device.air.pipe_air_volume == pytest.approx(raw["air"]["pipe_air_volume_L"] * 1e-3,
+                                                       rel=1e-15)
+    # a few litres of bottom cylinder (DESIGN.md trial calibration: about 4.1 L)
+    assert 3e-3 < device.cylinder.volume < 6e-3
 
 
 @pytest.mark.parametrize("name", sorted(PAPER_CASES))
@@ -155,7 +160,7 @@ def test_bad_case_file_rejected(tmp_path, edit, pattern):
         ("[float]\ncone_half_angle_deg = 95.0",
          r"float\.cone_half_angle_deg = 95\.0: FloatBody\.cone_half_angle = 1\.65"),
         ("[water]\ndepth_m = 0.9", r"pipe_length \+ bag\.tendon_length \+ cylinder\.height = "
-                                  r"1\.03.*< water\.depth = 0\.9"),
+                                  r"[0-9.]+: must be < water\.depth = 0\.9"),
         ("[air]\ntank_volume_L = 0", r"air\.tank_volume_L = 0: AirSystem\.tank_volume = 0\.0"),
         ("[pto]\nlaw = \"cubic\"", r"pto\.law = 'cubic': must be one of linear, quadratic"),
     ],

@@ -4,7 +4,8 @@ Physics reference: Kurniawan, Chaplin, Hann, Greaves, Farley, "Wave energy absor
 submerged air bag connected to a rigid float". Module dependencies are one-way (see
 ``docs/architecture.md``)::
 
-    device -> scenario -> statics -> calibration -> mesh -> modes -> hydro
+    device -> scenario -> statics -> trajectory/paper_method -> calibration
+           -> mesh -> modes -> hydro
            -> frequency -> radiation -> waves -> commands/* (cli)
 """
 
@@ -20,6 +21,15 @@ from .device import (
     Water,
 )
 from .scenario import Scenario, ScenarioError, dump_device_toml, load_device, load_scenario
+from .statics import (
+    Equilibrium,
+    StaticsError,
+    deflated_equilibrium,
+    solve_case,
+    solve_volume,
+    stability_limit,
+)
+from .trajectory import Trajectory, equilibria_at_pressure, turning_points
 
 __version__ = "0.1.0"
 
@@ -41,4 +51,14 @@ __all__ = [
     "load_scenario",
     "load_device",
     "dump_device_toml",
+    # statics
+    "Equilibrium",
+    "StaticsError",
+    "solve_case",
+    "solve_volume",
+    "deflated_equilibrium",
+    "stability_limit",
+    "Trajectory",
+    "turning_points",
+    "equilibria_at_pressure",
 ]

@@ -80,8 +80,8 @@ def trajectory(device: Device, n_points: int = 200, volume_min: float | None = N
     volume_min : float, optional
         Smallest bag volume [m3]; default 0.5 L (the lower section, tendons near vertical).
     pressure_max : float, optional
-        Stop at this bag pressure on the upper section [Pa]; default the upper vertical
-        tangent's pressure + 0.1 m of water.
+        Stop at this bag pressure on the upper section [Pa]; default 0.05 m of water
+        above the lower vertical tangent, so every pressure with three equilibria is covered.
 
     Returns
     -------
@@ -115,7 +115,7 @@ def _trajectory_cached(device, n_points, volume_min, pressure_max):
             rising = p[-1] > p[-2]
             had_min = any(p[i] < p[i - 1] and p[i] < p[i + 1] for i in range(1, len(p) - 1))
             if had_min and rising:
-                p_stop = min(p[i] for i in range(1, len(p) - 1)) + 0.1 * rho_g
+                p_stop = max(p) + 0.05 * rho_g
         if len(coarse_v) > 4000:
             raise StaticsError("trajectory continuation did not reach the upper section")
     v_grid = np.linspace(coarse_v[0], coarse_v[-1], n_points)
