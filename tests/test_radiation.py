@@ -3,7 +3,6 @@
 Tier 1: synthetic passive kernels K(s) = sum_k Gamma_k s / (s^2 + alpha_k s + beta_k) with PSD
 Gamma_k, whose impulse responses and state spaces are known in closed form.
 Tier 2: the float-alone capytaine database tests/data/float_alone.nc (make_float_alone.py).
-The rigid-body Cummins checks are in tests/test_cummins.py... kept here (see below).
 """
 
 from pathlib import Path
@@ -52,7 +51,7 @@ def test_impulse_response_with_tail_matches_closed_form():
     alpha, beta, gamma, a_inf = synthetic_kernel()
     _, b = synthetic_database(OMEGA, alpha, beta, gamma, a_inf)
     t = np.linspace(0.0, 15.0, 1501)
-    exact = np.einsum("tk,kij->tij", section_impulse(t, alpha, beta), gamma)
+    exact = np.einsum("tk,kij->tij", section_impulse(t, alpha, beta)[0], gamma)
     scale = np.abs(exact).max()
     k_tail, share = rad.impulse_response(OMEGA, b, t)
     k_cut, _ = rad.impulse_response(OMEGA, b, t, tail="none")
@@ -90,7 +89,8 @@ def _check_structure(fit, omega):
                                atol=1e-9 * np.abs(direct).max())
     grid = np.geomspace(omega[0] / 20, omega[-1] * 20, 3000)
     min_eig, _ = rad.passivity_check(ss, grid)
-    assert min_eig >= 0
+    # a Hermitian part of rank < n has exact zero eigenvalues: round-off allowed
+    assert min_eig >= -1e-12 * np.abs(fit.damping).max()
 
 
 def test_fit_recovers_synthetic_kernel_with_few_states():
@@ -100,12 +100,12 @@ def test_fit_recovers_synthetic_kernel_with_few_states():
     r = fit.report
     assert r.stable and r.passivity_margin >= 0
     assert r.max_rel_error <= 0.02
-    # 4 sections of rank 2: at most 16 states are needed
-    assert r.order <= 4 and r.n_states <= 16
+    # 4 sections generate it; 2 r states per section
+    assert r.order <= 4 and r.n_states == 2 * r.subspace_rank * r.order
     _check_structure(fit, OMEGA)
     # impulse response of the fit agrees with the closed form
     t = np.linspace(0, 10, 501)
-    exact = np.einsum("tk,kij->tij", section_impulse(t, alpha, beta), gamma)
+    exact = np.einsum("tk,kij->tij", section_impulse(t, alpha, beta)[0], gamma)
     assert np.abs(fit.state_space.impulse_response(t) - exact).max() < 0.03 * np.abs(exact).max()
 
 
@@ -115,7 +115,8 @@ def test_fit_corrects_an_inconsistent_added_mass_inf():
     wrong = 1.02 * a_inf  # a 2 % error in A_inf adds i w dA to K
     strict = rad.fit_radiation(OMEGA, a, b, wrong, fit_added_mass_inf=False, max_order=6)
     fitted = rad.fit_radiation(OMEGA, a, b, wrong)
-    assert strict.report.max_rel_error > 0.02
+    # without the correction the i w dA term costs extra (high-frequency) sections
+    assert fitted.report.order < strict.report.order
     assert fitted.report.max_rel_error <= 0.02
     np.testing.assert_allclose(fitted.state_space.added_mass_inf, a_inf,
                                atol=2e-3 * np.abs(a_inf).max())

@@ -22,21 +22,33 @@ def section_response(omega: np.ndarray, alpha: np.ndarray, beta: np.ndarray) -> 
     return 1j * w / (beta[None, :] - w**2 + 1j * alpha[None, :] * w)
 
 
-def section_impulse(t: np.ndarray, alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
-    """Inverse Laplace transform of s / (s^2 + alpha s + beta), shape (n_t, n_sec).
+def section_response_dc(omega: np.ndarray, alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
+    """P_k(iw) = beta_k / (beta_k - w^2 + i alpha_k w) (P_k(0) = 1), shape (n_w, n_sec)."""
+    w = np.asarray(omega, dtype=float)[:, None]
+    return beta[None, :] / (beta[None, :] - w**2 + 1j * alpha[None, :] * w)
+
+
+def section_impulse(t: np.ndarray, alpha: np.ndarray, beta: np.ndarray):
+    """Inverse Laplace transforms of s / d(s) and beta / d(s), d = s^2 + alpha s + beta.
 
     With roots r1,2 = (-alpha +- sqrt(alpha^2 - 4 beta)) / 2:
-    g(t) = (r1 e^{r1 t} - r2 e^{r2 t}) / (r1 - r2), or e^{r t} (1 + r t) for a double root.
+    s/d -> (r1 e^{r1 t} - r2 e^{r2 t}) / (r1 - r2)  (e^{rt} (1 + r t) for a double root),
+    1/d -> (e^{r1 t} - e^{r2 t}) / (r1 - r2)          (t e^{rt} for a double root).
+
+    Returns
+    -------
+    g_s, g_b : numpy.ndarray, shape (n_t, n_sec)
     """
     t = np.atleast_1d(np.asarray(t, dtype=float))[:, None]
     disc = np.sqrt((alpha**2 - 4 * beta).astype(complex))
     r1, r2 = (-alpha + disc) / 2, (-alpha - disc) / 2
     double = np.abs(disc) < 1e-7 * np.sqrt(beta)
     d = np.where(double, 1.0, r1 - r2)
-    g = (r1 * np.exp(r1 * t) - r2 * np.exp(r2 * t)) / d
+    e1, e2 = np.exp(r1 * t), np.exp(r2 * t)
     r = -alpha / 2
-    g_double = np.exp(r * t) * (1 + r * t)
-    return np.where(double[None, :], g_double, g.real).real
+    g_s = np.where(double[None, :], np.exp(r * t) * (1 + r * t), ((r1 * e1 - r2 * e2) / d).real)
+    g_1 = np.where(double[None, :], t * np.exp(r * t), ((e1 - e2) / d).real)
+    return g_s.real, (beta * g_1).real
 
 
 def _real_stack(m: np.ndarray) -> np.ndarray:
@@ -153,40 +165,49 @@ def _triu_to_matrix(vals: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def _components(gamma: np.ndarray) -> list:
-    """Eigen-components (k, lambda, v) of every section gain Gamma_k."""
-    comps = []
-    for k, g in enumerate(gamma):
-        lam, vec = np.linalg.eigh(g)
-        comps += [(k, float(lam[j]), vec[:, j].copy()) for j in range(lam.size)]
-    return comps
-
-
-def _component_design(g_sec, comps, iu, weight):
-    """Real-stacked weighted design matrix of the components' unit gains, (2 n_w n_el, n_c)."""
-    cols = []
-    for k, _, v in comps:
-        vv = np.outer(v, v)[iu]
-        cols.append((weight[:, None] * g_sec[:, k][:, None] * vv[None, :]).ravel())
-    m = np.column_stack(cols)
-    return np.concatenate([m.real, m.imag])
-
-
-def fit_order(omega, a, b, a_inf, n_sec, *, band, target, headroom, fit_a_inf):
-    """One order: poles, gains, rank truncation, passivity; dict of the candidate or None."""
-    n = a.shape[1]
-    iu = np.triu_indices(n)
-    k_data = b + 1j * omega[:, None, None] * (a - a_inf[None])  # (n_w, n, n)
-    h = k_data[:, iu[0], iu[1]]  # (n_w, n_el)
+def _weights(omega, k_data, band):
+    """Row weights ~ 1 / ||K(w)||_F (relative error), floored, out-of-band rows x 0.3."""
     norm = np.linalg.norm(k_data.reshape(omega.size, -1), axis=1)
     in_band = (omega >= band[0] * (1 - 1e-9)) & (omega <= band[1] * (1 + 1e-9))
-    floor = 0.05 * norm.max()
-    weight = np.where(in_band, 1.0, 0.3) / np.maximum(norm, floor)
-    # compress the columns (real combinations) for the pole identification
+    return np.where(in_band, 1.0, 0.3) / np.maximum(norm, 0.05 * norm.max()), in_band
+
+
+def output_subspace(omega, k_data, band, allowed):
+    """Smallest orthonormal V (n, r) with max_band ||K - V V^T K V V^T||_F / ||K||_F <= allowed.
+
+    V spans the leading left singular vectors of the weighted in-band K(iw) matrices
+    (a proper orthogonal decomposition of the kernel's mode space).
+    """
+    n = k_data.shape[1]
+    weight, in_band = _weights(omega, k_data, band)
+    kw = k_data * weight[:, None, None]
+    stacked = np.concatenate([m for w_k in kw for m in (w_k.real, w_k.imag)], axis=1)
+    u = np.linalg.svd(stacked, full_matrices=False)[0]
+    kb = k_data[in_band]
+    den = np.linalg.norm(kb.reshape(kb.shape[0], -1), axis=1)
+    for r in range(1, n + 1):
+        v = u[:, :r]
+        proj = np.einsum("ia,wij,jb->wab", v, kb, v)
+        back = np.einsum("ia,wab,jb->wij", v, proj, v)
+        err = np.linalg.norm((kb - back).reshape(kb.shape[0], -1), axis=1) / den
+        if err.max() <= allowed:
+            return v
+    return u[:, :n]
+
+
+def fit_order(omega, k_data, n_sec, *, band, fit_a_inf):
+    """Sections of one order fitted to k_data (n_w, r, r); dict or None if VF fails.
+
+    K(s) = sum_k (Gamma_k s + beta_k M_k) / (s^2 + alpha_k s + beta_k) [+ s dA], with
+    sum_k M_k = 0 (K(0) = 0) imposed by eliminating M_last.
+    """
+    r = k_data.shape[1]
+    iu = np.triu_indices(r)
+    h = k_data[:, iu[0], iu[1]]  # (n_w, n_el)
+    weight, in_band = _weights(omega, k_data, band)
     hw = weight[:, None] * h
-    u, sv, vt = np.linalg.svd(_real_stack(hw), full_matrices=False)
-    keep = max(1, int(np.sum(sv > 1e-7 * sv[0])))
-    keep = min(keep, 3 * n_sec + 2, h.shape[1])
+    u, sv, _ = np.linalg.svd(_real_stack(hw), full_matrices=False)
+    keep = max(1, min(int(np.sum(sv > 1e-7 * sv[0])), 3 * n_sec + 2, h.shape[1]))
     comp = u[:, :keep] * sv[:keep]
     nw = omega.size
     columns = (comp[:nw] + 1j * comp[nw:]) / weight[:, None]
@@ -197,147 +218,115 @@ def fit_order(omega, a, b, a_inf, n_sec, *, band, target, headroom, fit_a_inf):
     alpha, beta = poles_to_sections(poles)
     if not (np.all(alpha > 0) and np.all(beta > 0)):
         return None
-    g_sec = section_response(omega, alpha, beta)  # (n_w, n_sec)
-    design = np.column_stack([g_sec, 1j * omega]) if fit_a_inf else g_sec
-    lhs = _real_stack(weight[:, None] * design)
-    rhs = _real_stack(weight[:, None] * h)
-    coef = np.linalg.lstsq(lhs, rhs, rcond=None)[0]  # (n_sec [+1], n_el)
-    gamma = _triu_to_matrix(coef[:alpha.size], n)
-    d_a_inf = _triu_to_matrix(coef[alpha.size], n) if fit_a_inf else np.zeros((n, n))
-    a_inf_fit = a_inf + d_a_inf
-    k_ref = b + 1j * omega[:, None, None] * (a - a_inf_fit[None])
-    h_ref = k_ref[:, iu[0], iu[1]]
-    comps = _components(gamma)
-    comps = _truncate(comps, g_sec, h_ref, k_ref, iu, weight, in_band, headroom * target, n)
-    scale_b = np.max(np.linalg.norm(b, ord=2, axis=(1, 2)))
-    comps, enforced = _enforce_passivity(comps, alpha, beta, g_sec, iu, weight, omega,
-                                         scale_b, n)
-    k_fit = _k_from_components(comps, g_sec, n)
-    err = _rel(k_fit[in_band], k_ref[in_band])
-    margin = _min_eig(comps, alpha, beta, omega, n)[0] / scale_b
-    margin = 0.0 if abs(margin) < ZERO_EIG else margin
-    return {"alpha": alpha, "beta": beta, "components": comps, "a_inf": a_inf_fit,
-            "max_rel_error": float(err.max()), "mean_rel_error": float(err.mean()),
-            "passivity_margin": margin, "passive": margin >= 0,
-            "passivity_enforced": enforced}
+    g_s = section_response(omega, alpha, beta)
+    g_p = section_response_dc(omega, alpha, beta)
+    m = alpha.size
+    cols = [g_s, g_p[:, :-1] - g_p[:, -1:]]  # sum M = 0: M_last = -sum of the others
+    if fit_a_inf:
+        cols.append(1j * omega[:, None])
+    design = np.column_stack(cols)
+    coef = np.linalg.lstsq(_real_stack(weight[:, None] * design),
+                           _real_stack(weight[:, None] * h), rcond=None)[0]
+    gamma = _triu_to_matrix(coef[:m], r)
+    dc = _triu_to_matrix(coef[m:2 * m - 1], r)
+    dc = np.concatenate([dc, -dc.sum(axis=0, keepdims=True)])
+    d_a_inf = _triu_to_matrix(coef[2 * m - 1], r) if fit_a_inf else np.zeros((r, r))
+    return {"alpha": alpha, "beta": beta, "gamma": gamma, "dc": dc, "d_a_inf": d_a_inf}
 
 
-def _k_from_components(comps, g_sec, n):
-    out = np.zeros((g_sec.shape[0], n, n), dtype=complex)
-    for k, lam, v in comps:
-        out += lam * g_sec[:, k][:, None, None] * np.outer(v, v)[None]
-    return out
+def transfer(omega, alpha, beta, gamma, dc):
+    """K(iw) of the section model, shape (n_w, r, r)."""
+    return (np.einsum("wk,kij->wij", section_response(omega, alpha, beta), gamma)
+            + np.einsum("wk,kij->wij", section_response_dc(omega, alpha, beta), dc))
 
 
-def _rel(k_fit, k_ref):
+def rel_error(k_fit, k_ref):
+    """||K_fit - K||_F / ||K||_F per frequency."""
     num = np.linalg.norm((k_fit - k_ref).reshape(k_ref.shape[0], -1), axis=1)
     return num / np.linalg.norm(k_ref.reshape(k_ref.shape[0], -1), axis=1)
 
 
-def _refit_gains(comps, g_sec, h_ref, iu, weight):
-    """Least-squares gains lambda of fixed components (eigenvectors kept)."""
-    if not comps:
-        return comps
-    design = _component_design(g_sec, comps, iu, weight)
-    rhs = np.concatenate([(weight[:, None] * h_ref).real.ravel(),
-                          (weight[:, None] * h_ref).imag.ravel()])
-    lam = np.linalg.lstsq(design, rhs, rcond=None)[0]
-    return [(k, float(lam_j), v) for (k, _, v), lam_j in zip(comps, lam, strict=True)]
-
-
-def _truncate(comps, g_sec, h_ref, k_ref, iu, weight, in_band, allowed, n):
-    """Fewest components (largest |lambda| / alpha first) whose refitted error <= allowed."""
-    peak = np.array([abs(lam) * np.max(np.abs(g_sec[:, k])) for k, lam, _ in comps])
-    order = np.argsort(peak)[::-1]
-    ranked = [comps[i] for i in order]
-
-    def error(m):
-        sub = _refit_gains(ranked[:m], g_sec, h_ref, iu, weight)
-        return _rel(_k_from_components(sub, g_sec, n)[in_band], k_ref[in_band]).max(), sub
-
-    full_err, full = error(len(ranked))
-    if full_err > allowed:
-        return full
-    lo, hi, best = 1, len(ranked), full
-    while lo < hi:
-        mid = (lo + hi) // 2
-        err, sub = error(mid)
-        if err <= allowed:
-            hi, best = mid, sub
-        else:
-            lo = mid + 1
-    if len(best) != lo:
-        best = error(lo)[1]
-    return best
-
-
-def _h_matrix(alpha, beta, grid):
-    """h_k(w) = Re G_k(iw) >= 0 on the grid plus the w -> 0 and w -> inf limits (scaled)."""
-    h = section_response(grid, alpha, beta).real
-    w0, w1 = grid[0], grid[-1]
-    low = (alpha / beta**2) * w0**2  # h_k ~ alpha w^2 / beta^2 as w -> 0
-    high = alpha / w1**2  # h_k ~ alpha / w^2 as w -> inf
-    return np.vstack([low, h, high])
-
-
-def _passivity_grid(omega):
+def passivity_grid(omega):
+    """Dense check grid: 4000 points, geometric, from omega_min / 20 to 20 omega_max."""
     return np.geomspace(omega[0] / 20, omega[-1] * 20, 4000)
 
 
-def _min_eig(comps, alpha, beta, omega, n):
-    hm = _h_matrix(alpha, beta, _passivity_grid(omega))
-    re = np.zeros((hm.shape[0], n, n))
-    for k, lam, v in comps:
-        re += lam * hm[:, k][:, None, None] * np.outer(v, v)[None]
-    vals, vecs = np.linalg.eigh(re)
-    return float(vals[:, 0].min()), vals[:, 0], vecs[:, :, 0], hm
+def hermitian_parts(alpha, beta, gamma, dc, grid):
+    """Re K(iw) on the grid with the w -> 0 and w -> inf limits scaled to the grid ends.
+
+    Re K = sum_k h_k Gamma_k + g_k M_k, h_k = alpha w^2 / |d|^2 >= 0, g_k = beta (beta - w^2)
+    / |d|^2; w -> 0: w^2 sum (alpha Gamma + (beta - alpha^2) M) / beta^2;
+    w -> inf: sum (alpha Gamma - beta M) / w^2.
+    Returns (fixed (n_g, r, r), h (n_g, n_sec)) with Re K = fixed + sum_k h_k Gamma_k.
+    """
+    w0, w1 = grid[0], grid[-1]
+    h = np.vstack([(alpha / beta**2) * w0**2, section_response(grid, alpha, beta).real,
+                   alpha / w1**2])
+    g = np.vstack([(beta - alpha**2) / beta**2 * w0**2,
+                   section_response_dc(grid, alpha, beta).real, -beta / w1**2])
+    return np.einsum("gk,kij->gij", g, dc), h
 
 
-def _enforce_passivity(comps, alpha, beta, g_sec, iu, weight, omega, scale_b, n,
-                       max_iter: int = 20):
-    """Perturb component gains so lambda_min(Re K_fit) >= floor on the dense grid.
+def enforce_passivity(alpha, beta, gamma, dc, omega, weight, scale_b, max_iter: int = 20):
+    """Perturb the eigenvalues of Gamma_k so lambda_min(Re K_fit(iw)) >= 0 on the dense grid.
 
-    min 1/2 ||W sum_c delta_c G_k(c) v_c v_c^T||^2 subject to, at every violating grid point
-    j with eigenvector z_j: sum_c h_k(c)(w_j) (z_j . v_c)^2 delta_c >= floor - lambda_min_j.
-    Solved by SLSQP; constraints accumulate over the iterations. If it fails, components
-    with negative gains are removed (all Gamma_k PSD is sufficient for passivity).
+    Only the s / d_k parts change (the DC part, hence K(0) = 0, is untouched). With
+    Gamma_k = sum_j lambda_kj v_kj v_kj^T and eigenvectors fixed, Re K_fit is linear in the
+    lambda_kj; minimise 1/2 ||W sum delta_kj G_k v v^T||^2 over the fit rows subject to, at
+    each local minimum w_j of a violation with eigenvector z_j,
+    sum delta_kj h_k(w_j) (z_j . v_kj)^2 >= floor - lambda_min(w_j), by SLSQP, iterated.
+    Returns (gamma, enforced, min_eig).
     """
     from scipy.optimize import minimize
 
-    floor = PASSIVITY_FLOOR * scale_b
-    zero = ZERO_EIG * scale_b
-    lam_min, per, vecs, hm = _min_eig(comps, alpha, beta, omega, n)
-    if lam_min >= -zero or not comps:
-        return comps, False
-    design = _component_design(g_sec, comps, iu, weight)
+    r = gamma.shape[1]
+    floor, zero = PASSIVITY_FLOOR * scale_b, ZERO_EIG * scale_b
+    grid = passivity_grid(omega)
+    fixed, hm = hermitian_parts(alpha, beta, gamma, dc, grid)
+
+    def eig(gam):
+        re = fixed + np.einsum("gk,kij->gij", hm, gam)
+        vals, vecs = np.linalg.eigh(re)
+        return vals[:, 0], vecs[:, :, 0]
+
+    per, vecs = eig(gamma)
+    if per.min() >= -zero:
+        return gamma, False, float(per.min())
+    lam, vec = np.linalg.eigh(gamma)  # (m, r), (m, r, r)
+    kidx = np.repeat(np.arange(alpha.size), r)
+    vmat = np.transpose(vec, (0, 2, 1)).reshape(-1, r)  # rows: eigenvectors
+    lam0 = lam.ravel()
+    g_s = section_response(omega, alpha, beta)
+    iu = np.triu_indices(r)
+    design = np.stack([(weight * g_s[:, k])[:, None] * np.outer(v, v)[iu][None, :]
+                       for k, v in zip(kidx, vmat, strict=True)], axis=-1)
+    design = _real_stack(design.reshape(-1, lam0.size))
     gram = design.T @ design
     gram += 1e-12 * np.trace(gram) / gram.shape[0] * np.eye(gram.shape[0])
-    vmat = np.array([v for _, _, v in comps])  # (n_c, n)
-    kidx = np.array([k for k, _, _ in comps])
-    lam0 = np.array([lam for _, lam, _ in comps])
     rows, rhs = [], []
     delta = np.zeros(lam0.size)
+
+    def rebuild(d):
+        out = np.zeros_like(gamma)
+        for k, lv, v in zip(kidx, lam0 + d, vmat, strict=True):
+            out[k] += lv * np.outer(v, v)
+        return out
+
     for _ in range(max_iter):
         bad = np.nonzero(per < -zero)[0]
-        if bad.size == 0:
-            break
-        # one constraint per violation region: the local minima of lambda_min(w)
         padded = np.concatenate([[np.inf], per, [np.inf]])
         local = (padded[1:-1] <= padded[:-2]) & (padded[1:-1] <= padded[2:])
         bad = bad[local[bad]]
         bad = bad[np.argsort(per[bad])][:50]
-        proj = (vecs[bad] @ vmat.T) ** 2  # (n_bad, n_c)
-        rows.append(hm[bad][:, kidx] * proj)
-        rhs.append(2 * floor - per[bad] + (rows[-1] @ delta))
+        rows.append(hm[bad][:, kidx] * (vecs[bad] @ vmat.T) ** 2)
+        rhs.append(2 * floor - per[bad] + rows[-1] @ delta)
         m_con, r_con = np.vstack(rows), np.concatenate(rhs)
         res = minimize(lambda d: 0.5 * d @ gram @ d, delta, jac=lambda d: gram @ d,
                        constraints=[{"type": "ineq", "fun": lambda d: m_con @ d - r_con,
                                      "jac": lambda d: m_con}],
                        method="SLSQP", options={"maxiter": 300, "ftol": 1e-14})
         delta = res.x
-        new = [(k, lam + dl, v) for (k, lam, v), dl in zip(comps, delta, strict=True)]
-        lam_min, per, vecs, hm = _min_eig(new, alpha, beta, omega, n)
-        if lam_min >= -zero:
-            return new, True
-    psd = [(k, lam, v) for k, lam, v in comps if lam > 0]
-    return psd, True
+        per, vecs = eig(rebuild(delta))
+        if per.min() >= -zero:
+            break
+    return rebuild(delta), True, float(per.min())

@@ -10,22 +10,26 @@ with the retardation kernel and its transfer function (Ogilvie 1964)
 The memory integral is replaced by x' = a x + b q', mu = c x (mu ~ int K q'; the radiation
 force is -A_inf q'' - mu).  The fit (`fit_radiation`) is a common-pole MIMO rational model
 
-  K_fit(s) = sum_k Gamma_k s / (s^2 + alpha_k s + beta_k),   alpha_k, beta_k > 0,
+  K_fit(s) = V [ sum_k (Gamma_k s + beta_k M_k) / (s^2 + alpha_k s + beta_k) ] V^T,
+  alpha_k, beta_k > 0,  sum_k M_k = 0,
 
-with real symmetric Gamma_k (n x n).  Why this form:
-- every section has a zero at s = 0 and relative degree 1, so K_fit(0) = 0 and D = 0 hold by
-  construction, not by a penalty; alpha_k, beta_k > 0 make every pole stable;
-- symmetric Gamma_k give K_ij = K_ji exactly, and with Gamma_k = sum_j lambda_kj v_kj v_kj^T
-  each rank-one term is realised by 2 states (x1' = x2, x2' = -beta x1 - alpha x2 + v^T q',
-  mu += lambda v x2), so small eigen-components are dropped (rank truncation, the MIMO
-  analogue of balanced truncation for this form) and the model keeps tens of states;
-- Re K_fit(iw) = sum_k h_k(w) Gamma_k with h_k = alpha_k w^2 / ((beta_k - w^2)^2 + alpha_k^2
-  w^2) >= 0, so the Hermitian part (passivity) is linear in the eigenvalues lambda_kj:
-  passivity is enforced by perturbing them (eigenvectors fixed, so the state count does not
-  grow) with the smallest weighted change of K_fit, a small quadratic programme.
-The poles come from relaxed vector fitting with common poles (Gustavsen & Semlyen 1999,
-Gustavsen 2006) on a compressed set of responses (the leading singular vectors over all mode
-pairs), with unstable poles reflected; real poles are paired into overdamped sections.
+with real symmetric r x r matrices Gamma_k, M_k and an orthonormal V (n x r).  Why this form:
+- V spans the dominant mode-space directions of the kernel over the band (a POD of the
+  weighted K(iw) matrices; r is the smallest meeting a quarter of the error target): for the
+  axisymmetric device B(w) has rank ~1 (one propagating wave mode) and K is nearly low rank,
+  so this is the MIMO state reduction (2 r states per section instead of 2 n);
+- common poles for all pairs (vector fitting, Gustavsen & Semlyen 1999, relaxed form of
+  Gustavsen 2006, QR-compressed over the leading singular responses; unstable poles are
+  reflected, real poles are paired into overdamped sections) keep K_ij = K_ji exactly
+  (symmetric Gamma_k, M_k) and the state count low;
+- alpha_k, beta_k > 0: every pole is stable; relative degree 1 per section: D = 0;
+  sum_k M_k = 0 imposed in the least squares (by elimination): K_fit(0) = 0 exactly;
+- Re K_fit(iw) = V [sum_k h_k(w) Gamma_k + g_k(w) M_k] V^T with h_k = alpha_k w^2 / |d_k|^2
+  >= 0, so passivity (Hermitian part PSD, checked on a dense grid and at w -> 0, inf) is
+  enforced by perturbing the eigenvalues of Gamma_k (eigenvectors kept, M_k untouched so
+  K(0) = 0 holds) with the smallest weighted change of K_fit: a small quadratic programme.
+  A pure s / d_k form (M_k = 0) would make passivity trivial but cannot fit the float kernel
+  (5 % error at any order, against 0.5 % with M_k).
 The fit is judged in the frequency domain: rel(w) = ||K_fit(iw) - K(iw)||_F / ||K(iw)||_F over
 the wave band (default periods 0.6-4 s), not by R^2 on K(t).
 
@@ -221,20 +225,23 @@ def added_mass_from_impulse_response(t, kernel, omega) -> np.ndarray:
 class RadiationStateSpace:
     """Radiation memory model x' = a x + b q', mu = c x (mu ~ int K(t - tau) q'(tau) dtau).
 
+    Per section k the states are x1, x2 (r each): x1' = x2, x2' = -beta_k x1 - alpha_k x2 +
+    V^T q', mu += V (beta_k M_k x1 + Gamma_k x2).
+
     Attributes
     ----------
     a : numpy.ndarray, shape (n_x, n_x)
-        State matrix (block diagonal, one 2x2 block per rank-one component) [1/s, 1/s^2].
+        State matrix [1/s, 1/s^2].
     b : numpy.ndarray, shape (n_x, n)
         Input matrix (input: generalized velocities q').
     c : numpy.ndarray, shape (n, n_x)
         Output matrix (output: memory force mu; the radiation force is -A_inf q'' - mu).
     added_mass_inf : numpy.ndarray, shape (n, n)
-        A_inf the kernel was fitted with [kg or generalized].
+        A_inf the kernel was fitted with [kg or generalized]: use it in the mass matrix.
     alpha, beta : numpy.ndarray, shape (n_sections,)
-        Section coefficients of s / (s^2 + alpha s + beta) [rad/s, rad^2/s^2].
-    gains : tuple of (section index, lambda, v)
-        Rank-one components Gamma_k = sum lambda v v^T.
+        Section denominators s^2 + alpha s + beta [rad/s, rad^2/s^2].
+    gamma, dc : numpy.ndarray, shape (n_sections, n, n)
+        V Gamma_k V^T and V M_k V^T (sum of dc = 0).
     dofs : tuple of str
         Mode names.
     """
@@ -245,7 +252,8 @@ class RadiationStateSpace:
     added_mass_inf: np.ndarray
     alpha: np.ndarray
     beta: np.ndarray
-    gains: tuple = field(repr=False)
+    gamma: np.ndarray = field(repr=False)
+    dc: np.ndarray = field(repr=False)
     dofs: tuple = ()
 
     @property
@@ -253,23 +261,16 @@ class RadiationStateSpace:
         """Number of states."""
         return self.a.shape[0]
 
-    def section_gains(self) -> np.ndarray:
-        """Gamma_k, shape (n_sections, n, n)."""
-        n = self.b.shape[1]
-        out = np.zeros((self.alpha.size, n, n))
-        for k, lam, v in self.gains:
-            out[k] += lam * np.outer(v, v)
-        return out
-
     def transfer(self, omega) -> np.ndarray:
-        """K_fit(iw) = sum_k Gamma_k iw / (beta_k - w^2 + i alpha_k w), shape (n_w, n, n)."""
-        g = vf.section_response(np.asarray(omega, dtype=float), self.alpha, self.beta)
-        return np.einsum("wk,kij->wij", g, self.section_gains())
+        """K_fit(iw), shape (n_w, n, n)."""
+        return vf.transfer(np.atleast_1d(np.asarray(omega, dtype=float)), self.alpha,
+                           self.beta, self.gamma, self.dc)
 
     def impulse_response(self, t) -> np.ndarray:
         """K_fit(t) = c e^{a t} b, shape (n_t, n, n) (per-section closed form)."""
-        g = vf.section_impulse(np.asarray(t, dtype=float), self.alpha, self.beta)
-        return np.einsum("tk,kij->tij", g, self.section_gains())
+        g_s, g_b = vf.section_impulse(np.asarray(t, dtype=float), self.alpha, self.beta)
+        return (np.einsum("tk,kij->tij", g_s, self.gamma)
+                + np.einsum("tk,kij->tij", g_b, self.dc))
 
     def poles(self) -> np.ndarray:
         """Eigenvalues of `a` [rad/s]."""
@@ -295,8 +296,11 @@ class FitReport:
         All poles in the open left half plane.
     passivity_enforced : bool
         Whether the eigenvalue perturbation was needed.
-    states_per_mode : dict
-        Mode -> states whose input vector involves the mode (|v_i| >= 1e-3 |v|).
+    states_per_mode : float
+        n_states / n_modes: the common-pole MIMO model shares its states between all modes
+        (a per-mode count is not meaningful); see `subspace_rank`.
+    subspace_rank : int
+        r, the dimension of the mode subspace V (2 r states per section).
     band : tuple
         (omega_min, omega_max) of the error measure [rad/s].
     a_inf_correction : float
@@ -310,7 +314,8 @@ class FitReport:
     passivity_margin: float
     stable: bool
     passivity_enforced: bool
-    states_per_mode: dict
+    states_per_mode: float
+    subspace_rank: int
     band: tuple
     a_inf_correction: float
     dofs: tuple = ()
@@ -321,7 +326,7 @@ class FitReport:
                 "max_rel_error": self.max_rel_error, "mean_rel_error": self.mean_rel_error,
                 "passivity_margin": self.passivity_margin, "stable": self.stable,
                 "passivity_enforced": self.passivity_enforced,
-                "states_per_mode": dict(self.states_per_mode),
+                "states_per_mode": self.states_per_mode, "subspace_rank": self.subspace_rank,
                 "band_rad_s": list(self.band), "a_inf_correction": self.a_inf_correction}
 
 
@@ -384,13 +389,13 @@ def _check_matrices(omega, added_mass, damping, added_mass_inf):
 
 def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=None,
                   dofs=None, band=None, max_rel_error: float = 0.02, max_order: int = 30,
-                  fit_added_mass_inf: bool = True, headroom: float = 0.8) -> RadiationFit:
+                  fit_added_mass_inf: bool = True) -> RadiationFit:
     """Fit the MIMO state space of K(s) = B(w) + i w (A(w) - A_inf), order chosen automatically.
 
-    Orders 1, 2, ... sections are tried; the first whose fit (after rank truncation to the
-    fewest states within ``headroom * max_rel_error`` and passivity enforcement) meets
-    ``max_rel_error`` over the band is returned. If none does up to ``max_order``, the best
-    one is returned (check ``report.max_rel_error``).
+    The mode subspace V is the smallest meeting max_rel_error / 4; then orders 1, 2, ...
+    sections are tried and the first whose fit, after passivity enforcement, meets
+    ``max_rel_error`` over the band is returned. If none does up to ``max_order``, the most
+    accurate one is returned (check ``report.max_rel_error``).
 
     Parameters
     ----------
@@ -413,8 +418,6 @@ def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=
         Largest number of sections tried.
     fit_added_mass_inf : bool
         Fit a correction of A_inf (term s dA) with the kernel.
-    headroom : float
-        Fraction of the target the rank truncation may use [-].
 
     Returns
     -------
@@ -439,59 +442,89 @@ def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=
         raise ValueError(f"max_rel_error must be in (0, 1), got {max_rel_error}")
     if not 1 <= max_order <= 200:
         raise ValueError(f"max_order must be in [1, 200], got {max_order}")
+    k_data = b + 1j * omega[:, None, None] * (a - a_inf[None])
+    v = vf.output_subspace(omega, k_data, band, 0.25 * max_rel_error)
+    k_sub = np.einsum("ia,wij,jb->wab", v, k_data, v)
+    in_band = (omega >= band[0] * (1 - 1e-9)) & (omega <= band[1] * (1 + 1e-9))
+    scale_b = float(np.max(np.linalg.norm(b, ord=2, axis=(1, 2))))
     best = None
     for order in range(1, max_order + 1):
-        cand = vf.fit_order(omega, a, b, a_inf, order, band=band, target=max_rel_error,
-                            headroom=headroom, fit_a_inf=fit_added_mass_inf)
+        cand = vf.fit_order(omega, k_sub, order, band=band, fit_a_inf=fit_added_mass_inf)
         if cand is None:
             continue
+        a_inf_fit = a_inf + v @ cand["d_a_inf"] @ v.T
+        k_ref = b + 1j * omega[:, None, None] * (a - a_inf_fit[None])
+
+        def error(c):
+            k_fit = np.einsum("ia,wab,jb->wij", v, vf.transfer(
+                omega, c["alpha"], c["beta"], c["gamma"], c["dc"]), v)
+            return vf.rel_error(k_fit[in_band], k_ref[in_band])
+
+        err = error(cand)
+        cand.update(a_inf=a_inf_fit, max_rel_error=float(err.max()),
+                    mean_rel_error=float(err.mean()), passivity_enforced=False)
+        if err.max() <= max_rel_error or order == max_order:
+            weight = vf._weights(omega, k_sub, band)[0]
+            gam, enforced, min_eig = vf.enforce_passivity(
+                cand["alpha"], cand["beta"], cand["gamma"], cand["dc"], omega, weight, scale_b)
+            cand.update(gamma=gam, passivity_enforced=enforced)
+            err = error(cand)
+            margin = min_eig / scale_b
+            cand.update(max_rel_error=float(err.max()), mean_rel_error=float(err.mean()),
+                        passivity_margin=0.0 if abs(margin) < vf.ZERO_EIG else margin)
         if best is None or cand["max_rel_error"] < best["max_rel_error"]:
             best = cand
-        if cand["max_rel_error"] <= max_rel_error and cand["passive"]:
+        if cand["max_rel_error"] <= max_rel_error and cand.get("passivity_margin", -1) >= 0:
             best = cand
             break
     if best is None:
         raise ValueError("fit_radiation: vector fitting failed at every order")
-    ss = _realise(best, dofs)
-    report = _report(best, ss, a_inf, band, dofs)
+    if "passivity_margin" not in best:  # the best order was not the checked one
+        weight = vf._weights(omega, k_sub, band)[0]
+        gam, enforced, min_eig = vf.enforce_passivity(
+            best["alpha"], best["beta"], best["gamma"], best["dc"], omega, weight, scale_b)
+        best.update(gamma=gam, passivity_enforced=enforced,
+                    passivity_margin=min_eig / scale_b)
+    ss = _realise(best, v, dofs)
+    report = _report(best, ss, a_inf, band, dofs, v.shape[1])
     return RadiationFit(state_space=ss, report=report, omega=omega, added_mass=a, damping=b)
 
 
-def _realise(cand: dict, dofs: tuple) -> RadiationStateSpace:
-    """Block-diagonal real realisation, 2 states per rank-one component (see module doc)."""
-    comps = cand["components"]  # list of (k, lam, v)
-    n = len(dofs)
-    nx = 2 * len(comps)
+def _realise(cand: dict, v: np.ndarray, dofs: tuple) -> RadiationStateSpace:
+    """Block-diagonal real realisation, 2 r states per section (see `RadiationStateSpace`)."""
+    n, r = v.shape
+    m = cand["alpha"].size
+    nx = 2 * r * m
     a = np.zeros((nx, nx))
     b = np.zeros((nx, n))
     c = np.zeros((n, nx))
-    for j, (k, lam, v) in enumerate(comps):
-        i = 2 * j
-        a[i, i + 1] = 1.0
-        a[i + 1, i] = -cand["beta"][k]
-        a[i + 1, i + 1] = -cand["alpha"][k]
-        root = np.sqrt(abs(lam))
-        b[i + 1] = root * v
-        c[:, i + 1] = np.sign(lam) * root * v
+    eye = np.eye(r)
+    for k in range(m):
+        i = 2 * r * k
+        a[i:i + r, i + r:i + 2 * r] = eye
+        a[i + r:i + 2 * r, i:i + r] = -cand["beta"][k] * eye
+        a[i + r:i + 2 * r, i + r:i + 2 * r] = -cand["alpha"][k] * eye
+        b[i + r:i + 2 * r] = v.T
+        c[:, i:i + r] = v @ (cand["beta"][k] * cand["dc"][k])
+        c[:, i + r:i + 2 * r] = v @ cand["gamma"][k]
+    full = lambda x: np.einsum("ia,kab,jb->kij", v, x, v)  # noqa: E731
     return RadiationStateSpace(a=a, b=b, c=c, added_mass_inf=cand["a_inf"],
                                alpha=cand["alpha"].copy(), beta=cand["beta"].copy(),
-                               gains=tuple(comps), dofs=dofs)
+                               gamma=full(cand["gamma"]), dc=full(cand["dc"]), dofs=dofs)
 
 
-def _report(cand, ss, a_inf_db, band, dofs) -> FitReport:
-    per_mode = {}
-    for i, name in enumerate(dofs):
-        per_mode[name] = int(2 * sum(abs(v[i]) >= 1e-3 * np.linalg.norm(v)
-                                     for _, _, v in cand["components"]))
+def _report(cand, ss, a_inf_db, band, dofs, rank) -> FitReport:
     den = np.linalg.norm(a_inf_db)
     corr = float(np.linalg.norm(cand["a_inf"] - a_inf_db) / den) if den > 0 else 0.0
-    stable = bool(np.all(cand["alpha"] > 0) and np.all(cand["beta"] > 0))
+    stable = bool(np.all(cand["alpha"] > 0) and np.all(cand["beta"] > 0)
+                  and np.all(ss.poles().real < 0))
     return FitReport(order=int(cand["alpha"].size), n_states=ss.n_states,
                      max_rel_error=float(cand["max_rel_error"]),
                      mean_rel_error=float(cand["mean_rel_error"]),
                      passivity_margin=float(cand["passivity_margin"]), stable=stable,
                      passivity_enforced=bool(cand["passivity_enforced"]),
-                     states_per_mode=per_mode, band=band, a_inf_correction=corr, dofs=dofs)
+                     states_per_mode=ss.n_states / max(len(dofs), 1), subspace_rank=int(rank),
+                     band=band, a_inf_correction=corr, dofs=dofs)
 
 
 def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6,
