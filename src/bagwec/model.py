@@ -82,7 +82,7 @@ Scaled states (CasADi's CVODES has one scalar absolute tolerance)
 -------------------------------------------------------------------
 x = (dd, h dtheta_1..h dtheta_N, dd', h dtheta_1'..h dtheta_N', a1 [L], x_r scaled): every
 position in metres, velocities in m/s, the air volume in litres, the radiation states
-scaled so that their force outputs have a stiffness of order the waterplane stiffness.
+scaled to the size of the displacement that drives them (`_radiation_matrices`).
 
 Depends on: device, statics (chain expressions, Equilibrium), radiation (state space type).
 """
@@ -97,8 +97,8 @@ import numpy as np
 from .device import Case, Device
 from .statics import Equilibrium, basis_mode_names, chain_equations
 
-__all__ = ["Hydrodynamics", "BagModel", "build_model", "PARAMETER_NAMES", "OUTPUT_NAMES",
-           "OUTPUT_UNITS", "LIMIT_NAMES"]
+__all__ = ["Hydrodynamics", "StateSpace", "BagModel", "build_model", "PARAMETER_NAMES",
+           "OUTPUT_NAMES", "OUTPUT_UNITS", "LIMIT_NAMES"]
 
 #: Scalar parameters of the model, in order (the excitation vectors follow them).
 PARAMETER_NAMES = ("pto_conductance", "pto_quadratic", "v1_extra", "v2", "wave_amplitude",
@@ -117,6 +117,24 @@ OUTPUT_UNITS = ("m", "m", "m", "m", "m3", "Pa", "Pa", "kg/s", "W", "N", "m", "W"
 LIMIT_NAMES = ("float_leaves_water", "float_submerged", "bag_volume_zero", "tendon_crosses_axis",
                "tendon_stretched", "tendon_slack")
 _LITRE = 1e-3
+
+
+@dataclass(frozen=True)
+class StateSpace:
+    """A radiation memory model x' = a x + b qd, memory force c x on named basis modes.
+
+    `bagwec.radiation.RadiationStateSpace` has the same attributes; any such object works.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    added_mass_inf: np.ndarray
+    dofs: tuple = ()
+
+    @property
+    def n_states(self) -> int:
+        return self.a.shape[0]
 
 
 @dataclass(frozen=True)
@@ -190,8 +208,6 @@ class Hydrodynamics:
         Its A(w), B(w) are exact (`frequency_coefficients`): a check of the time
         integration without any fit error. Not a physical model.
         """
-        from .radiation import RadiationStateSpace
-
         base = cls.strip_estimate(eq)
         a_inf = base.added_mass_inf
         n_b = a_inf.shape[0]
@@ -215,15 +231,15 @@ class Hydrodynamics:
             b[i + 1] = math.sqrt(lam) * v
             c[:, i + 1] = math.sqrt(lam) * v
         names = tuple(basis_mode_names(eq.n_elements))
-        ss = RadiationStateSpace(a=a, b=b, c=c, added_mass_inf=a_inf, alpha=alpha, beta=beta,
-                                 gains=tuple(gains), dofs=names)
+        ss = StateSpace(a=a, b=b, c=c, added_mass_inf=a_inf, dofs=names)
         return cls(added_mass_inf=a_inf, radiation=ss, radiation_dofs=names,
                    source=f"synthetic (strip A_inf, {n_x} memory states, seed {seed})")
 
     def frequency_coefficients(self, omegas) -> tuple[np.ndarray, np.ndarray]:
         """A(w), B(w) on the basis modes implied by A_inf and the memory model.
 
-        K(iw) = B(w) + i w (A(w) - A_inf), so A = A_inf + Im K / w, B = Re K.
+        K(iw) = C (iw - A_r)^-1 B = B(w) + i w (A(w) - A_inf), so A = A_inf + Im K / w,
+        B = Re K.
 
         Returns
         -------
@@ -236,7 +252,11 @@ class Hydrodynamics:
         if self.radiation is not None and self.radiation.n_states:
             names = list(basis_mode_names(n_b // 2))
             idx = [names.index(d) for d in self.radiation_dofs]
-            k[np.ix_(np.arange(w.size), idx, idx)] = self.radiation.transfer(w)
+            ss = self.radiation
+            a, b, c = (np.asarray(m, dtype=float) for m in (ss.a, ss.b, ss.c))
+            eye = np.eye(a.shape[0])
+            for i, om in enumerate(w):
+                k[i][np.ix_(idx, idx)] = c @ np.linalg.solve(1j * om * eye - a, b)
         return self.added_mass_inf[None] + k.imag / w[:, None, None], k.real
 
 
@@ -367,12 +387,12 @@ def _chol_solve(ca, chol, rhs):
     return ca.vertcat(*y)
 
 
-def _radiation_matrices(hydro: Hydrodynamics, names, t0, stiffness):
+def _radiation_matrices(hydro: Hydrodynamics, names, t0, omega_ref: float = 4.0):
     """Scaled state space: x_r' = A_r x_r + B_q qd, memory force on the basis = C_b x_r.
 
-    Returns (A_r, B_q, C_b) with B_q = D^-1 B T0 (n_r, n_q) and C_b (2N, n_r), the states
-    scaled x = D x_s: the pairs (x1, x2) with x1' = x2 share sigma (x1 also 1/omega_k),
-    sigma making the force per unit scaled state of order the waterplane stiffness.
+    Returns (A_r, B_q, C_b) with B_q = D^-1 B T0 (n_r, n_q) and C_b = C D (2N, n_r) for the
+    states scaled x = D x_s. D_j = |row j of (i w_ref - A)^-1 B T0| / w_ref: a scaled state
+    has the size of a displacement amplitude [m] of the motion at w_ref that drives it.
     """
     ss = hydro.radiation
     n_b, n_q = t0.shape
@@ -383,16 +403,9 @@ def _radiation_matrices(hydro: Hydrodynamics, names, t0, stiffness):
     b_q = np.array(ss.b, dtype=float) @ t0[idx]
     c_b = np.zeros((n_b, a.shape[0]))
     c_b[idx] = np.array(ss.c, dtype=float)
-    n_r = a.shape[0]
-    c_q = t0.T @ c_b
-    scale = np.ones(n_r)
-    for i in range(0, n_r, 2):
-        col = np.linalg.norm(c_q[:, i]) + (np.linalg.norm(c_q[:, i + 1]) if i + 1 < n_r else 0)
-        sigma = col / stiffness if col > 0 else 1.0
-        scale[i] = sigma
-        if i + 1 < n_r:
-            scale[i] = sigma / math.sqrt(max(-a[i + 1, i], 1e-12))
-            scale[i + 1] = sigma
+    gain = np.linalg.solve(1j * omega_ref * np.eye(a.shape[0]) - a, b_q)
+    scale = np.linalg.norm(gain, axis=1) / omega_ref
+    scale = np.where(scale > 0, scale, 1.0)
     d, d_inv = np.diag(scale), np.diag(1.0 / scale)
     return d_inv @ a @ d, d_inv @ b_q, c_b @ d
 
@@ -462,9 +475,7 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     p_scalar = {name: ca.SX.sym(name) for name in PARAMETER_NAMES}
     n_exc = n_q + 1
     exc_re, exc_im = ca.SX.sym("exc_re", n_exc), ca.SX.sym("exc_im", n_exc)
-    rho_g = water.rho * water.g
-    stiffness = rho_g * math.pi * eq.waterplane_radius**2
-    a_r, b_q, c_b = _radiation_matrices(hydro, names, t0, stiffness)
+    a_r, b_q, c_b = _radiation_matrices(hydro, names, t0)
     c_q = t0.T @ c_b
     n_r = a_r.shape[0]
     x = ca.SX.sym("x", 2 * n_q + 1 + n_r)

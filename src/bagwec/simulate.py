@@ -155,6 +155,22 @@ def irregular_input(model: BagModel, components, omega_db, excitation, dt: float
     return t, eta, u
 
 
+def jit_options(flags=("-O1",)) -> dict:
+    """CasADi options that compile the integrator's right-hand side and Jacobian with gcc.
+
+    CasADi generates C for the oracle functions and builds them with the system compiler
+    ("shell" JIT); -O1 because -O2 is much slower to build for little gain
+    (notes/nonlinear-model-spike.md).
+    """
+    import shutil
+
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    if compiler is None:
+        raise RuntimeError("compiled=True needs a C compiler (gcc or cc) on the PATH")
+    return {"jit": True, "compiler": "shell",
+            "jit_options": {"compiler": compiler, "flags": list(flags), "verbose": False}}
+
+
 def _integrator(model: BagModel, dt: float, n_intervals: int, rtol: float, atol: float,
                 max_steps: int, compiled: bool):
     import casadi as ca
@@ -166,8 +182,6 @@ def _integrator(model: BagModel, dt: float, n_intervals: int, rtol: float, atol:
         opts = {"max_order": 2, "reltol": rtol, "abstol": atol, "max_num_steps": max_steps,
                 "print_stats": False, "disable_internal_warnings": True}
         if compiled:
-            from .codegen import jit_options
-
             opts.update(jit_options())
         cache[key] = ca.integrator("bag", "cvodes", model.dae, 0.0, grid, opts)
     return cache[key]
@@ -175,8 +189,8 @@ def _integrator(model: BagModel, dt: float, n_intervals: int, rtol: float, atol:
 
 def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
              excitation=None, seed: int | None = None, parameters: dict | None = None,
-             rtol: float = 1e-6, atol: float = 1e-9, chunk_duration: float = 30.0,
-             max_steps: int = 200000, compiled: bool = False, progress: bool = False,
+             rtol: float = 1e-6, atol: float = 1e-9, chunk_duration: float = 5.0,
+             max_steps: int = 20000, compiled: bool = False, progress: bool = False,
              ramp_duration: float | None = None) -> SimulationResult:
     """Run the model from its mean equilibrium.
 
@@ -196,7 +210,10 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
     rtol, atol : float
         CVODES tolerances (the states are scaled: atol in m, m/s, L).
     chunk_duration : float
-        Length of one integrator call [s].
+        Length of one integrator call [s]; the limits are checked after each, so past a
+        limit at most this much is integrated in vain.
+    max_steps : int
+        Largest number of CVODES steps per output interval (then: integration failure).
     compiled : bool
         Compile the right-hand side and its Jacobian to C (`bagwec.codegen`).
     progress : bool
@@ -254,9 +271,12 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
             u = irregular[2][:, k:k + m]
         else:
             u = np.tile(u_zero[:, None], (1, m))
-        states, steps, failed = _run_chunk(model, dt, m, x_out[k], p, u, rtol, atol,
+        # one integrator for every chunk (one compilation): pad the last one
+        u_run = np.hstack([u, np.repeat(u[:, -1:], n_chunk - m, axis=1)])
+        states, steps, failed = _run_chunk(model, dt, n_chunk, x_out[k], p, u_run, rtol, atol,
                                            max_steps, compiled)
         n_steps += steps
+        states = states[:m]
         got = states.shape[0]
         x_out[k + 1:k + 1 + got] = states
         # limits on the new samples
