@@ -475,7 +475,7 @@ def _newton_state(device, bag_volume, y0):
     fns = _chain_functions(device)
     scale = _scale(device)
     n = fns["n"]
-    y, norm = _newton(fns["residual"], fns["jacobian"], y0, (bag_volume,), tol=1e-12 * scale)
+    y, norm = _newton(fns["residual"], fns["jacobian"], y0, (bag_volume,), tol=1e-14 * scale)
     ok = bool(norm < 1e-8 * scale and np.all(np.abs(y[1:n + 1]) < 1.5 * math.pi))
     return y, ok
 
