@@ -159,3 +159,154 @@ def test_bad_input_raises():
     bad[3, 0, 0] = np.nan
     with pytest.raises(ValueError, match="radiation_damping"):
         rad.fit_radiation(OMEGA, a, bad, a_inf)
+
+
+# --- tier 2: the float alone (capytaine database), rigid-body Cummins checks ---------------
+
+
+def float_database():
+    """(omega, A, B, A_inf, X, mass, c33) of tests/data/float_alone.nc (paper convention)."""
+    xr = pytest.importorskip("xarray")
+    path = DATA / "float_alone.nc"
+    if not path.exists():
+        pytest.skip("tests/data/float_alone.nc missing: run tests/data/make_float_alone.py")
+    ds = xr.open_dataset(path).load()
+    assert ds.attrs["convention"] == "exp(+iwt)"
+    x = (ds["excitation_force_re"] + 1j * ds["excitation_force_im"]).isel(wave_direction=0)
+    rho, g = ds.attrs["rho"], ds.attrs["g"]
+    return (ds["omega"].values, ds["added_mass"].values, ds["radiation_damping"].values,
+            ds["added_mass_inf"].values, x.values[:, 0], ds.attrs["displaced_mass"],
+            rho * g * ds.attrs["waterplane_area"])
+
+
+@pytest.fixture(scope="module")
+def float_fit():
+    omega, a, b, a_inf, x, mass, c33 = float_database()
+    fit = rad.fit_radiation(omega, a, b, a_inf, dofs=["float_heave"])
+    return fit, (omega, a, b, a_inf, x, mass, c33)
+
+
+def test_float_fit_meets_the_acceptance(float_fit):
+    fit, _ = float_fit
+    r = fit.report
+    assert r.stable and r.passivity_margin >= 0 and r.max_rel_error <= 0.02
+    _check_structure(fit, fit.omega)
+
+
+def test_float_ogilvie_consistency(float_fit):
+    """K(t) from B reproduces A(w) - A_inf; the A_inf it implies matches the fitted one."""
+    fit, (omega, a, b, a_inf, *_rest) = float_fit
+    t = np.linspace(0.0, 30.0, 6001)
+    k, _ = rad.impulse_response(omega, b, t)
+    a_minus = rad.added_mass_from_impulse_response(t, k, omega)[:, 0, 0]
+    a_inf_kk = a[:, 0, 0] - a_minus  # should be constant in omega
+    band = (omega > 1.5) & (omega < 12.0)
+    spread = np.ptp(a_inf_kk[band])
+    assert spread < 0.02 * np.ptp(a[:, 0, 0])
+    assert np.median(a_inf_kk[band]) == pytest.approx(fit.state_space.added_mass_inf[0, 0],
+                                                      rel=0.01)
+    b_back = rad.damping_from_impulse_response(t, k, omega)[:, 0, 0]
+    assert np.abs(b_back - b[:, 0, 0])[band].max() < 0.01 * b.max()
+    # the fitted state space has nearly the same impulse response after the first instants
+    # (K(0+) = (2/pi) int B dw is set by B above the fitted band)
+    k_fit = fit.state_space.impulse_response(t)[:, 0, 0]
+    late = t >= 0.1
+    assert np.abs(k_fit - k[:, 0, 0])[late].max() < 0.03 * np.abs(k).max()
+
+
+def _ss_heave_rhs(ss, mass, c33, force):
+    m_total = mass + ss.added_mass_inf[0, 0]
+
+    def rhs(t, y):
+        z, v, xr_ = y[0], y[1], y[2:]
+        acc = (force(t) - c33 * z - ss.c[0] @ xr_) / m_total
+        return np.concatenate([[v, acc], ss.a @ xr_ + ss.b[:, 0] * v])
+
+    return rhs
+
+
+def _harmonic(t, z, omega):
+    """Complex amplitude Z of z = Re(Z e^{iwt}) by least squares."""
+    design = np.column_stack([np.cos(omega * t), -np.sin(omega * t)])
+    c = np.linalg.lstsq(design, z, rcond=None)[0]
+    return c[0] + 1j * c[1]
+
+
+def test_cummins_regular_waves_reproduce_the_rao(float_fit):
+    from scipy.integrate import solve_ivp
+
+    from bagwec.waves import RegularWave
+
+    fit, (omega, a, b, _a_inf, x, mass, c33) = float_fit
+    ss = fit.state_space
+    amplitude = 0.03
+    for period in (0.8, 1.0, 1.2, 1.6, 2.5):
+        i = int(np.argmin(np.abs(omega - 2 * np.pi / period)))  # a BEM frequency
+        w = omega[i]
+        wave = RegularWave(amplitude=amplitude, period=2 * np.pi / w, ramp_duration=5 * period)
+        x_col = x[:, None]
+
+        def force(t, wave=wave, x_col=x_col):
+            return wave.excitation_force([t], omega, x_col)[0, 0]
+
+        t_end = 45 * wave.period
+        sol = solve_ivp(_ss_heave_rhs(ss, mass, c33, force), (0, t_end),
+                        np.zeros(2 + ss.n_states), method="DOP853", rtol=1e-9, atol=1e-12,
+                        dense_output=True)
+        t = np.linspace(t_end - 10 * wave.period, t_end, 2001)
+        z_sim = _harmonic(t, sol.sol(t)[0], w)
+        rao = x[i] / (-w**2 * (mass + a[i, 0, 0]) + 1j * w * b[i, 0, 0] + c33)
+        assert abs(z_sim - amplitude * rao) <= 0.01 * abs(amplitude * rao), period
+
+
+def _convolution_heave(t, force, kernel, mass, a_inf, c33):
+    """Newmark (average acceleration) Cummins integration with the memory integral by
+    the trapezoidal rule over the stored velocities; kernel sampled on the same step."""
+    dt = t[1] - t[0]
+    n = t.size
+    z, v, acc = np.zeros(n), np.zeros(n), np.zeros(n)
+    m_total = mass + a_inf
+    k0 = kernel[0]
+    lhs = m_total + 0.25 * dt**2 * k0 + 0.25 * dt**2 * c33
+    rev = kernel[::-1]
+    nk = kernel.size
+    for j in range(n - 1):
+        # memory from the past velocities v_0..v_j at t_{j+1} (trapezoid, v_{j+1} term apart)
+        lo = max(0, j + 1 - (nk - 1))
+        past = v[lo:j + 1] @ rev[nk - 1 - (j + 1 - lo):nk - 1] * dt
+        if lo == 0:
+            past -= 0.5 * dt * kernel[j + 1] * v[0] if j + 1 < nk else 0.0
+        v_pred = v[j] + 0.5 * dt * acc[j]
+        z_pred = z[j] + dt * v[j] + 0.25 * dt**2 * acc[j]
+        rhs = force[j + 1] - past - 0.5 * dt * k0 * v_pred - c33 * z_pred
+        acc[j + 1] = rhs / lhs
+        v[j + 1] = v_pred + 0.5 * dt * acc[j + 1]
+        z[j + 1] = z_pred + 0.25 * dt**2 * acc[j + 1]
+    return z
+
+
+def test_state_space_matches_direct_convolution_in_irregular_sea(float_fit):
+    from scipy.integrate import solve_ivp
+
+    from bagwec.waves import jonswap_wave
+
+    fit, (omega, _a, b, _a_inf, x, mass, c33) = float_fit
+    ss = fit.state_space
+    duration, dt = 150.0, 0.005
+    sea = jonswap_wave(hs=0.1, tp=1.4, duration=duration, seed=5, ramp_duration=10.0)
+    t = np.arange(0.0, duration + dt / 2, dt)
+    force = sea.excitation_force(t, omega, x[:, None])[:, 0]
+    kernel, _ = rad.impulse_response(omega, b, np.arange(0.0, 15.0, dt))
+    z_conv = _convolution_heave(t, force, kernel[:, 0, 0], mass,
+                                ss.added_mass_inf[0, 0], c33)
+
+    def f_of_t(tt):
+        return np.interp(tt, t, force)  # force on a 5 ms grid: smooth at these periods
+
+    sol = solve_ivp(_ss_heave_rhs(ss, mass, c33, f_of_t), (0, duration),
+                    np.zeros(2 + ss.n_states), method="DOP853", rtol=1e-8, atol=1e-11,
+                    t_eval=t, max_step=0.02)
+    z_ss = sol.y[0]
+    sel = t > 20.0
+    err = np.linalg.norm(z_ss[sel] - z_conv[sel]) / np.linalg.norm(z_conv[sel])
+    assert err < 0.01
