@@ -280,7 +280,8 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
         got = states.shape[0]
         x_out[k + 1:k + 1 + got] = states
         # limits on the new samples
-        viol = _first_violation(model, t_all[k:k + 1 + got], x_out[k:k + 1 + got], p,
+        # absolute times with p_base (t_offset = 0), as in the dataset
+        viol = _first_violation(model, t_all[k:k + 1 + got], x_out[k:k + 1 + got], p_base,
                                 u if irregular is not None else None)
         if viol is not None:
             j, name, tcross = viol
