@@ -189,6 +189,58 @@ def _quiet_capytaine(level=logging.ERROR):
         logger.setLevel(old)
 
 
+def _solve_same_frequency(solver, problems, opts):
+    """Solve problems sharing body, frequency and depth with one matrix build, all at once.
+
+    For a rotation-symmetric mesh the influence matrices S, K are block circulant; like
+    capytaine's own solver (``BlockCirculantMatrix.solve``) they are block-diagonalised by an
+    FFT over the sectors, K_hat = fft(K_blocks), and
+        sigma = ifft(K_hat^-1 fft(b)),  phi = S sigma = ifft(S_hat fft(sigma)),
+    here for all right-hand sides b (one per problem) in one batched solve instead of one
+    capytaine solve per problem (the per-problem matrix-vector products dominated the time).
+    Pressure p = i w rho phi on the hull; forces by ``body.integrate_pressure``.
+    Falls back to capytaine's ``solver.solve`` for non-circulant matrices.
+    """
+    from capytaine.tools.block_circulant_matrices import BlockCirculantMatrix
+
+    first = problems[0]
+    body = first.body
+    mesh = body.mesh_including_lid
+    with solver.timer(step="Green function"):
+        S, K = solver.engine.build_matrices(
+            mesh, mesh, free_surface=first.free_surface, water_depth=first.water_depth,
+            wavenumber=first.wavenumber, adjoint_double_layer=True,
+            diagonal_term_in_double_layer=True)
+    if not (isinstance(K, BlockCirculantMatrix) and isinstance(S, BlockCirculantMatrix)
+            and all(isinstance(b, np.ndarray) for b in K.blocks)
+            and all(isinstance(b, np.ndarray) for b in S.blocks)):
+        return [solver.solve(pb, **opts) for pb in problems]
+    from capytaine.tools.symbolic_multiplication import SymbolicMultiplication
+
+    n = K.nb_blocks
+    nb_faces = mesh.nb_faces
+    conditions = [pb.boundary_condition for pb in problems]
+    # at omega = inf capytaine keeps the factor omega of the radiation condition symbolic
+    symbols = [bc.symbol if isinstance(bc, SymbolicMultiplication) else None
+               for bc in conditions]
+    rhs = np.column_stack([bc.value if isinstance(bc, SymbolicMultiplication) else bc
+                           for bc in conditions]).astype(complex)
+    rhs_hat = np.fft.fft(rhs.reshape(n, nb_faces // n, -1), axis=0)  # (n, faces/n, m)
+    k_hat = np.fft.fft(np.asarray(K.blocks), axis=0)  # (n, faces/n, faces/n)
+    s_hat = np.fft.fft(np.asarray(S.blocks), axis=0)
+    sigma_hat = np.linalg.solve(k_hat, rhs_hat)
+    potential = np.fft.ifft(s_hat @ sigma_hat, axis=0).reshape(nb_faces, -1)
+    results = []
+    for j, pb in enumerate(problems):
+        phi = potential[:, j]
+        if symbols[j] is not None:
+            phi = SymbolicMultiplication(symbols[j], phi)
+        pressure = 1j * pb.omega * pb.rho * phi
+        forces = body.integrate_pressure(pressure[body.hull_mask])
+        results.append(pb.make_results_container(forces))
+    return results
+
+
 def solve_body(body, omegas, *, rho: float, g: float, water_depth: float,
                progress: bool = True, with_inf: bool = True, description: str = "BEM"):
     """Radiation and diffraction of ``body`` over ``omegas``, assembled capytaine dataset.
@@ -210,16 +262,16 @@ def solve_body(body, omegas, *, rho: float, g: float, water_depth: float,
     results = []
     with _quiet_capytaine():
         for omega in tqdm(omegas, desc=description, unit="omega", disable=not progress):
-            for dof in body.dofs:
-                results.append(solver.solve(cpt.RadiationProblem(
-                    body=body, radiating_dof=dof, omega=omega, **env), **opts))
-            results.append(solver.solve(cpt.DiffractionProblem(
-                body=body, wave_direction=0.0, omega=omega, **env), **opts))
+            problems = [cpt.RadiationProblem(body=body, radiating_dof=dof, omega=omega, **env)
+                        for dof in body.dofs]
+            problems.append(cpt.DiffractionProblem(body=body, wave_direction=0.0,
+                                                   omega=omega, **env))
+            results.extend(_solve_same_frequency(solver, problems, opts))
         ds = cpt.assemble_dataset(results, hydrostatics=False)
         if with_inf:
-            inf_results = [solver.solve(cpt.RadiationProblem(
+            inf_results = _solve_same_frequency(solver, [cpt.RadiationProblem(
                 body=body, radiating_dof=dof, omega=np.inf, rho=rho, g=g,
-                water_depth=np.inf), **opts) for dof in body.dofs]
+                water_depth=np.inf) for dof in body.dofs], opts)
             ds_inf = cpt.assemble_dataset(inf_results, hydrostatics=False)
     if with_inf:
         ds["added_mass_inf"] = ds_inf["added_mass"].squeeze("omega", drop=True).drop_vars(
@@ -510,3 +562,19 @@ def deflated_natural_period(device, *, draught: float | None = None,
     period = natural_period_from_added_mass(ds["omega"].values, a33, mass, c33)
     return period, {"draught": d, "mass": mass, "c33": c33,
                     "omegas": ds["omega"].values, "a33": a33}
+
+
+def rigid_device_heave_period(eq, ds) -> float | None:
+    """Heave natural period of a device that moves as one rigid body, else None [s].
+
+    Only the deflated bag (``eq.bag_volume == 0``: straight vertical tendons, no air) makes the
+    device one rigid body; then M = float mass + cylinder mass, C33 = rho g pi (tan(alpha) d)^2
+    (cone waterplane) and T solves T = 2 pi sqrt((M + A33(2 pi / T)) / C33)
+    (``rigid_heave_natural_period``).
+    """
+    if eq.bag_volume > 0:
+        return None
+    device = eq.device
+    mass = device.float_body.mass + device.cylinder.mass
+    c33 = device.water.rho_g * np.pi * (device.float_body.tan_alpha * eq.draught) ** 2
+    return rigid_heave_natural_period(ds, mass, c33)
