@@ -72,8 +72,11 @@ def test_accelerations_solve_the_kkt_system(model):
     t0 = model.basis_jacobian
     mass = t0.T @ model.hydro.added_mass_inf @ t0 + dev.cylinder.mass * np.outer(j, j)
     mass[0, 0] += dev.float_body.mass
-    # the mechanics force excludes the hydrodynamic memory and excitation (none here)
-    resid = mass @ qdd - lam * g - f
+    # the mechanics force excludes the hydrodynamic memory and excitation (none here) and
+    # the fabric damping of the fast shape modes
+    qd = scale * x[model.n_q:2 * model.n_q]
+    zeta = model.defaults["fabric_damping"]
+    resid = mass @ qdd - lam * g - f + zeta * model.fabric_damping_matrix @ qd
     assert np.max(np.abs(resid)) < 1e-9 * np.max(np.abs(f))
 
 
@@ -116,10 +119,19 @@ def test_linearisation_reproduces_frequency_model(model):
     coeffs = frequency.HydroCoefficients(omega=omegas, added_mass=a, damping=b, excitation=x,
                                          mode_names=lin.mode_names)
     ref = frequency.solve(lin, coeffs, omegas)
-    mine = frequency_response(model, omegas, a, b, x)
+    # without the fabric damping of the fast modes (the frequency model has none)
+    mine = frequency_response(model, omegas, a, b, x, model.parameters(fabric_damping=0.0))
     for key in ("xi", "p1", "p2", "mass_flow", "power"):
         err = np.max(np.abs(mine[key] - ref[key])) / np.max(np.abs(ref[key]))
         assert err < 1e-6, key
     err = np.max(np.abs(mine["tension"] - ref["tension"][:, 0])) / np.max(
         np.abs(ref["tension"][:, 0]))
     assert err < 1e-6
+
+
+def test_fabric_damping_spares_the_wave_frequency_modes(model):
+    """C_f phi = 0 for every mode below the cut-off; the fast modes sit far above the waves."""
+    c_f = model.fabric_damping_matrix
+    omegas = model.mode_omegas
+    assert np.all(np.linalg.eigvalsh(0.5 * (c_f + c_f.T)) > -1e-9 * np.abs(c_f).max())
+    assert omegas.max() > 60.0 and np.sum(omegas < 60.0) >= 2  # heave and breathing slow

@@ -5,7 +5,7 @@ the frequency-dependent A(w), B(w) of the database in place of A_inf and the rad
 state space, give per unit incident amplitude (scaled coordinates x_q, dq = S x_q, and the
 air volume a1 [L]):
 
-    [-w^2 (M_m + T0^T A(w) T0) S + i w (T0^T B(w) T0 + c_b T0b^T T0b) S - df/dx_q
+    [-w^2 (M_m + T0^T A(w) T0) S + i w (T0^T B(w) T0 + zeta C_f) S - df/dx_q
      - lambda_0 dG/dx_q] x_q - df/da1 a1 - lambda G^T = T0^T X(w),
     G S x_q = 0,                                   (Baumgarte terms drop out: (2) is exact)
     i w a1 = -(dQ/dx_q x_q + dQ/da1 a1) / 1e-3,
@@ -115,15 +115,14 @@ def frequency_response(model: BagModel, omegas, added_mass, damping, excitation,
     p = lin["parameters"]
     from .model import PARAMETER_NAMES
 
-    c_bag = float(p[PARAMETER_NAMES.index("bag_damping")])
+    zeta = float(p[PARAMETER_NAMES.index("fabric_damping")])
     w = np.atleast_1d(np.asarray(omegas, dtype=float))
     t0 = model.basis_jacobian
     s = lin["scale"]
     t0s = t0 * s[None, :]
     n_q = model.n_q
     w1 = model.tension_basis
-    t0b = t0[2:]
-    damp_bag = c_bag * (t0b.T @ t0b) * s[None, :]
+    damp_bag = zeta * model.fabric_damping_matrix * s[None, :]
     size = n_q + 2
     out = {k: [] for k in ("xq", "a", "lam")}
     for k, om in enumerate(w):
@@ -152,7 +151,7 @@ def frequency_response(model: BagModel, omegas, added_mass, damping, excitation,
     qdd = -(w**2)[:, None] * q
     f_b = excitation - np.einsum("wij,wj->wi", -(w**2)[:, None, None] * added_mass
                                  + 1j * w[:, None, None] * damping, xi)
-    fb1 = f_b @ w1 - c_bag * 1j * w * ((xi[:, 2:]) @ w1[2:])
+    fb1 = f_b @ w1
     tension = (xq @ lin["dt_dxq"] + a1 * lin["dt_da"] + qdd @ lin["dt_dqdd"]
                + lam * lin["dt_dlam"] + fb1 * lin["dt_dfb1"])
     dp = p1 - p2

@@ -32,10 +32,22 @@ weight); the air does the work p1 dV_bag. With the radiation memory (Cummins) re
 the fitted state space x_r' = A_r x_r + B_r T0 qd, the equations are
 
     M qdd - lambda G^T = -dU/dq + p1 dV_bag/dq - M_c J (qd^T d2Z_{N+1}/dq2 qd)
-                          + T0^T (X(t) - C_r x_r) - c_b T0b^T T0b qd,                  (4)
+                          + T0^T (X(t) - C_r x_r) - zeta C_f qd,                        (4)
 
-with X(t) the wave excitation on the basis modes and c_b an optional (default 0) damping
-of the bag-node velocities T0b qd (the bag rows of T0). At rest with p1 = P and lambda = H
+with X(t) the wave excitation on the basis modes and zeta C_f qd a fabric damping.
+
+Fabric damping (why, and why it leaves the wave-frequency physics alone): the massless bag
+carries only the small added mass of its nodes, so the chain has shape modes at 50-100 Hz
+that no wave excites linearly (the BEM range ends at 14 rad/s) and that have no radiation
+damping there (a deep bag makes no waves at 500 rad/s). Undamped, they ring at round-off
+amplitude and force CVODES to 2 ms steps. A real fabric dissipates; the model gives the
+modes of the linearised undamped system above w_cut (build option, default 60 rad/s) the
+modal damping ratio zeta (parameter ``fabric_damping``), C_f = M Phi_f diag(2 w_i)
+Phi_f^T M with the M-normalised fast modes Phi_f (constraint G dq = 0 built in). By
+M-orthogonality C_f phi = 0 for every slow mode, so the heave and breathing modes are
+untouched; the forced response at w picks up a relative damping force of order
+2 zeta w / w_i < 0.5 % in the fast-mode components only. zeta = 0 recovers the undamped
+model (the linearisation check runs both). At rest with p1 = P and lambda = H
 the right-hand side is exactly the stationarity of the static Lagrangian (statics eq (d)),
 so the static equilibrium is a fixed point to round-off.
 
@@ -82,7 +94,7 @@ Scaled states (CasADi's CVODES has one scalar absolute tolerance)
 -------------------------------------------------------------------
 x = (dd, h dtheta_1..h dtheta_N, dd', h dtheta_1'..h dtheta_N', a1 [L], x_r scaled): every
 position in metres, velocities in m/s, the air volume in litres, the radiation states
-scaled to the size of the displacement that drives them (`_radiation_matrices`).
+scaled to the size of the displacement that drives them (`bagwec.model_hydro.radiation_matrices`).
 
 Depends on: device, statics (chain expressions, Equilibrium), radiation (state space type).
 """
@@ -95,6 +107,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .device import Case, Device
+from .model_hydro import Hydrodynamics, StateSpace, radiation_matrices
 from .statics import Equilibrium, basis_mode_names, chain_equations
 
 __all__ = ["Hydrodynamics", "StateSpace", "BagModel", "build_model", "PARAMETER_NAMES",
@@ -102,9 +115,9 @@ __all__ = ["Hydrodynamics", "StateSpace", "BagModel", "build_model", "PARAMETER_
 
 #: Scalar parameters of the model, in order (the excitation vectors follow them).
 PARAMETER_NAMES = ("pto_conductance", "pto_quadratic", "v1_extra", "v2", "wave_amplitude",
-                   "wave_omega", "wave_phase", "ramp_duration", "t_offset", "bag_damping",
+                   "wave_omega", "wave_phase", "ramp_duration", "t_offset", "fabric_damping",
                    "constraint_rate")
-PARAMETER_UNITS = ("m3/(s Pa)", "Pa s2/m6", "m3", "m3", "m", "rad/s", "rad", "s", "s", "N s/m",
+PARAMETER_UNITS = ("m3/(s Pa)", "Pa s2/m6", "m3", "m3", "m", "rad/s", "rad", "s", "s", "1",
                    "rad/s")
 #: Outputs of `BagModel.outputs`, with their units (`OUTPUT_UNITS`).
 OUTPUT_NAMES = ("z_float", "z_cylinder", "z_top", "z_bottom", "bag_volume", "p1", "p2",
@@ -117,147 +130,6 @@ OUTPUT_UNITS = ("m", "m", "m", "m", "m3", "Pa", "Pa", "kg/s", "W", "N", "m", "W"
 LIMIT_NAMES = ("float_leaves_water", "float_submerged", "bag_volume_zero", "tendon_crosses_axis",
                "tendon_stretched", "tendon_slack")
 _LITRE = 1e-3
-
-
-@dataclass(frozen=True)
-class StateSpace:
-    """A radiation memory model x' = a x + b qd, memory force c x on named basis modes.
-
-    `bagwec.radiation.RadiationStateSpace` has the same attributes; any such object works.
-    """
-
-    a: np.ndarray
-    b: np.ndarray
-    c: np.ndarray
-    added_mass_inf: np.ndarray
-    dofs: tuple = ()
-
-    @property
-    def n_states(self) -> int:
-        return self.a.shape[0]
-
-
-@dataclass(frozen=True)
-class Hydrodynamics:
-    """Linear hydrodynamics on the 2N BEM basis modes.
-
-    Attributes
-    ----------
-    added_mass_inf : ndarray, shape (2N, 2N)
-        A_inf on the basis modes [kg] (use the A_inf the radiation fit was made with).
-    radiation : RadiationStateSpace or None
-        Fitted memory model on the basis modes listed in ``radiation_dofs`` (None: no memory).
-    radiation_dofs : tuple of str
-        Basis-mode names of the state space inputs/outputs.
-    source : str
-        Where the coefficients come from (for the run's metadata).
-    """
-
-    added_mass_inf: np.ndarray
-    radiation: object = None
-    radiation_dofs: tuple = ()
-    source: str = ""
-
-    @classmethod
-    def from_database(cls, ds, fit=None, **fit_kwargs) -> Hydrodynamics:
-        """From a BEM database (paper convention) and its radiation fit (computed if None)."""
-        from .radiation import fit_database
-
-        if fit is None:
-            fit = fit_database(ds, **fit_kwargs)
-        ss = fit.state_space
-        names = [str(v) for v in ds["radiating_dof"].values]
-        a_inf = ds["added_mass_inf"].sel(influenced_dof=names, radiating_dof=names).values
-        a_inf = np.array(a_inf, dtype=float)
-        dofs = tuple(ss.dofs)
-        idx = [names.index(d) for d in dofs]
-        a_inf[np.ix_(idx, idx)] = ss.added_mass_inf  # the A_inf the kernel was fitted with
-        a_inf = 0.5 * (a_inf + a_inf.T)
-        return cls(added_mass_inf=a_inf, radiation=ss, radiation_dofs=dofs,
-                   source=str(ds.attrs.get("database_path", "database")))
-
-    @classmethod
-    def strip_estimate(cls, eq: Equilibrium) -> Hydrodynamics:
-        """A crude diagonal added mass without memory, for tests that need no BEM.
-
-        Float 0.6 rho (2/3) pi R_w^3 (a hemisphere at the waterplane), cylinder
-        rho (4/3) pi r_c^3 / 2, bag node directions rho 2 pi R_n h (h/2) (a water layer of
-        half an element on each node's share of the surface). Not a physical model.
-        """
-        dev = eq.device
-        n = eq.n_elements
-        rho, h = dev.water.rho, dev.bag.element_length
-        rw = eq.waterplane_radius
-        diag = np.zeros(2 * n)
-        diag[0] = 0.6 * rho * 2.0 / 3.0 * math.pi * rw**3
-        diag[1] = rho * 2.0 / 3.0 * math.pi * dev.cylinder.radius**3
-        node_mass = rho * 2 * math.pi * np.asarray(eq.nodes_r[1:n]) * h * h / 2
-        diag[2:n + 1] = node_mass
-        diag[n + 1:] = node_mass
-        return cls(added_mass_inf=np.diag(diag), source="strip estimate (no BEM)")
-
-    @classmethod
-    def synthetic(cls, eq: Equilibrium, *, seed: int = 0, n_components: int = 4,
-                  periods=(2.0, 1.0, 0.6)) -> Hydrodynamics:
-        """`strip_estimate` plus a synthetic passive memory model (tests, benchmarks).
-
-        Sections s / (s^2 + w_k s + w_k^2) at the given periods, each with ``n_components``
-        rank-one gains lambda v v^T (v random, weighted by sqrt(diag A_inf), unit norm,
-        lambda = w_k^2 max(A_inf) / 2), so B(w) peaks near w_k at about the largest added
-        mass times w_k.
-        Its A(w), B(w) are exact (`frequency_coefficients`): a check of the time
-        integration without any fit error. Not a physical model.
-        """
-        base = cls.strip_estimate(eq)
-        a_inf = base.added_mass_inf
-        n_b = a_inf.shape[0]
-        rng = np.random.default_rng(seed)
-        weight = np.sqrt(np.diag(a_inf))
-        omegas_k = 2 * np.pi / np.asarray(periods, dtype=float)
-        alpha, beta = omegas_k.copy(), omegas_k**2
-        gains = []
-        for k, w_k in enumerate(omegas_k):
-            for _ in range(n_components):
-                v = weight * rng.standard_normal(n_b)
-                gains.append((k, 0.5 * w_k**2 * np.max(weight) ** 2, v / np.linalg.norm(v)))
-        n_x = 2 * len(gains)
-        a = np.zeros((n_x, n_x))
-        b = np.zeros((n_x, n_b))
-        c = np.zeros((n_b, n_x))
-        for j, (k, lam, v) in enumerate(gains):
-            i = 2 * j
-            a[i, i + 1] = 1.0
-            a[i + 1, i], a[i + 1, i + 1] = -beta[k], -alpha[k]
-            b[i + 1] = math.sqrt(lam) * v
-            c[:, i + 1] = math.sqrt(lam) * v
-        names = tuple(basis_mode_names(eq.n_elements))
-        ss = StateSpace(a=a, b=b, c=c, added_mass_inf=a_inf, dofs=names)
-        return cls(added_mass_inf=a_inf, radiation=ss, radiation_dofs=names,
-                   source=f"synthetic (strip A_inf, {n_x} memory states, seed {seed})")
-
-    def frequency_coefficients(self, omegas) -> tuple[np.ndarray, np.ndarray]:
-        """A(w), B(w) on the basis modes implied by A_inf and the memory model.
-
-        K(iw) = C (iw - A_r)^-1 B = B(w) + i w (A(w) - A_inf), so A = A_inf + Im K / w,
-        B = Re K.
-
-        Returns
-        -------
-        added_mass, damping : ndarray, shape (n_w, 2N, 2N)
-            [kg], [kg/s]
-        """
-        w = np.atleast_1d(np.asarray(omegas, dtype=float))
-        n_b = self.added_mass_inf.shape[0]
-        k = np.zeros((w.size, n_b, n_b), dtype=complex)
-        if self.radiation is not None and self.radiation.n_states:
-            names = list(basis_mode_names(n_b // 2))
-            idx = [names.index(d) for d in self.radiation_dofs]
-            ss = self.radiation
-            a, b, c = (np.asarray(m, dtype=float) for m in (ss.a, ss.b, ss.c))
-            eye = np.eye(a.shape[0])
-            for i, om in enumerate(w):
-                k[i][np.ix_(idx, idx)] = c @ np.linalg.solve(1j * om * eye - a, b)
-        return self.added_mass_inf[None] + k.imag / w[:, None, None], k.real
 
 
 @dataclass(eq=False)
@@ -277,8 +149,9 @@ class BagModel:
     n_exc : int
         Excitation components: n_q generalized forces and w_1^T X for the top tension.
     ode : casadi.Function
-        (t, x, u, p) -> dx/dt, the right-hand side; u = 4 n_exc + 1 cubic coefficients
-        of the excitation in local time tau = t - u[-1] (see `excitation_input`).
+        (t, x, u, p) -> dx/dt, the right-hand side; u = 6 n_exc + 1: the coefficients
+        c_0..c_5 (each n_exc) of the excitation polynomial in the local time tau = t - u[-1]
+        (`bagwec.simulate.irregular_input`).
     outputs : casadi.Function
         (t, x, u, p) -> the `OUTPUT_NAMES` values.
     limits : casadi.Function
@@ -314,6 +187,8 @@ class BagModel:
     basis_jacobian: np.ndarray = field(repr=False)
     tension_basis: np.ndarray = field(repr=False)
     defaults: dict = field(default_factory=dict)
+    fabric_damping_matrix: np.ndarray = field(default=None, repr=False)
+    mode_omegas: np.ndarray = field(default=None, repr=False)
     pto_law: str = "linear"
     air_density: float = 0.0
     stretch_tolerance: float = 1e-3
@@ -341,7 +216,7 @@ class BagModel:
             if not math.isfinite(v):
                 raise ValueError(f"parameter {name} = {v!r}: must be finite")
             merged[name] = v
-        for name in ("pto_conductance", "pto_quadratic", "bag_damping", "ramp_duration",
+        for name in ("pto_conductance", "pto_quadratic", "fabric_damping", "ramp_duration",
                      "wave_amplitude"):
             if merged[name] < 0:
                 raise ValueError(f"parameter {name} = {merged[name]!r}: must be >= 0")
@@ -387,32 +262,42 @@ def _chol_solve(ca, chol, rhs):
     return ca.vertcat(*y)
 
 
-def _radiation_matrices(hydro: Hydrodynamics, names, t0, omega_ref: float = 4.0):
-    """Scaled state space: x_r' = A_r x_r + B_q qd, memory force on the basis = C_b x_r.
+def _fabric_damping_matrix(ca, x, n_q, scale, f_mech, g_c, lam0, p, p_value, m0, m_c, j_c,
+                           cutoff):
+    """C_f = M Phi_f diag(2 w_i) Phi_f^T M of the modes above ``cutoff`` (module docstring).
 
-    Returns (A_r, B_q, C_b) with B_q = D^-1 B T0 (n_r, n_q) and C_b = C D (2N, n_r) for the
-    states scaled x = D x_s. D_j = |row j of (i w_ref - A)^-1 B T0| / w_ref: a scaled state
-    has the size of a displacement amplitude [m] of the motion at w_ref that drives it.
+    Tangent stiffness K = -df/dq - lambda_0 dG/dq at rest (PTO closed: a1 fixed; the case's
+    default air system ``p_value``), mass
+    M = M0 + M_c J J^T, both restricted to the null space Z of G (the constraint).
+
+    Returns
+    -------
+    c_f : ndarray (n_q, n_q)
+        [N s/m per unit zeta, generalized]
+    omegas : ndarray
+        All undamped natural frequencies of the restricted problem [rad/s].
     """
-    ss = hydro.radiation
-    n_b, n_q = t0.shape
-    if ss is None or ss.n_states == 0:
-        return np.zeros((0, 0)), np.zeros((0, n_q)), np.zeros((n_b, 0))
-    idx = [names.index(d) for d in hydro.radiation_dofs]
-    a = np.array(ss.a, dtype=float)
-    b_q = np.array(ss.b, dtype=float) @ t0[idx]
-    c_b = np.zeros((n_b, a.shape[0]))
-    c_b[idx] = np.array(ss.c, dtype=float)
-    gain = np.linalg.solve(1j * omega_ref * np.eye(a.shape[0]) - a, b_q)
-    scale = np.linalg.norm(gain, axis=1) / omega_ref
-    scale = np.where(scale > 0, scale, 1.0)
-    d, d_inv = np.diag(scale), np.diag(1.0 / scale)
-    return d_inv @ a @ d, d_inv @ b_q, c_b @ d
+    from scipy.linalg import eigh, null_space
+
+    xq = x[:n_q]
+    dfun = ca.Function("k", [x, p], [ca.jacobian(f_mech, xq), ca.jacobian(g_c, xq), g_c, j_c])
+    df, dg, g0, j0 = (np.array(v) for v in dfun(np.zeros(x.shape[0]), p_value))
+    inv_s = 1.0 / scale
+    stiff = -(df + lam0 * dg) * inv_s[None, :]
+    stiff = 0.5 * (stiff + stiff.T)
+    mass = m0 + m_c * np.outer(j0.ravel(), j0.ravel())
+    z = null_space(g0.ravel()[None, :])
+    w2, v = eigh(z.T @ stiff @ z, z.T @ mass @ z)
+    omegas = np.sqrt(np.clip(w2, 0.0, None))
+    phi = z @ v[:, omegas > cutoff]
+    mp = mass @ phi
+    return mp @ np.diag(2 * omegas[omegas > cutoff]) @ mp.T, omegas
 
 
 def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, *,
                 equilibrium: Equilibrium | None = None, pto_law: str | None = None,
                 pto_quadratic: float = 0.0, constraint_rate: float = 20.0,
+                fabric_damping: float = 0.05, cutoff_omega: float = 60.0,
                 stretch_tolerance: float = 1e-3) -> BagModel:
     """Build the nonlinear model of one case (equations (1)-(5) of the module docstring).
 
@@ -429,6 +314,10 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
         (R Q + K Q|Q| = dp); it is a parameter, so it can also be set per run.
     constraint_rate : float
         Baumgarte rate w_c of eq (2) [rad/s] (default parameter value).
+    fabric_damping : float
+        Modal damping ratio zeta of the bag's fast shape modes (default parameter value) [-].
+    cutoff_omega : float
+        Modes of the linearised undamped model above this get the fabric damping [rad/s].
     stretch_tolerance : float
         The tendon counts as fully stretched when its chord exceeds (1 - tol) L [-].
     """
@@ -475,11 +364,11 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     p_scalar = {name: ca.SX.sym(name) for name in PARAMETER_NAMES}
     n_exc = n_q + 1
     exc_re, exc_im = ca.SX.sym("exc_re", n_exc), ca.SX.sym("exc_im", n_exc)
-    a_r, b_q, c_b = _radiation_matrices(hydro, names, t0)
+    a_r, b_q, c_b = radiation_matrices(hydro, names, t0)
     c_q = t0.T @ c_b
     n_r = a_r.shape[0]
     x = ca.SX.sym("x", 2 * n_q + 1 + n_r)
-    u = ca.SX.sym("u", 4 * n_exc + 1)
+    u = ca.SX.sym("u", 6 * n_exc + 1)
     p = ca.vertcat(*[p_scalar[k] for k in PARAMETER_NAMES], exc_re, exc_im)
 
     q = q0 + scale * x[:n_q]
@@ -527,8 +416,11 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     phase = p_scalar["wave_omega"] * tt + p_scalar["wave_phase"]
     exc = ramp * p_scalar["wave_amplitude"] * (exc_re * ca.cos(phase) - exc_im * ca.sin(phase))
     tau = tt - u[-1]
-    cub = u[:-1].reshape((n_exc, 4))
-    exc = exc + cub[:, 0] + tau * (cub[:, 1] + tau * (cub[:, 2] + tau * cub[:, 3]))
+    cf = u[:-1].reshape((n_exc, 6))
+    poly = cf[:, 5]
+    for j in (4, 3, 2, 1, 0):
+        poly = cf[:, j] + tau * poly
+    exc = exc + poly
     exc_q, exc_t1 = exc[:n_q], exc[n_q]
 
     # ---- mass matrix pieces and generalized forces (eqs 3, 4)
@@ -536,11 +428,21 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     m0[0, 0] += fb.mass
     m0 = 0.5 * (m0 + m0.T)
     chol = np.linalg.cholesky(m0)
-    t0_bag = t0[2:]
-    damp_q = ca.DM(t0_bag.T @ t0_bag)
     f_rad = ca.mtimes(ca.DM(c_q), x_r) if n_r else ca.SX.zeros(n_q)
-    f_damp = p_scalar["bag_damping"] * ca.mtimes(damp_q, qd)
     f_mech = -du_dq + p1 * dv_dq - device.cylinder.mass * j_c * jdot_qd
+    defaults = dict(
+        pto_conductance=0.0 if math.isinf(case.pto_resistance(device))
+        else 1.0 / case.pto_resistance(device),
+        pto_quadratic=float(pto_quadratic) if law == "quadratic" else 0.0,
+        v1_extra=air.pipe_air_volume + case.tanks_v1 * air.tank_volume,
+        v2=case.v2_mean(device), wave_amplitude=0.0, wave_omega=2 * math.pi, wave_phase=0.0,
+        ramp_duration=0.0, t_offset=0.0, fabric_damping=fabric_damping,
+        constraint_rate=constraint_rate)
+    p_default = np.concatenate([[defaults[k] for k in PARAMETER_NAMES], np.zeros(2 * n_exc)])
+    c_fabric, mode_omegas = _fabric_damping_matrix(ca, x, n_q, scale, f_mech, g_c,
+                                                   eq.horizontal_reaction, p, p_default, m0,
+                                                   device.cylinder.mass, j_c, cutoff_omega)
+    f_damp = p_scalar["fabric_damping"] * ca.mtimes(ca.DM(c_fabric), qd)
     f = f_mech + exc_q - f_rad - f_damp
     m_c = device.cylinder.mass
 
@@ -559,8 +461,7 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
 
     # ---- outputs
     f_mem_t1 = ca.dot(ca.DM(w1 @ c_b), x_r) if n_r else 0
-    f_basis_t1 = (exc_t1 - ca.dot(ca.DM(w1 @ a_inf @ t0), qdd) - f_mem_t1
-                  - p_scalar["bag_damping"] * ca.dot(ca.DM(w1[2:] @ t0_bag), qd))
+    f_basis_t1 = exc_t1 - ca.dot(ca.DM(w1 @ a_inf @ t0), qdd) - f_mem_t1
     qdd_free, lam_free, fb1_free = ca.SX.sym("qdd", n_q), ca.SX.sym("lam"), ca.SX.sym("fb1")
 
     def tension_of(qdd_, lam_, fb1_):
@@ -591,16 +492,10 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
                          tension_of(qdd_free, lam_free, fb1_free), g_c],
                         ["x", "qdd", "lam", "fb1", "p"],
                         ["force", "flow", "p1", "p2", "tension", "g"])
-    defaults = dict(
-        pto_conductance=0.0 if math.isinf(case.pto_resistance(device))
-        else 1.0 / case.pto_resistance(device),
-        pto_quadratic=float(pto_quadratic) if law == "quadratic" else 0.0,
-        v1_extra=air.pipe_air_volume + case.tanks_v1 * air.tank_volume,
-        v2=case.v2_mean(device), wave_amplitude=0.0, wave_omega=2 * math.pi, wave_phase=0.0,
-        ramp_duration=0.0, t_offset=0.0, bag_damping=0.0, constraint_rate=constraint_rate)
     return BagModel(device=device, case=case, equilibrium=eq, hydro=hydro, n_q=n_q, n_r=n_r,
-                    n_x=2 * n_q + 1 + n_r, n_exc=n_exc, n_u=4 * n_exc + 1, ode=ode,
+                    n_x=2 * n_q + 1 + n_r, n_exc=n_exc, n_u=6 * n_exc + 1, ode=ode,
                     outputs=outputs, limits=limits, mechanics=mech, parts=parts,
                     dae=dict(t=t, x=x, u=u, p=p, ode=xdot), basis_jacobian=t0,
-                    tension_basis=w1, defaults=defaults, pto_law=law, air_density=rho_air0,
+                    tension_basis=w1, defaults=defaults, fabric_damping_matrix=c_fabric,
+                    mode_omegas=mode_omegas, pto_law=law, air_density=rho_air0,
                     stretch_tolerance=stretch_tolerance)

@@ -32,7 +32,7 @@ import numpy as np
 from .model import LIMIT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS, BagModel
 
 __all__ = ["SimulationResult", "excitation_from_database", "regular_wave_parameters",
-           "irregular_input", "simulate", "save_run", "OUTPUT_LONG_NAMES"]
+           "irregular_input", "simulate", "save_run", "limit_functions", "OUTPUT_LONG_NAMES"]
 
 OUTPUT_LONG_NAMES = {
     "eta": "incident wave elevation at the device axis",
@@ -114,12 +114,21 @@ def regular_wave_parameters(model: BagModel, wave, omega_db, excitation) -> dict
 
 
 def irregular_input(model: BagModel, components, omega_db, excitation, dt: float,
-                    n_samples: int, ramp_duration: float = 0.0):
-    """Cubic Hermite input columns of an irregular sea on t_k = k dt.
+                    n_samples: int, ramp_duration: float = 0.0, hold: int = 5):
+    """Quintic Hermite input columns of an irregular sea, one polynomial per ``hold`` samples.
 
-    F(t) = r(t) sum_k Re(a_k X(w_k) e^{i(w_k t + phi_k)}) and its exact derivative at the
-    samples (r the half-cosine ramp), then per interval [t_k, t_k+1] the coefficients of
-    F(t_k + tau) = c0 + c1 tau + c2 tau^2 + c3 tau^3.
+    F(t) = r(t) sum_k Re(a_k X(w_k) e^{i(w_k t + phi_k)}) and its exact first and second
+    derivatives at the knots t_j = j D, D = hold dt (r the half-cosine ramp); per knot
+    interval F(t_j + tau) = sum_{m=0..5} c_m tau^m matches F, F', F'' at both ends:
+
+        c0 = F0, c1 = F0', c2 = F0''/2,
+        c3 = (10 d0 - 4 d1 D + d2 D^2 / 2) / D^3,
+        c4 = (-15 d0 + 7 d1 D - d2 D^2) / D^4,
+        c5 = (6 d0 - 3 d1 D + d2 D^2 / 2) / D^5,
+
+    with d0 = F1 - F0 - F0' D - F0'' D^2 / 2, d1 = F1' - F0' - F0'' D, d2 = F1'' - F0''.
+    The error is of order (w D)^6 / 46080: 2e-6 at the JONSWAP peak of Tp = 1.6 s for
+    D = 0.25 s. The input changes only every D (each change restarts the BDF history).
 
     Returns
     -------
@@ -127,31 +136,46 @@ def irregular_input(model: BagModel, components, omega_db, excitation, dt: float
     eta : ndarray, shape (n_samples,)
         Elevation at the device axis [m].
     u : ndarray, shape (n_u, n_samples - 1)
-        Input columns, interval k in column k.
+        Input columns, output interval k in column k.
     """
     from .waves import WaveComponents
 
+    if not (isinstance(hold, int) and hold >= 1):
+        raise ValueError(f"hold = {hold!r}: must be an integer >= 1")
+    big = dt * hold
+    n_knots = -(-(n_samples - 1) // hold) + 1
+    series = []
+    for order in range(3):
+        comp = WaveComponents(omega=components.omega,
+                              amplitude=components.amplitude * components.omega**order,
+                              phase=components.phase + 0.5 * math.pi * order,
+                              repeat_period=components.repeat_period)
+        series.append(comp.excitation_series(big, n_knots, omega_db, excitation)[1])
+    f, df, ddf = series
+    tk = big * np.arange(n_knots)
     base = WaveComponents(omega=components.omega, amplitude=components.amplitude,
                           phase=components.phase, repeat_period=components.repeat_period)
-    slope = WaveComponents(omega=components.omega,
-                           amplitude=components.amplitude * components.omega,
-                           phase=components.phase + 0.5 * math.pi,
-                           repeat_period=components.repeat_period)
-    t, force = base.excitation_series(dt, n_samples, omega_db, excitation)
-    _, dforce = slope.excitation_series(dt, n_samples, omega_db, excitation)
-    _, eta = base.elevation_series(dt, n_samples)
+    t, eta = base.elevation_series(dt, n_samples)
     if ramp_duration > 0:
-        x = np.clip(t / ramp_duration, 0.0, 1.0)
-        r = 0.5 * (1 - np.cos(math.pi * x))
-        dr = np.where(t < ramp_duration, 0.5 * math.pi / ramp_duration
-                      * np.sin(math.pi * x), 0.0)
-        dforce = r[:, None] * dforce + dr[:, None] * force
-        force = r[:, None] * force
-        eta = r * eta
-    f0, f1, d0, d1 = force[:-1], force[1:], dforce[:-1], dforce[1:]
-    c2 = (3 * (f1 - f0) / dt - 2 * d0 - d1) / dt
-    c3 = (2 * (f0 - f1) / dt + d0 + d1) / dt**2
-    u = np.concatenate([f0.T, d0.T, c2.T, c3.T, t[None, :-1]], axis=0)
+        def ramp(tt):
+            x = np.clip(tt / ramp_duration, 0.0, 1.0)
+            on = tt < ramp_duration
+            k = math.pi / ramp_duration
+            return (0.5 * (1 - np.cos(math.pi * x)), np.where(on, 0.5 * k * np.sin(math.pi * x), 0),
+                    np.where(on, 0.5 * k**2 * np.cos(math.pi * x), 0))
+
+        r, dr, ddr = (v[:, None] for v in ramp(tk))
+        f, df, ddf = r * f, dr * f + r * df, ddr * f + 2 * dr * df + r * ddf
+        eta = ramp(t)[0] * eta
+    f0, f1, d0_, d1_, e0, e1 = f[:-1], f[1:], df[:-1], df[1:], ddf[:-1], ddf[1:]
+    d0 = f1 - f0 - d0_ * big - e0 * big**2 / 2
+    d1 = d1_ - d0_ - e0 * big
+    d2 = e1 - e0
+    c3 = (10 * d0 - 4 * d1 * big + d2 * big**2 / 2) / big**3
+    c4 = (-15 * d0 + 7 * d1 * big - d2 * big**2) / big**4
+    c5 = (6 * d0 - 3 * d1 * big + d2 * big**2 / 2) / big**5
+    cols = np.concatenate([f0.T, d0_.T, e0.T / 2, c3.T, c4.T, c5.T, tk[None, :-1]], axis=0)
+    u = np.repeat(cols, hold, axis=1)[:, :n_samples - 1]
     return t, eta, u
 
 
@@ -260,9 +284,12 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
         from tqdm import tqdm
 
         bar = tqdm(total=n_total, unit="sample", desc=f"simulate {model.case.name}")
+    out_fn = _output_function(model, n_chunk, compiled)
+    y_out = np.zeros((n_total + 1, len(OUTPUT_NAMES)))
+    u_first = irregular[2][:, :1] if irregular is not None else u_zero_col(model)
+    y_out[0] = _outputs(out_fn, n_chunk, t_all[:1], x_out[:1], u_first, p_base)[0]
     k = 0
     last = 0  # last valid sample
-    u_zero = model.zero_input()
     while k < n_total:
         m = min(n_chunk, n_total - k)
         p = p_base.copy()
@@ -270,7 +297,7 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
         if irregular is not None:
             u = irregular[2][:, k:k + m]
         else:
-            u = np.tile(u_zero[:, None], (1, m))
+            u = np.repeat(u_zero_col(model), m, axis=1)
         # one integrator for every chunk (one compilation): pad the last one
         u_run = np.hstack([u, np.repeat(u[:, -1:], n_chunk - m, axis=1)])
         states, steps, failed = _run_chunk(model, dt, n_chunk, x_out[k], p, u_run, rtol, atol,
@@ -279,10 +306,11 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
         states = states[:m]
         got = states.shape[0]
         x_out[k + 1:k + 1 + got] = states
-        # limits on the new samples
-        # absolute times with p_base (t_offset = 0), as in the dataset
-        viol = _first_violation(model, t_all[k:k + 1 + got], x_out[k:k + 1 + got], p_base,
-                                u if irregular is not None else None)
+        # outputs of the new samples (absolute time, p_base: t_offset = 0); sample j uses
+        # the input of the interval that ends at it
+        y_out[k + 1:k + 1 + got] = _outputs(out_fn, n_chunk, t_all[k + 1:k + 1 + got], states,
+                                            u[:, :got], p_base)
+        viol = _first_violation(model, t_all[k:k + 1 + got], y_out[k:k + 1 + got])
         if viol is not None:
             j, name, tcross = viol
             status, limit, limit_time = "limit", name, tcross
@@ -299,7 +327,8 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
     if bar is not None:
         bar.close()
     wall = time.perf_counter() - start
-    ds = _dataset(model, t_all[:last + 1], x_out[:last + 1], p_base, irregular, wave)
+    eta = _elevation(t_all[:last + 1], irregular, wave)
+    ds = _dataset(model, t_all[:last + 1], x_out[:last + 1], y_out[:last + 1], eta)
     ds.attrs.update(status=status, limit=limit or "none",
                     limit_time_s=float("nan") if limit_time is None else limit_time,
                     wall_time_s=wall, n_steps=n_steps, rtol=rtol, atol=atol,
@@ -341,13 +370,58 @@ def _run_chunk(model, dt, m, x0, p, u, rtol, atol, max_steps, compiled):
     return np.array(states).reshape(-1, model.n_x), steps, True
 
 
-def _first_violation(model, t, x, p, u):
-    """(sample index, limit name, crossing time) of the first violated limit, or None."""
-    import casadi as ca
+def u_zero_col(model):
+    """One input column with no excitation, shape (n_u, 1)."""
+    return model.zero_input()[:, None]
 
-    n = x.shape[0]
-    uu = np.zeros((model.n_u, n)) if u is None else np.hstack([u[:, :1], u])[:, :n]
-    g = np.array(model.limits.map(n)(ca.DM(t).T, x.T, uu, np.tile(p[:, None], (1, n)))).T
+
+def _output_function(model, n, compiled):
+    """The outputs mapped over n samples (compiled with the integrator if asked)."""
+    cache = model.__dict__.setdefault("_output_functions", {})
+    key = (n, compiled)
+    if key not in cache:
+        fn = model.outputs.map(n)
+        if compiled:
+            import casadi as ca
+
+            t, x, u, p = (ca.MX.sym(name, *shape) for name, shape in
+                          (("t", (1, n)), ("x", (model.n_x, n)), ("u", (model.n_u, n)),
+                           ("p", (model.n_p, n))))
+            fn = ca.Function("bag_outputs_map", [t, x, u, p], [fn(t, x, u, p)],
+                             jit_options())
+        cache[key] = fn
+    return cache[key]
+
+
+def _outputs(fn, n, t, x, u, p):
+    """Evaluate the mapped outputs on up to n samples (padded), shape (len(t), n_out)."""
+    m = t.size
+    pad = n - m
+    tt = np.concatenate([t, np.full(pad, t[-1])])
+    xx = np.vstack([x, np.repeat(x[-1:], pad, axis=0)]).T
+    uu = np.hstack([u, np.repeat(u[:, -1:], pad, axis=1)])
+    y = np.array(fn(tt[None, :], xx, uu, np.tile(p[:, None], (1, n)))).T
+    return y[:m]
+
+
+def limit_functions(model: BagModel, y: np.ndarray) -> np.ndarray:
+    """The `LIMIT_NAMES` functions from output rows ``y`` (>= 0 valid), shape (n, 6).
+
+    float draught > 0 (leaves the water), < cone height (submerged past its top); bag
+    volume > 0; interior node radii > 0 (the tendon crosses the axis); chord < (1 - tol) L
+    (fully stretched); top tension > 0 (slack).
+    """
+    col = {name: i for i, name in enumerate(OUTPUT_NAMES)}
+    draught = y[:, col["draught"]]
+    return np.column_stack([
+        draught, model.device.float_body.cone_height - draught,
+        y[:, col["bag_volume"]] / model.equilibrium.bag_volume, y[:, col["min_node_radius"]],
+        (1 - model.stretch_tolerance) - y[:, col["chord_ratio"]], y[:, col["tension"]]])
+
+
+def _first_violation(model, t, y):
+    """(sample index, limit name, crossing time) of the first violated limit, or None."""
+    g = limit_functions(model, y)
     bad = ~(g >= 0)
     if not np.any(bad):
         return None
@@ -360,22 +434,15 @@ def _first_violation(model, t, x, p, u):
     return j, LIMIT_NAMES[i], float(t[j - 1] + frac * (t[j] - t[j - 1]))
 
 
-def _dataset(model, t, x, p, irregular, wave):
-    import casadi as ca
+def _elevation(t, irregular, wave):
+    if irregular is not None:
+        return irregular[1][:t.size]
+    return np.zeros(t.size) if wave is None else np.asarray(wave.elevation(t)).ravel()
+
+
+def _dataset(model, t, x, y, eta):
     import xarray as xr
 
-    n = t.size
-    if irregular is not None:
-        u = irregular[2]
-        cols = np.hstack([u[:, :1], u])[:, :n] if n > 1 else u[:, :1]
-        cols = cols.copy()
-        # sample k uses the interval ending at it (k >= 1): same values at t_k
-        eta = irregular[1][:n]
-    else:
-        cols = np.zeros((model.n_u, n))
-        eta = np.zeros(n) if wave is None else np.asarray(wave.elevation(t)).ravel()
-    pp = np.tile(p[:, None], (1, n))
-    y = np.array(model.outputs.map(n)(ca.DM(t).T, x.T, cols, pp)).T  # (n, n_out)
     data = {"eta": ("time", eta, {"long_name": OUTPUT_LONG_NAMES["eta"], "units": "m"})}
     eq = model.equilibrium
     for i, (name, unit) in enumerate(zip(OUTPUT_NAMES, OUTPUT_UNITS)):
