@@ -1,0 +1,224 @@
+"""Variables, value references and ``modelDescription.xml`` of the bagwec FMU (FMI 2.0).
+
+One table (`fmu_variables`) drives the XML, the C value-reference macros of
+``model_data.h`` and the variable list of ``fmu/README.md``, so the three cannot disagree.
+
+Value-reference layout (Real unless noted)::
+
+    0            time (independent)
+    1 .. 10      real parameters (REAL_PARAMETERS order)
+    20, 21       wave_mode, seed (Integer parameters)
+    100 .. 110   outputs (OUTPUTS order: eta first)
+    200          input pto_control
+    201 ..       inputs excitation_<basis mode> (2N of them)
+    1000 + i     state i (local), 2000 + i its derivative
+
+Depends on: statics (basis-mode names).
+"""
+
+from __future__ import annotations
+
+import datetime
+from dataclasses import dataclass
+from xml.sax.saxutils import quoteattr
+
+__all__ = ["REAL_PARAMETERS", "INTEGER_PARAMETERS", "OUTPUTS", "UNITS", "FmuVariable",
+           "fmu_variables", "model_description", "VR"]
+
+#: Value-reference bases (see the module docstring).
+VR = {"time": 0, "par0": 1, "wave_mode": 20, "seed": 21, "out0": 100, "pto_control": 200,
+      "exc0": 201, "x0": 1000, "dx0": 2000}
+
+#: (name, unit, default, lower, upper, description); the pto_conductance default is the case's.
+REAL_PARAMETERS = (
+    ("wave_amplitude", "m", 0.03, 0.0, 1.0, "regular wave amplitude (wave_mode 0)"),
+    ("wave_period", "s", 1.5, 0.1, 100.0, "regular wave period (wave_mode 0)"),
+    ("hs", "m", 0.05, 1e-6, 2.0, "JONSWAP significant wave height (wave_mode 1)"),
+    ("tp", "s", 1.5, 0.1, 100.0, "JONSWAP peak period (wave_mode 1)"),
+    ("gamma", "1", 3.3, 1.0, 10.0, "JONSWAP peak enhancement factor (wave_mode 1)"),
+    ("ramp_time", "s", 10.0, 0.0, 1e6, "half-cosine start-up ramp of the waves"),
+    ("pto_conductance", "m3/(s.Pa)", None, 0.0, 1.0,
+     "PTO volume conductance 1/R (capillary tubes), multiplied by the input pto_control"),
+    ("wave_duration", "s", 10800.0, 1.0, 1e7,
+     "length of the JONSWAP realisation: repeat period 1.05 wave_duration sets the frequency "
+     "step (as bagwec.waves.irregular_wave)"),
+    ("wave_dt", "s", 0.05, 1e-4, 1.0,
+     "grid of the JONSWAP excitation (cubic Hermite in between, as bagwec simulate's dt)"),
+    ("step_size", "s", 0.01, 1e-5, 1.0, "largest internal ROS2 step of Co-Simulation"),
+)
+#: (name, default, description)
+INTEGER_PARAMETERS = (
+    ("wave_mode", 0, "0 regular wave, 1 JONSWAP sea, 2 external excitation inputs only"),
+    ("seed", 1, "SplitMix64 seed of the JONSWAP phases (0 .. 2^31-1)"),
+)
+#: (name, unit, description): eta then the bagwec simulate time-series names.
+OUTPUTS = (
+    ("eta", "m", "incident wave elevation at the device axis (0 in wave_mode 2)"),
+    ("z_float", "m", "float heave displacement from equilibrium"),
+    ("z_cylinder", "m", "cylinder heave displacement from equilibrium"),
+    ("z_top", "m", "displacement of the top of the bag (node 1) from equilibrium"),
+    ("z_bottom", "m", "displacement of the bottom of the bag (node N+1) from equilibrium"),
+    ("bag_volume", "m3", "bag volume (closed by the end discs)"),
+    ("p1", "Pa", "dynamic gauge pressure in chamber 1 (bag, pipe, V1 tanks), minus the mean"),
+    ("p2", "Pa", "dynamic gauge pressure in chamber 2 (V2 tanks), minus the mean"),
+    ("mass_flow", "kg/s", "air mass flow through the PTO from V1 to V2"),
+    ("pto_power", "W", "PTO power (pressure drop times volume flow)"),
+    ("tension", "N", "tension of the top tendon element, sum over tendons"),
+)
+#: unit -> SI base-unit exponents (kg, m, s)
+UNITS = {"m": (0, 1, 0), "s": (0, 0, 1), "m3": (0, 3, 0), "Pa": (1, -1, -2),
+         "kg/s": (1, 0, -1), "W": (1, 2, -3), "N": (1, 1, -2), "m3/(s.Pa)": (-1, 4, 1),
+         "1": (0, 0, 0)}
+
+
+@dataclass(frozen=True)
+class FmuVariable:
+    """One scalar variable of the FMU."""
+
+    name: str
+    vr: int
+    kind: str  # "Real" or "Integer"
+    causality: str
+    variability: str
+    unit: str | None
+    description: str
+    start: float | int | None = None
+    initial: str | None = None
+    derivative_of: int | None = None  # 1-based index of the state
+    minimum: float | None = None
+    maximum: float | None = None
+
+
+def fmu_variables(basis_names, n_states: int, pto_conductance: float,
+                  state_descriptions=None) -> list[FmuVariable]:
+    """The variable list in XML order (time, parameters, inputs, outputs, states, derivatives).
+
+    Parameters
+    ----------
+    basis_names : sequence of str
+        The 2N BEM basis-mode names (inputs ``excitation_<name>``).
+    n_states : int
+        Continuous states of the model.
+    pto_conductance : float
+        Default PTO conductance of the case [m3/(s Pa)].
+    state_descriptions : sequence of str, optional
+        One description per state.
+    """
+    out = [FmuVariable("time", VR["time"], "Real", "independent", "continuous", "s",
+                       "simulation time")]
+    for i, (name, unit, default, lo, hi, desc) in enumerate(REAL_PARAMETERS):
+        start = pto_conductance if default is None else default
+        out.append(FmuVariable(name, VR["par0"] + i, "Real", "parameter", "fixed", unit, desc,
+                               start=float(start), initial="exact", minimum=lo, maximum=hi))
+    for name, default, desc in INTEGER_PARAMETERS:
+        lo, hi = (0, 2) if name == "wave_mode" else (0, 2**31 - 1)
+        out.append(FmuVariable(name, VR[name], "Integer", "parameter", "fixed", None, desc,
+                               start=default, initial="exact", minimum=lo, maximum=hi))
+    out.append(FmuVariable("pto_control", VR["pto_control"], "Real", "input", "continuous", "1",
+                           "PTO conductance factor (control input): effective conductance = "
+                           "pto_conductance * pto_control", start=1.0, minimum=0.0))
+    for b, name in enumerate(basis_names):
+        out.append(FmuVariable(f"excitation_{name}", VR["exc0"] + b, "Real", "input",
+                               "continuous", "N", f"external excitation force on the BEM basis "
+                               f"mode {name}, added to the wave excitation", start=0.0))
+    for i, (name, unit, desc) in enumerate(OUTPUTS):
+        out.append(FmuVariable(name, VR["out0"] + i, "Real", "output", "continuous", unit, desc))
+    first_state = len(out) + 1
+    for i in range(n_states):
+        desc = state_descriptions[i] if state_descriptions else f"scaled model state {i}"
+        out.append(FmuVariable(f"state_{i:02d}", VR["x0"] + i, "Real", "local", "continuous",
+                               None, desc, start=0.0, initial="exact"))
+    for i in range(n_states):
+        out.append(FmuVariable(f"der(state_{i:02d})", VR["dx0"] + i, "Real", "local",
+                               "continuous", None, f"time derivative of state_{i:02d}",
+                               derivative_of=first_state + i))
+    return out
+
+
+def _fmt(value) -> str:
+    return repr(float(value)) if isinstance(value, float) else str(value)
+
+
+def _variable_xml(v: FmuVariable) -> str:
+    attrs = [f"name={quoteattr(v.name)}", f'valueReference="{v.vr}"',
+             f"description={quoteattr(v.description)}", f'causality="{v.causality}"',
+             f'variability="{v.variability}"']
+    if v.initial is not None:
+        attrs.append(f'initial="{v.initial}"')
+    inner = []
+    if v.unit is not None:
+        inner.append(f'unit="{v.unit}"')
+    if v.derivative_of is not None:
+        inner.append(f'derivative="{v.derivative_of}"')
+    if v.minimum is not None:
+        inner.append(f'min="{_fmt(v.minimum)}"')
+    if v.maximum is not None:
+        inner.append(f'max="{_fmt(v.maximum)}"')
+    if v.start is not None:
+        inner.append(f'start="{_fmt(v.start)}"')
+    return (f'    <ScalarVariable {" ".join(attrs)}>\n'
+            f'      <{v.kind} {" ".join(inner)}/>\n    </ScalarVariable>')
+
+
+def model_description(variables, *, model_identifier: str, guid: str, description: str,
+                      n_event_indicators: int, source_files, version: str,
+                      stop_time: float = 60.0, step: float = 0.05) -> str:
+    """The FMI 2.0 ``modelDescription.xml`` (Model Exchange and Co-Simulation) as text."""
+    units = []
+    for name, (kg, m, s) in UNITS.items():
+        exps = " ".join(f'{k}="{e}"' for k, e in (("kg", kg), ("m", m), ("s", s)) if e)
+        units.append(f'    <Unit name="{name}"><BaseUnit {exps}/></Unit>')
+    files = "\n".join(f'      <File name="{f}"/>' for f in source_files)
+    caps = ('canGetAndSetFMUstate="true" canSerializeFMUstate="true" '
+            'providesDirectionalDerivative="true"')
+    outputs = [i + 1 for i, v in enumerate(variables) if v.causality == "output"]
+    derivs = [i + 1 for i, v in enumerate(variables) if v.derivative_of is not None]
+    unknowns = sorted(outputs + derivs)
+
+    def listing(idx):
+        return "\n".join(f'      <Unknown index="{i}"/>' for i in idx)
+
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    body = "\n".join(_variable_xml(v) for v in variables)
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(model_identifier)}
+  guid="{guid}" description={quoteattr(description)} generationTool="bagwec {version}"
+  generationDateAndTime="{now}" variableNamingConvention="flat"
+  numberOfEventIndicators="{n_event_indicators}">
+  <ModelExchange modelIdentifier="{model_identifier}" {caps}>
+    <SourceFiles>
+{files}
+    </SourceFiles>
+  </ModelExchange>
+  <CoSimulation modelIdentifier="{model_identifier}" canHandleVariableCommunicationStepSize="true"
+    {caps}>
+    <SourceFiles>
+{files}
+    </SourceFiles>
+  </CoSimulation>
+  <UnitDefinitions>
+{chr(10).join(units)}
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logStatusWarning" description="warnings"/>
+    <Category name="logStatusError" description="errors (invalid parameters or calls)"/>
+    <Category name="logLimits" description="validity limits of the model left"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="{_fmt(float(stop_time))}"
+    stepSize="{_fmt(float(step))}"/>
+  <ModelVariables>
+{body}
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+{listing(outputs)}
+    </Outputs>
+    <Derivatives>
+{listing(derivs)}
+    </Derivatives>
+    <InitialUnknowns>
+{listing(unknowns)}
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
+"""
