@@ -54,7 +54,7 @@ def main() -> None:
     print(f"solve only: best {min(solve_times) * 1e3:.2f} ms")
     print(f"response with optimal PTO (3 solves): best {min(optimal_times):.4f} s")
     print(f"peak capture width {float(ds['capture_width'].max()):.4f} m at T = "
-          f"{float(ds['period'][ds['capture_width'].argmax()]):.3f} s")
+          f"{float(ds['period'].values[np.argmax(ds['capture_width'].values)]):.3f} s")
 
 
 if __name__ == "__main__":

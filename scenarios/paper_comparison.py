@@ -125,7 +125,7 @@ def main(argv=None) -> None:
         ds = run("M", tanks=tanks, optimal_pto=True)
         fig2.append(ds)
         frac = float(ds["capture_width"].max() / ds["waterplane_diameter"])
-        tpk = float(ds["period"][ds["capture_width"].argmax()])
+        tpk = float(ds["period"].values[np.argmax(ds["capture_width"].values)])
         rigid = float(ds["rigid_capture_width_optimal"].max() / ds["waterplane_diameter"])
         print(f"M {tanks}: peak capture width {float(ds['capture_width'].max()):.4f} m = "
               f"{frac:.1%} of D_w = {float(ds['waterplane_diameter']):.4f} m at T = {tpk:.3f} s"

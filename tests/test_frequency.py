@@ -258,10 +258,11 @@ def test_deflated_device_is_one_rigid_body(source):
 
 def test_deflated_undamped_resonance_is_the_natural_period():
     """C33 - w^2 (M + A33(w)) = 0 of this model gives the hydro natural period (1.17 s)."""
-    from bagwec.hydro import rigid_heave_natural_period
+    from bagwec.hydro import rigid_device_heave_period
 
     ds = _database("deflated")
-    model = frequency.linear_model(_equilibrium("deflated"))
+    eq = _equilibrium("deflated")
+    model = frequency.linear_model(eq)
     coeffs = frequency.hydro_coefficients(ds, model.mode_names)
     # the model's rigid-heave stiffness and mass, from its matrices on the constraint null space
     from scipy.linalg import null_space
@@ -273,11 +274,34 @@ def test_deflated_undamped_resonance_is_the_natural_period():
     mass = float(z @ model.mass @ z)
     a33 = np.einsum("i,wij,j->w", z, coeffs.added_mass, z)
     period = 2 * math.pi / bounds.rigid_heave_resonance(coeffs.omega, a33, mass, stiffness)
-    hydro_period = rigid_heave_natural_period(ds, model.total_mass,
-                                              model.equilibrium.device.water.rho_g
-                                              * model.waterplane_area)
+    hydro_period = rigid_device_heave_period(eq, ds)  # what `bagwec hydro --json` prints
     assert period == pytest.approx(hydro_period, rel=1e-6)
     assert period == pytest.approx(1.17, abs=0.03)
+
+
+@pytest.mark.parametrize("name", ["U", "M", "L"])
+def test_bem_database_energy_balance_and_bound(name):
+    """On the committed BEM database: energy balance to 1e-8 and capture width (case PTO and
+    optimal PTO) below lambda/2pi within the database's own Haskind error."""
+    ds_db = _database(name)
+    scenario = _scenario(name)
+    water = scenario.device.water
+    w = 2 * math.pi / np.linspace(0.6, 3.0, 60)
+    for optimal in (False, True):
+        ds = response.scenario_response(scenario, ds_db, w, optimal_pto=optimal)
+        absorbed = ds["power"].values
+        balance = ds["excitation_power"].values - ds["radiated_power"].values
+        assert np.max(np.abs(balance - absorbed) / absorbed) < 1e-8
+        # Haskind (finite depth, axisymmetric): B = k |X|^2 / (4 rho g v_g) for the rigid heave
+        model = frequency.linear_model(statics.solve_case(scenario.device, scenario.case))
+        coeffs = frequency.hydro_coefficients(ds_db, model.mode_names)
+        rigid = response.rigid_reference(model, coeffs, w)
+        haskind = (ds["wavenumber"].values * np.abs(rigid["excitation"]) ** 2
+                   / (4 * water.rho * water.g * ds["group_velocity"].values))
+        error = np.max(np.abs(rigid["damping"] / haskind - 1))
+        assert error < 0.1  # the database itself is sound
+        assert np.all(ds["capture_width"].values
+                      <= ds["bound_lambda_2pi"].values * (1 + error))
 
 
 # --- bounds ---------------------------------------------------------------------------------
