@@ -374,6 +374,7 @@ def regression_values(scenario, database) -> dict:
     ds = response.scenario_response(scenario, database, w)
     opt = response.scenario_response(scenario, database, w, optimal_pto=True)
     return {
+        "database_content_hash": str(database.attrs.get("content_hash", "")),
         "period_s": REGRESSION_PERIODS.tolist(),
         "top_rao": ds["top_rao"].values.tolist(),
         "bottom_rao": ds["bottom_rao"].values.tolist(),
@@ -393,7 +394,12 @@ def test_regression(name):
     if name not in stored:
         pytest.skip(f"no regression values for case {name}")
     got = regression_values(_scenario(name), _database(name))
-    for key, value in stored[name].items():
+    ref = dict(stored[name])
+    if got.pop("database_content_hash") != ref.pop("database_content_hash"):
+        pytest.fail(f"tests/data/hydro_{name}.nc changed since the regression values were "
+                    "stored: check the change, then run "
+                    "`.venv/bin/python tests/test_frequency.py --regenerate`")
+    for key, value in ref.items():
         value = np.asarray(value)
         assert np.allclose(got[key], value, rtol=1e-6, atol=1e-9 * np.max(np.abs(value))), key
 
