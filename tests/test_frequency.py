@@ -159,6 +159,22 @@ def test_chamber_compliances():
     assert model.pto_resistance == pytest.approx(eq.device.pto.tube_resistance / 9, rel=1e-14)
 
 
+@pytest.mark.parametrize("name, middle", [("U", False), ("M", True), ("L", False),
+                                          ("M2", True)])
+def test_middle_section_is_stabilised_by_the_air(name, middle):
+    """Paper fig. 4: at one pressure the middle section has three equilibria, so at constant
+    pressure its stiffness has a negative eigenvalue; the air spring of V1 (+ V2) of the
+    tested tanks makes it stable, and far larger air volumes lose it again."""
+    eq = _equilibrium(name)
+    stab = response.static_stability(frequency.linear_model(eq))
+    assert (stab["constant_pressure"] < 0) == middle
+    assert stab["pto_closed"] > 0 and stab["pto_open"] > 0
+    assert stab["pto_closed"] >= stab["pto_open"]  # more air, softer spring
+    if middle:
+        huge = response.case_with_air_system(eq.case, "40+40")
+        assert response.static_stability(frequency.linear_model(eq, huge))["pto_open"] < 0
+
+
 # --- identities on a synthetic database ---------------------------------------------------
 
 @pytest.mark.parametrize("name", ["U", "M", "L"])

@@ -28,7 +28,7 @@ from .frequency import (
 )
 
 __all__ = ["VARIABLE_ATTRS", "response", "rigid_reference", "scenario_response",
-           "case_with_air_system"]
+           "case_with_air_system", "static_stability"]
 
 #: long_name and units of every variable of a response Dataset.
 VARIABLE_ATTRS = {
@@ -74,6 +74,8 @@ VARIABLE_ATTRS = {
     "rigid_resonance_period": ("undamped heave resonance period of the rigid body", "s"),
     "rigid_pto_damping": ("rigid-body PTO damping, its radiation damping at resonance",
                           "kg/s"),
+    "static_stiffness_min": ("smallest eigenvalue of the quasi-static stiffness on the "
+                             "constraint manifold, PTO open (V1 + V2 as one chamber)", "N/m"),
 }
 
 
@@ -82,6 +84,38 @@ def _set_attrs(ds):
         if name in ds.variables:
             ds[name].attrs.update(long_name=long_name, units=units)
     return ds
+
+
+def static_stability(model: LinearModel) -> dict:
+    """Smallest eigenvalues of the quasi-static stiffness of the mean equilibrium [N/m].
+
+    On the null space Z of the constraints (inextensible chain), the structure's stiffness
+    Z^T K Z is that at constant bag pressure; the air adds v v^T / c with c the compliance
+    of the air that the bag compresses: c1 with the PTO closed, c1 + c2 in the quasi-static
+    limit (w -> 0, PTO open). On the middle section of the S trajectory the constant-pressure
+    stiffness has a negative eigenvalue (three equilibria at one pressure) and only the
+    air's compressibility makes the mean state stable; a negative ``open`` value means the
+    mean equilibrium is statically unstable and its frequency response meaningless.
+
+    Returns
+    -------
+    dict
+        ``constant_pressure``, ``pto_closed``, ``pto_open`` [N/m] (per metre of unit-norm
+        generalized displacement).
+    """
+    from scipy.linalg import eigh, null_space
+
+    z = null_space(model.constraints)
+    k = z.T @ model.stiffness @ z
+    out = {"constant_pressure": float(eigh(k, eigvals_only=True)[0])}
+    if model.has_air:
+        v = z.T @ model.volume_gradient
+        for key, comp in (("pto_closed", model.compliance_v1),
+                          ("pto_open", model.compliance_v1 + model.compliance_v2)):
+            out[key] = float(eigh(k + np.outer(v, v) / comp, eigvals_only=True)[0])
+    else:
+        out["pto_closed"] = out["pto_open"] = out["constant_pressure"]
+    return out
 
 
 def rigid_reference(model: LinearModel, coeffs: HydroCoefficients, omegas) -> dict:
@@ -204,6 +238,7 @@ def response(model: LinearModel, coeffs: HydroCoefficients, omegas=None, *,
             "waterplane_diameter": ((), 2.0 * model.waterplane_radius),
             "rigid_resonance_period": ((), rigid["resonance_period"]),
             "rigid_pto_damping": ((), rigid["pto_damping"]),
+            "static_stiffness_min": ((), static_stability(model)["pto_open"]),
         },
         coords={"omega": w, "period": ("omega", 2 * math.pi / w),
                 "node": np.arange(1, n + 2), "element": np.arange(1, n + 1),

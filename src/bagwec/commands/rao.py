@@ -12,6 +12,7 @@ missing) unless ``--database FILE`` names one.
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -148,6 +149,12 @@ def _run(args) -> int:
     if args.tubes is not None and args.tubes < 1:
         raise ValueError(f"--tubes = {args.tubes}: must be >= 1")
     datasets = [_response_of(p, args, periods) for p in args.scenario]
+    for ds in datasets:
+        if float(ds["static_stiffness_min"]) < 0:
+            print(f"bagwec rao: warning: case {ds.attrs['case']} with tanks "
+                  f"{ds.attrs['tanks']}: the mean equilibrium is statically unstable "
+                  f"(quasi-static stiffness {float(ds['static_stiffness_min']):.3g} N/m < 0); "
+                  "the linear response is not physical", file=sys.stderr)
     if args.plot is not None:
         plot_figure10(datasets, args.plot)
     summaries = [rao_summary(ds) for ds in datasets]
