@@ -519,6 +519,17 @@ def _assemble(model: LinearModel, omegas, a, b, x, conductance):
 def solve(model: LinearModel, coeffs: HydroCoefficients, omegas, conductance=None) -> dict:
     """Solve Y x = F at every frequency, per unit incident wave amplitude.
 
+    Unknowns x = (xi, tau, p1, p2); with Z(w) = -w^2 (M + A) + i w B + K:
+
+        | Z     G^T  -v              0            | |xi |   |X|
+        | G     0     0              0            | |tau| = |0|
+        | -v^T  0    -c1 - g/(i w)   g/(i w)      | |p1 |   |0|
+        | 0     0     g/(i w)       -c2 - g/(i w) | |p2 |   |0|
+
+    (pressure rows and columns scaled by rho g for conditioning). The chamber rows are the
+    isentropic laws c1 p1 = -v^T xi + dm1/rho_air, c2 p2 = dm2/rho_air with
+    i w dm2 = -i w dm1 = C (p1 - p2), g = C/rho_air, times -1 so that Y is symmetric.
+
     Parameters
     ----------
     model : LinearModel
