@@ -28,10 +28,10 @@ enum { P_WAVE_AMPLITUDE, P_WAVE_PERIOD, P_HS, P_TP, P_GAMMA, P_RAMP_TIME, P_PTO_
 static const char *real_par_names[N_REAL_PAR] = {
     "wave_amplitude", "wave_period", "hs", "tp", "gamma", "ramp_time", "pto_conductance",
     "wave_duration", "wave_dt", "step_size"};
-static const double real_par_lo[N_REAL_PAR] = {0.0, 0.1, 1e-6, 0.1, 1.0, 0.0, 0.0, 1.0, 1e-4,
+static const double real_par_lo[N_REAL_PAR] = {0.0, 0.1, 1e-6, 0.1, 1.0, 0.0, 0.0, 1.0, 1e-3,
                                                1e-5};
 static const double real_par_hi[N_REAL_PAR] = {1.0, 100.0, 2.0, 100.0, 10.0, 1e6, 1.0, 1e7,
-                                               1.0, 1.0};
+                                               2.0, 1.0};
 
 typedef struct {
     double time, last_time;
@@ -251,13 +251,6 @@ static fmi2Status initialise(inst_t *c) {
     }
     if (c->wave_mode == 1) {
         int rc;
-        double w_top = 5.0 * 2.0 * PI_D / c->par[P_TP];
-        if (w_top > bw_omega_db[BW_NW - 1]) w_top = bw_omega_db[BW_NW - 1];
-        if (!(w_top * c->par[P_WAVE_DT] < PI_D)) {
-            logmsg(c, fmi2Error, "logStatusError", "parameter wave_dt = %g s: must be below "
-                   "pi / %g s (Nyquist of the highest wave component)", c->par[P_WAVE_DT], w_top);
-            return fmi2Error;
-        }
         if (c->sea_ok) { bagwec_sea_free(&c->sea, c->cb.freeMemory); c->sea_ok = 0; }
         rc = bagwec_sea_init(&c->sea, c->par[P_HS], c->par[P_TP], c->par[P_GAMMA],
                              (uint64_t)c->seed, c->par[P_WAVE_DURATION], c->par[P_WAVE_DT],

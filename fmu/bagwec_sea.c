@@ -5,7 +5,8 @@
  *   a_k = sqrt(2 S_J(w_k) dw),  phi_j = 2 pi u_j (SplitMix64, j = k - k_min),
  *   eta(t) = r(t) Re sum_j a_j e^{i(w_j t + phi_j)},
  *   F_e(t) = r(t) Re sum_j a_j X_e(w_j) e^{i(w_j t + phi_j)}  (X linear in the table),
- * evaluated with their exact time derivatives on the grid t_n = n dt by a Bluestein
+ * evaluated with their exact first and second time derivatives on the knots t_n = n D by a
+ * Bluestein
  * (chirp-z) transform in blocks: with W(a) = exp(2 pi i a / M), M = 2 pi / (dw dt),
  *   sum_j c_j W((k0 + j) n) = W(k0 n) w(m) sum_j [c_j W(j n0) w(j)] conj(w(m - j)),
  * n = n0 + m, w(x) = exp(i pi x^2 / M); every phase is reduced exactly with fmod before
@@ -136,9 +137,11 @@ int bagwec_sea_init(bagwec_sea *sea, double hs, double tp, double gamma, uint64_
     sea->post_im = alloc((size_t)b + 1, sizeof(double));
     sea->val = alloc((size_t)n_col * (b + 1), sizeof(double));
     sea->der = alloc((size_t)n_col * (b + 1), sizeof(double));
+    sea->der2 = alloc((size_t)n_col * (b + 1), sizeof(double));
     if (!sea->c_re || !sea->c_im || !sea->omega || !sea->chirp_re || !sea->chirp_im
         || !sea->work_re || !sea->work_im || !sea->tw_re || !sea->tw_im || !sea->pre_re
-        || !sea->pre_im || !sea->post_re || !sea->post_im || !sea->val || !sea->der)
+        || !sea->pre_im || !sea->post_re || !sea->post_im || !sea->val || !sea->der
+        || !sea->der2)
         return -1;
     for (j = 0; j < sea->n_comp; j++) {
         double w = (kmin + j) * d_omega;
@@ -177,13 +180,14 @@ int bagwec_sea_init(bagwec_sea *sea, double hs, double tp, double gamma, uint64_
 }
 
 void bagwec_sea_free(bagwec_sea *sea, void (*release)(void *)) {
-    void *ptrs[15];
+    void *ptrs[16];
     int i;
     ptrs[0] = sea->c_re; ptrs[1] = sea->c_im; ptrs[2] = sea->omega; ptrs[3] = sea->chirp_re;
     ptrs[4] = sea->chirp_im; ptrs[5] = sea->work_re; ptrs[6] = sea->work_im;
     ptrs[7] = sea->tw_re; ptrs[8] = sea->tw_im; ptrs[9] = sea->pre_re; ptrs[10] = sea->pre_im;
     ptrs[11] = sea->post_re; ptrs[12] = sea->post_im; ptrs[13] = sea->val; ptrs[14] = sea->der;
-    for (i = 0; i < 15; i++) if (ptrs[i]) release(ptrs[i]);
+    ptrs[15] = sea->der2;
+    for (i = 0; i < 16; i++) if (ptrs[i]) release(ptrs[i]);
     memset(sea, 0, sizeof(*sea));
     sea->n0 = -1;
 }
@@ -207,16 +211,21 @@ static void fill_block(bagwec_sea *sea, long n0) {
         sea->post_im[m] = ar * bi + ai * br;
     }
     for (col = 0; col < n_col; col++) {
-        for (deriv = 0; deriv < 2; deriv++) {
-            double *out = (deriv ? sea->der : sea->val) + (size_t)col * (B + 1);
+        for (deriv = 0; deriv < 3; deriv++) {
+            double *out = (deriv == 0 ? sea->val : deriv == 1 ? sea->der : sea->der2)
+                          + (size_t)col * (B + 1);
             double *re = sea->work_re, *im = sea->work_im;
             for (j = 0; j < K; j++) {
                 double cr = sea->c_re[(size_t)j * n_col + col];
                 double ci = sea->c_im[(size_t)j * n_col + col];
-                if (deriv) {  /* i w c */
+                if (deriv == 1) {  /* i w c */
                     double w = sea->omega[j], t = cr;
                     cr = -w * ci;
                     ci = w * t;
+                } else if (deriv == 2) {  /* -w^2 c */
+                    double w2 = sea->omega[j] * sea->omega[j];
+                    cr = -w2 * cr;
+                    ci = -w2 * ci;
                 }
                 re[j] = cr * sea->pre_re[j] - ci * sea->pre_im[j];
                 im[j] = cr * sea->pre_im[j] + ci * sea->pre_re[j];
@@ -238,14 +247,17 @@ static void fill_block(bagwec_sea *sea, long n0) {
     if (sea->ramp > 0.0) {
         for (m = 0; m <= B; m++) {
             double t = (double)(n0 + m) * sea->dt;
-            double x = t / sea->ramp, r, dr;
+            double x = t / sea->ramp, k = BAGWEC_PI / sea->ramp, r, dr, ddr;
             if (x >= 1.0) continue;
             if (x < 0.0) x = 0.0;
             r = 0.5 * (1.0 - cos(BAGWEC_PI * x));
-            dr = 0.5 * BAGWEC_PI / sea->ramp * sin(BAGWEC_PI * x);
+            dr = 0.5 * k * sin(BAGWEC_PI * x);
+            ddr = 0.5 * k * k * cos(BAGWEC_PI * x);
             for (col = 0; col < n_col; col++) {
                 double *v = sea->val + (size_t)col * (B + 1), *d = sea->der + (size_t)col * (B + 1);
-                d[m] = r * d[m] + dr * v[m];
+                double *e = sea->der2 + (size_t)col * (B + 1);
+                e[m] = ddr * v[m] + 2.0 * dr * d[m] + r * e[m];
+                d[m] = dr * v[m] + r * d[m];
                 v[m] = r * v[m];
             }
         }
@@ -264,26 +276,43 @@ long bagwec_sea_locate(bagwec_sea *sea, long n) {
 
 void bagwec_sea_input(bagwec_sea *sea, double t, double *u, double *eta) {
     int n_exc = sea->n_exc, B = sea->block, col;
-    double dt = sea->dt;
-    long n = (long)floor(t / dt), m;
+    double D = sea->dt, D2 = D * D, D3 = D2 * D, D4 = D3 * D, D5 = D4 * D;
+    long n = (long)floor(t / D), m;
     double tau;
     if (n < 0) n = 0;
     m = bagwec_sea_locate(sea, n);
-    tau = t - (double)n * dt;
+    tau = t - (double)n * D;
     for (col = 0; col <= n_exc; col++) {
-        const double *v = sea->val + (size_t)col * (B + 1), *d = sea->der + (size_t)col * (B + 1);
-        double f0 = v[m], f1 = v[m + 1], d0 = d[m], d1 = d[m + 1];
-        double c2 = (3.0 * (f1 - f0) / dt - 2.0 * d0 - d1) / dt;
-        double c3 = (2.0 * (f0 - f1) / dt + d0 + d1) / (dt * dt);
+        size_t o = (size_t)col * (B + 1) + (size_t)m;
+        double f0 = sea->val[o], f1 = sea->val[o + 1], g0 = sea->der[o], g1 = sea->der[o + 1];
+        double e0 = sea->der2[o], e1 = sea->der2[o + 1];
+        double d0 = f1 - f0 - g0 * D - e0 * D2 / 2.0, d1 = g1 - g0 - e0 * D, d2 = e1 - e0;
+        double c[6];
+        c[0] = f0;
+        c[1] = g0;
+        c[2] = e0 / 2.0;
+        c[3] = (10.0 * d0 - 4.0 * d1 * D + d2 * D2 / 2.0) / D3;
+        c[4] = (-15.0 * d0 + 7.0 * d1 * D - d2 * D2) / D4;
+        c[5] = (6.0 * d0 - 3.0 * d1 * D + d2 * D2 / 2.0) / D5;
         if (col == 0) {
-            *eta = f0 + tau * (d0 + tau * (c2 + tau * c3));
+            *eta = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))));
         } else {
-            int i = col - 1;
-            u[i] = f0;
-            u[n_exc + i] = d0;
-            u[2 * n_exc + i] = c2;
-            u[3 * n_exc + i] = c3;
+            int i = col - 1, j;
+            for (j = 0; j < 6; j++) u[i + n_exc * j] = c[j];
         }
     }
-    u[4 * n_exc] = (double)n * dt;
+    u[6 * n_exc] = (double)n * D;
+}
+
+size_t bagwec_sea_struct_size(void) { return sizeof(bagwec_sea); }
+
+void bagwec_sea_knot(bagwec_sea *sea, long n, double *val, double *der, double *der2) {
+    int col, B = sea->block;
+    long m = bagwec_sea_locate(sea, n);
+    for (col = 0; col <= sea->n_exc; col++) {
+        size_t o = (size_t)col * (B + 1) + (size_t)m;
+        val[col] = sea->val[o];
+        der[col] = sea->der[o];
+        der2[col] = sea->der2[o];
+    }
 }

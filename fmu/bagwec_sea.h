@@ -6,6 +6,7 @@
 #ifndef BAGWEC_SEA_H
 #define BAGWEC_SEA_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 /* k-th output of SplitMix64 started from state `seed` (k = 0, 1, ...). */
@@ -22,7 +23,7 @@ typedef struct {
     int n_comp;          /* wave components K */
     long k0;             /* integer index of the first component: w_k = (k0 + j) dw */
     double d_omega;      /* [rad/s] */
-    double dt;           /* grid step [s] */
+    double dt;           /* knot spacing D of the grid [s] */
     double m_period;     /* repeat period / dt, M (real) */
     double ramp;         /* half-cosine ramp duration [s] */
     int fft_len;         /* L (power of two) */
@@ -40,7 +41,8 @@ typedef struct {
     /* the block: sample m = n - n0, m = 0..B */
     /* column 0 the elevation, columns 1..n_exc the excitation, ramp applied */
     double *val;         /* (1 + n_exc, B + 1) values */
-    double *der;         /* (1 + n_exc, B + 1) exact time derivatives */
+    double *der;         /* (1 + n_exc, B + 1) exact first time derivatives */
+    double *der2;        /* (1 + n_exc, B + 1) exact second time derivatives */
 } bagwec_sea;
 
 /* Build the sea; returns 0 or a negative code (allocation -1, empty band -2, too many
@@ -52,8 +54,13 @@ int bagwec_sea_init(bagwec_sea *sea, double hs, double tp, double gamma, uint64_
 void bagwec_sea_free(bagwec_sea *sea, void (*release)(void *));
 /* Make the block hold samples n and n + 1 (n >= 0); returns the index m = n - n0. */
 long bagwec_sea_locate(bagwec_sea *sea, long n);
-/* Cubic Hermite coefficients of the interval holding t >= 0: u[(i, c)] = c-th coefficient of
- * component i in column-major (n_exc, 4) order, then u[4 n_exc] = t_n; eta at t (cubic). */
+/* Quintic Hermite coefficients (value, first and second derivative at both knots) of the
+ * knot interval holding t >= 0, as bagwec.simulate.irregular_input: u[i + n_exc c] the c-th
+ * coefficient of component i (c = 0..5), u[6 n_exc] = t_n; eta at t (same quintic). */
 void bagwec_sea_input(bagwec_sea *sea, double t, double *u, double *eta);
+/* Size of bagwec_sea and the grid values at knot n (1 + n_exc each: eta, then the
+ * excitation; ramp applied): for tests through ctypes. */
+size_t bagwec_sea_struct_size(void);
+void bagwec_sea_knot(bagwec_sea *sea, long n, double *val, double *der, double *der2);
 
 #endif

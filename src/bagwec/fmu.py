@@ -30,9 +30,10 @@ The sea inside the FMU
 wave_mode 0: the regular wave enters through the model's parameters exactly as in
 `bagwec.simulate` (X(w) interpolated linearly in the table). wave_mode 1: the JONSWAP sea
 `fmu_sea` (SplitMix64 phases, the same realisation as `bagwec.waves.jonswap_wave` for the
-same seed), its excitation and exact derivative on the grid t_n = n wave_dt and a cubic
-Hermite input in between: the input `bagwec.simulate.irregular_input` builds with
-dt = wave_dt. wave_mode 2: only the external inputs.
+same seed), its excitation with exact first and second derivatives on the knots
+t_n = n wave_dt (a Bluestein transform in blocks, exact phases) and the quintic Hermite input
+in between that `bagwec.simulate.irregular_input` builds with hold * dt = wave_dt.
+wave_mode 2: only the external inputs (added to the waves in the other modes).
 
 Depends on: model, waves, simulate (excitation helpers), fmu_xml.
 """
@@ -362,29 +363,28 @@ def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
 
 
 def scenario_model(scenario_path, *, database=None, hydro: str = "bem"):
-    """(model, excitation) of a scenario file for the export.
+    """(model, excitation) of a scenario file for the export: the model `bagwec simulate`
+    runs (`bagwec.runs.case_model`).
 
-    hydro "bem": the case's BEM database (`bagwec.hydro.load_or_compute`, cached; or the
-    file ``database``) with its radiation fit; "synthetic": `Hydrodynamics.synthetic` and
+    hydro "bem": the case's BEM database (cached, or the file ``database``) with its
+    radiation fit; "strip": the strip estimate without memory and a Froude-Krylov heave
+    force; "synthetic": `Hydrodynamics.synthetic` (24 memory states) and
     `synthetic_excitation` (no BEM: tests and quick builds, not physical).
     """
     from .model import Hydrodynamics, build_model
+    from .runs import case_model
     from .scenario import load_scenario
-    from .simulate import excitation_from_database
     from .statics import solve_case
 
     sc = load_scenario(scenario_path)
-    eq = solve_case(sc.device, sc.case)
     if hydro == "synthetic":
+        eq = solve_case(sc.device, sc.case)
         model = build_model(sc.device, sc.case, Hydrodynamics.synthetic(eq), equilibrium=eq)
         return model, synthetic_excitation(model)
-    if hydro != "bem":
-        raise ValueError(f"hydro = {hydro!r}: must be 'bem' or 'synthetic'")
-    from . import hydro as bhydro
-
-    ds = bhydro.load_database(database) if database is not None else bhydro.load_or_compute(eq)
-    model = build_model(sc.device, sc.case, Hydrodynamics.from_database(ds), equilibrium=eq)
-    return model, excitation_from_database(model, ds)
+    if hydro not in ("bem", "strip"):
+        raise ValueError(f"hydro = {hydro!r}: must be 'bem', 'strip' or 'synthetic'")
+    cm = case_model(sc, hydro=hydro, database=database)
+    return cm.model, cm.excitation
 
 
 def export_scenario(scenario_path, path, *, fmi_version: int = 2, database=None,

@@ -5,7 +5,7 @@ One table (`fmu_variables`) drives the XML, the C value-reference macros of
 
 Value-reference layout (Real unless noted)::
 
-    0            time (independent)
+    0            time (readable with fmi2GetReal, not listed: see `fmu_variables`)
     1 .. 10      real parameters (REAL_PARAMETERS order)
     20, 21       wave_mode, seed (Integer parameters)
     100 .. 110   outputs (OUTPUTS order: eta first)
@@ -42,8 +42,9 @@ REAL_PARAMETERS = (
     ("wave_duration", "s", 10800.0, 1.0, 1e7,
      "length of the JONSWAP realisation: repeat period 1.05 wave_duration sets the frequency "
      "step (as bagwec.waves.irregular_wave)"),
-    ("wave_dt", "s", 0.05, 1e-4, 1.0,
-     "grid of the JONSWAP excitation (cubic Hermite in between, as bagwec simulate's dt)"),
+    ("wave_dt", "s", 0.25, 1e-3, 2.0,
+     "knot spacing of the JONSWAP excitation: quintic Hermite in between, as bagwec "
+     "simulate's input (hold x dt = 5 x 0.05 s)"),
     ("step_size", "s", 0.01, 1e-5, 1.0, "largest internal ROS2 step of Co-Simulation"),
 )
 #: (name, default, description)
@@ -91,7 +92,7 @@ class FmuVariable:
 
 def fmu_variables(basis_names, n_states: int, pto_conductance: float,
                   state_descriptions=None) -> list[FmuVariable]:
-    """The variable list in XML order (time, parameters, inputs, outputs, states, derivatives).
+    """The variable list in XML order (parameters, inputs, outputs, states, derivatives).
 
     Parameters
     ----------
@@ -104,8 +105,9 @@ def fmu_variables(basis_names, n_states: int, pto_conductance: float,
     state_descriptions : sequence of str, optional
         One description per state.
     """
-    out = [FmuVariable("time", VR["time"], "Real", "independent", "continuous", "s",
-                       "simulation time")]
+    # no "time" variable: optional in FMI 2, and FMI Library (libcosim) rejects one without
+    # a start value, which the standard forbids for the independent variable
+    out = []
     for i, (name, unit, default, lo, hi, desc) in enumerate(REAL_PARAMETERS):
         start = pto_conductance if default is None else default
         out.append(FmuVariable(name, VR["par0"] + i, "Real", "parameter", "fixed", unit, desc,
