@@ -145,12 +145,13 @@ def irregular_input(model: BagModel, components, omega_db, excitation, dt: float
     big = dt * hold
     n_knots = -(-(n_samples - 1) // hold) + 1
     series = []
+    n_fine = (n_knots - 1) * hold + 1  # on the output grid: FFT-friendly, then every hold-th
     for order in range(3):
         comp = WaveComponents(omega=components.omega,
                               amplitude=components.amplitude * components.omega**order,
                               phase=components.phase + 0.5 * math.pi * order,
                               repeat_period=components.repeat_period)
-        series.append(comp.excitation_series(big, n_knots, omega_db, excitation)[1])
+        series.append(comp.excitation_series(dt, n_fine, omega_db, excitation)[1][::hold])
     f, df, ddf = series
     tk = big * np.arange(n_knots)
     base = WaveComponents(omega=components.omega, amplitude=components.amplitude,
@@ -215,7 +216,8 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
              excitation=None, seed: int | None = None, parameters: dict | None = None,
              rtol: float = 1e-6, atol: float = 1e-9, chunk_duration: float = 5.0,
              max_steps: int = 20000, compiled: bool = False, progress: bool = False,
-             ramp_duration: float | None = None) -> SimulationResult:
+             ramp_duration: float | None = None,
+             input_interval: float = 0.25) -> SimulationResult:
     """Run the model from its mean equilibrium.
 
     Parameters
@@ -243,7 +245,9 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
     progress : bool
         tqdm progress bar over the chunks.
     ramp_duration : float, optional
-        Start-up ramp of an irregular sea [s] (default 2 peak periods... 10 s).
+        Start-up ramp of an irregular sea [s] (default 10 s).
+    input_interval : float
+        Knot interval D of the irregular sea's quintic input (a multiple of dt) [s].
 
     Returns
     -------
@@ -267,7 +271,9 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
             params.update(regular_wave_parameters(model, wave, omega_db, x_model))
         elif isinstance(wave, WaveComponents):
             ramp = 10.0 if ramp_duration is None else float(ramp_duration)
-            irregular = irregular_input(model, wave, omega_db, x_model, dt, n_total + 1, ramp)
+            hold = max(1, int(round(input_interval / dt)))
+            irregular = irregular_input(model, wave, omega_db, x_model, dt, n_total + 1, ramp,
+                                        hold=hold)
         else:
             raise ValueError(f"wave: {type(wave).__name__}: must be RegularWave or "
                              "WaveComponents")
@@ -278,6 +284,7 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
     x_out = np.zeros((n_total + 1, model.n_x))
     x_out[0] = model.initial_state()
     status, limit, limit_time, n_steps = "ok", None, None, 0
+    _RHS_STATS[:] = [0, 0.0]
     start = time.perf_counter()
     bar = None
     if progress:
@@ -332,6 +339,7 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
     ds.attrs.update(status=status, limit=limit or "none",
                     limit_time_s=float("nan") if limit_time is None else limit_time,
                     wall_time_s=wall, n_steps=n_steps, rtol=rtol, atol=atol,
+                    n_rhs_calls=_RHS_STATS[0], rhs_wall_time_s=_RHS_STATS[1],
                     case=model.case.name, n_states=model.n_x,
                     hydrodynamics=model.hydro.source, pto_law=model.pto_law)
     if limit_time is None:
@@ -340,13 +348,19 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
                             wall_time_s=wall, n_steps=n_steps)
 
 
+_RHS_STATS = [0, 0.0]  # right-hand side calls and their wall time in the last `simulate`
+
+
 def _run_chunk(model, dt, m, x0, p, u, rtol, atol, max_steps, compiled):
     """Integrate m output intervals; on failure re-run interval by interval."""
     integ = _integrator(model, dt, m, rtol, atol, max_steps, compiled)
     try:
         res = integ(x0=x0, p=p, u=u)
         states = np.array(res["xf"]).T
-        steps = int(integ.stats().get("nsteps", 0))
+        stats = integ.stats()
+        steps = int(stats.get("nsteps", 0))
+        _RHS_STATS[0] += int(stats.get("n_call_daeF", 0))
+        _RHS_STATS[1] += float(stats.get("t_wall_daeF", 0.0))
         if np.all(np.isfinite(states)):
             return states, steps, False
     except RuntimeError:
