@@ -494,35 +494,19 @@ def rigid_heave_natural_period(ds, mass: float, c33: float) -> float:
     return natural_period_from_added_mass(omegas, a33, mass, c33)
 
 
-def deflated_draught(device) -> float:
-    """Draught of the device with the bag deflated (bag volume 0) [m].
-
-    Buoyancy balance rho (V_cone(d) + V_pipe + V_cyl) = M_float + M_cyl with
-    V_cone = (pi / 3) tan^2(alpha) d^3.
-    """
-    fb, cyl, water = device.float_body, device.cylinder, device.water
-    v_cone = (fb.mass + cyl.mass) / water.rho - fb.pipe_volume - cyl.volume
-    if v_cone <= 0:
-        raise ValueError(f"deflated device: pipe + cylinder volume exceeds the mass/rho "
-                         f"(cone volume {v_cone!r} m3): the float would not float")
-    draught = (3.0 * v_cone / (np.pi * fb.tan_alpha**2)) ** (1.0 / 3.0)
-    if draught >= fb.cone_height:
-        raise ValueError(f"deflated draught {draught:.4f} m >= cone_height "
-                         f"{fb.cone_height} m: the float would sink")
-    return float(draught)
-
-
 def deflated_geometry(device, draught: float | None = None):
-    """Bag nodes of the deflated bag (straight vertical tube) and the draught [m]."""
-    d = deflated_draught(device) if draught is None else float(draught)
-    bag = device.bag
-    if abs(bag.r_top - bag.r_bottom) > 1e-12:
-        raise ValueError(f"deflated bag needs r_top == r_bottom (got {bag.r_top}, "
-                         f"{bag.r_bottom}) m")
-    z_top = -d - device.float_body.pipe_length
-    nodes_z = z_top - np.linspace(0.0, bag.tendon_length, bag.n_elements + 1)
-    nodes_r = np.full(bag.n_elements + 1, bag.r_top)
-    return nodes_r, nodes_z, d
+    """Bag nodes of the deflated bag (straight vertical tendons) and the draught [m].
+
+    From ``bagwec.statics.deflated_equilibrium`` (buoyancy balance with no air in the bag);
+    ``draught`` overrides the statics draught (the nodes follow the pipe bottom).
+    """
+    from bagwec.statics import deflated_equilibrium
+
+    eq = deflated_equilibrium(device)
+    if draught is None:
+        return eq.nodes_r, eq.nodes_z, float(eq.draught)
+    shift = float(draught) - eq.draught
+    return eq.nodes_r, eq.nodes_z - shift, float(draught)
 
 
 def deflated_natural_period(device, *, draught: float | None = None,
