@@ -56,15 +56,24 @@ def peaks(period, values, rel_prominence: float = 0.05) -> list[float]:
     return [float(t[i]) for i in idx]
 
 
+def minima(period, values) -> list[float]:
+    """Periods of the interior local minima."""
+    return peaks(period, -np.asarray(values) + float(np.max(values)), 0.02)
+
+
 def phase_shift_period(ds) -> float | None:
-    """Period where the bottom/top relative phase crosses pi/2 (in phase -> antiphase)."""
+    """Period where the bottom/top relative phase crosses pi/2 (in phase -> antiphase).
+
+    None if there is no crossing in the range; then ``rel_phase_at_shortest`` tells whether
+    the shift lies below the range (phase < pi/2 everywhere).
+    """
     order = np.argsort(ds["period"].values)
     t = ds["period"].values[order]
     xi = ds["basis_amplitude"].values[order]
     rel = np.abs(np.angle(xi[:, 1] / xi[:, 0]))
     cross = np.nonzero((rel[:-1] - math.pi / 2) * (rel[1:] - math.pi / 2) < 0)[0]
     if cross.size == 0:
-        return None
+        return -float(t[0]) if rel[0] < math.pi / 2 else None  # negative: "below t[0]"
     i = cross[-1]  # the last one going to long periods, where the bodies move in phase
     f0, f1 = rel[i] - math.pi / 2, rel[i + 1] - math.pi / 2
     return float(t[i] + (t[i + 1] - t[i]) * f0 / (f0 - f1))
@@ -74,7 +83,7 @@ def _fmt(values) -> str:
     if values is None:
         return "-"
     if isinstance(values, float):
-        return f"{values:.3f}"
+        return f"< {-values:.3f}" if values < 0 else f"{values:.3f}"
     return ", ".join(f"{v:.3f}" for v in values) if values else "none"
 
 
@@ -104,20 +113,32 @@ def main(argv=None) -> None:
     for name in ("U", "M", "L"):
         ds = run(name)
         t = ds["period"].values
-        top_min = float(t[np.argmin(ds["top_rao"].values)])
+        top_min = minima(t, ds["top_rao"].values)
         shift = phase_shift_period(ds)
         cwd = float(ds["capture_width"].max() / ds["waterplane_diameter"])
         table1.append((name, ds, shift))
         print(f"{name:5s} {_fmt(peaks(t, ds['top_rao'].values)):22s} "
               f"{_fmt(peaks(t, ds['bottom_rao'].values)):22s} {_fmt(shift):16s} "
-              f"{top_min:<16.3f} {cwd:<10.1%}")
-    shifts = [s for _, _, s in table1]
+              f"{_fmt(top_min):16s} {cwd:<10.1%}")
+    shifts = [abs(s) if s is not None else None for _, _, s in table1]
     ordered = all(a is not None and b is not None and a > b for a, b in zip(shifts, shifts[1:]))
     rows.append(("phase shift period decreases U -> M -> L", "yes",
-                 "yes" if ordered else "no", ""))
+                 "yes" if ordered else "no", ", ".join(_fmt(s) for _, _, s in table1) + " s"))
     if shifts[0] is not None:
         rows.append(("case U phase shift period [s]", "1.32", f"{shifts[0]:.3f}",
                      f"{shifts[0] - 1.32:+.3f} s ({(shifts[0] - 1.32) / 1.32:+.1%})"))
+    u_min = minima(table1[0][1]["period"].values, table1[0][1]["top_rao"].values)
+    if u_min:
+        near = min(u_min, key=lambda x: abs(x - 1.32))
+        rows.append(("case U: float hardly moves (top RAO min) [s]", "1.32", f"{near:.3f}",
+                     f"{near - 1.32:+.3f} s"))
+    deflated = args.database_dir / "hydro_deflated.nc"
+    if deflated.exists():
+        sc = load_scenario(HERE / "deflated.toml")
+        period = hydro.rigid_device_heave_period(statics.solve_case(sc.device, sc.case),
+                                                 hydro.load_database(deflated))
+        rows.append(("deflated heave natural period [s] (predicted)", "1.17", f"{period:.3f}",
+                     f"{period - 1.17:+.3f} s; measured 1.19: {period - 1.19:+.3f} s"))
 
     print("\n2. Case M with larger air volumes, PTO optimised at every period")
     fig2 = []
@@ -135,6 +156,14 @@ def main(argv=None) -> None:
             rows.append((f"case M {tanks}, optimal PTO: peak CW / D_w", "> 40 %",
                          f"{frac:.1%}", "agrees" if frac > 0.40 else
                          f"{frac - 0.40:+.1%} below 40 %"))
+        else:
+            rows.append(("rigid body, optimal PTO: peak CW / D_w", "about 40 %", f"{rigid:.1%}",
+                         f"{rigid - 0.40:+.1%}"))
+        if tanks == "6+3":
+            xi = ds["basis_amplitude"].values
+            rel = float(np.max(np.abs(xi[:, 1] - xi[:, 0])))
+            rows.append(("case M 6+3, optimal PTO: max |cylinder - float| / A", "up to 9",
+                         f"{rel:.1f}", f"{rel - 9:+.1f} ({(rel - 9) / 9:+.0%})"))
 
     print("\n3. Cases M1-M3 (1+3 tanks): constant PTO of the case, and optimal PTO")
     fig3 = []
@@ -144,18 +173,59 @@ def main(argv=None) -> None:
         fig3.append((ds, opt))
         p_const = peaks(ds["period"].values, ds["capture_width"].values)
         p_opt = peaks(opt["period"].values, opt["capture_width"].values)
-        print(f"{name}: constant PTO ({ds.attrs['pto_tubes']} tubes) peaks at {_fmt(p_const)} s"
-              f"; optimal PTO peaks at {_fmt(p_opt)} s; max CW/D_w "
+        # relative to the bound, shoulders of the curves show up as separate resonances
+        e_const = peaks(ds["period"].values, (ds["capture_width"] / ds["bound_lambda_2pi"]).values)
+        e_opt = peaks(opt["period"].values,
+                      (opt["capture_width"] / opt["bound_lambda_2pi"]).values)
+        print(f"{name}: constant PTO ({ds.attrs['pto_tubes']} tubes) CW peaks at {_fmt(p_const)}"
+              f" s (CW/(lambda/2pi) peaks at {_fmt(e_const)} s); optimal PTO CW peaks at "
+              f"{_fmt(p_opt)} s (CW/(lambda/2pi) peaks at {_fmt(e_opt)} s); max CW/D_w "
               f"{float(opt['capture_width'].max() / opt['waterplane_diameter']):.1%}")
-        rows.append((f"{name}: capture-width peaks, constant PTO", "2", str(len(p_const)),
+        rows.append((f"{name}: CW peaks (CW/bound peaks), constant PTO", "2",
+                     f"{len(p_const)} ({len(e_const)})",
                      "agrees" if len(p_const) == 2 else f"{len(p_const) - 2:+d}"))
-        rows.append((f"{name}: peaks, PTO optimal at every period", "3 (generally)",
-                     str(len(p_opt)), "agrees" if len(p_opt) == 3 else f"{len(p_opt) - 3:+d}"))
+        rows.append((f"{name}: CW peaks (CW/bound peaks), optimal PTO", "3 (generally)",
+                     f"{len(p_opt)} ({len(e_opt)})",
+                     "agrees" if len(p_opt) == 3 else f"{len(p_opt) - 3:+d}"))
+
+    print("\n   constant PTO dampings (open tubes; fewer tubes = more damping): CW peaks [s]")
+    sweep = (3, 9, 17, 45, 100)
+    for name in ("M1", "M2", "M3"):
+        main_peak, n_two = [], 0
+        line = []
+        for tubes in sweep:
+            ds = run(name, tubes=tubes)
+            pk = peaks(ds["period"].values, ds["capture_width"].values, 0.02)
+            n_two += len(pk) >= 2
+            main_peak.append(float(ds["period"].values[np.argmax(ds["capture_width"].values)]))
+            line.append(f"{tubes}: {_fmt(pk)}")
+        print(f"   {name}: " + "; ".join(line))
+        longer = all(b >= a for a, b in zip(main_peak, main_peak[1:]))
+        rows.append((f"{name}: dampings {sweep} tubes with 2 CW peaks", "generally",
+                     f"{n_two}/{len(sweep)}", ""))
+        rows.append((f"{name}: main peak longer as damping falls", "yes",
+                     "yes" if longer else "no", ", ".join(f"{t:.2f}" for t in main_peak) + " s"))
+
+    print("\n   best power along the middle section (paper: between M2 and M3, where the bag "
+          "exerts no mean vertical force on the float)")
+    best = {}
+    for name in ("M1", "M2", "M3", "M"):
+        sc = load_scenario(HERE / f"case_{name}.toml")
+        force = statics.solve_case(sc.device, sc.case).vertical_force
+        const = float(run(name)["capture_width"].max())
+        opt = float(run(name, optimal_pto=True)["capture_width"].max())
+        best[name] = (const, opt)
+        print(f"   {name}: bag's vertical force on the float {force:+8.2f} N; peak CW "
+              f"{const:.3f} m (9 tubes), {opt:.3f} m (optimal PTO)")
+    best_const = max(best, key=lambda k: best[k][0])
+    best_opt = max(best, key=lambda k: best[k][1])
+    rows.append(("case of highest peak CW, M1..M3 and M (9 tubes / optimal)", "M2-M3",
+                 f"{best_const}/{best_opt}", ""))
 
     print("\nModel vs paper")
-    print(f"{'quantity':48s} {'paper':>14s} {'model':>10s}  difference")
+    print(f"{'quantity':52s} {'paper':>13s} {'model':>8s}  difference")
     for q, paper, model, diff in rows:
-        print(f"{q:48s} {paper:>14s} {model:>10s}  {diff}")
+        print(f"{q:52s} {paper:>13s} {model:>8s}  {diff}")
 
     args.plot.parent.mkdir(parents=True, exist_ok=True)
     plot_figure10([ds for _, ds, _ in table1], args.plot)
