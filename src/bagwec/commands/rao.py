@@ -112,8 +112,10 @@ def plot_figure10(datasets, path) -> Path:
                 label="rigid, B(res)")
         ax.plot(t, ds["rigid_capture_width_optimal"].values[order], "--", color="0.6",
                 label="rigid, optimal")
-        top = 1.3 * max(float(ds["capture_width"].max()),
-                        float(ds["rigid_capture_width_optimal"].max()))
+        # high enough to show where the descending Budal bound enters
+        top = max(1.3 * max(float(ds["capture_width"].max()),
+                            float(ds["rigid_capture_width_optimal"].max())),
+                  1.15 * float(ds["bound_budal"].min()))
         ax.set_ylim(0, top if top > 0 else 1.0)
         ax.set_ylabel("capture width [m]")
         ax.set_xlabel("period [s]")
