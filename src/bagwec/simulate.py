@@ -315,8 +315,9 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
         x_out[k + 1:k + 1 + got] = states
         # outputs of the new samples (absolute time, p_base: t_offset = 0); sample j uses
         # the input of the interval that ends at it
-        y_out[k + 1:k + 1 + got] = _outputs(out_fn, n_chunk, t_all[k + 1:k + 1 + got], states,
-                                            u[:, :got], p_base)
+        if got:
+            y_out[k + 1:k + 1 + got] = _outputs(out_fn, n_chunk, t_all[k + 1:k + 1 + got],
+                                                states, u[:, :got], p_base)
         viol = _first_violation(model, t_all[k:k + 1 + got], y_out[k:k + 1 + got])
         if viol is not None:
             j, name, tcross = viol

@@ -1,0 +1,215 @@
+"""Time-domain runs of the nonlinear model against the frequency-domain model, limits, CLI."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from bagwec.model import Hydrodynamics, build_model
+from bagwec.simulate import excitation_from_database, irregular_input, save_run, simulate
+from bagwec.waves import RegularWave
+
+DATA = __import__("pathlib").Path(__file__).resolve().parent / "data"
+AMPLITUDE = 0.001  # [m] small enough for the linear model (1 mm)
+
+
+def _scenario(scenario_dir, name):
+    from bagwec.scenario import load_scenario
+
+    return load_scenario(scenario_dir / f"case_{name}.toml")
+
+
+def _database(name):
+    path = DATA / f"hydro_{name}.nc"
+    if not path.exists():
+        pytest.skip(f"no committed BEM database {path.name}")
+    return path
+
+
+@pytest.fixture(scope="module")
+def case_m(scenario_dir):
+    from bagwec.runs import case_model
+
+    return case_model(_scenario(scenario_dir, "M"), database=_database("M"))
+
+
+def _harmonic(ds, omega, n_periods=10):
+    """Complex amplitude Re(Z e^{iwt}) of every output over the last whole periods."""
+    t = ds["time"].values
+    period = 2 * math.pi / omega
+    sel = t > t[-1] - n_periods * period + 1e-9
+    phase = np.exp(-1j * omega * t[sel])
+    return {name: 2 * np.mean(ds[name].values[sel] * phase) for name in
+            ("z_top", "z_bottom", "p1", "p2")}, sel
+
+
+def _frequency_reference(model, scenario, database, omegas):
+    from bagwec import frequency, hydro
+
+    ds = hydro.load_database(database)
+    lin = frequency.linear_model(model.equilibrium, scenario.case)
+    coeffs = frequency.hydro_coefficients(ds, lin.mode_names, model.equilibrium)
+    order = np.argsort(omegas)
+    ref = frequency.solve(lin, coeffs, np.asarray(omegas)[order])
+    back = np.argsort(order)
+    return {"z_top": ref["xi"][back, 0], "z_bottom": ref["xi"][back, 1],
+            "p1": ref["p1"][back], "p2": ref["p2"][back], "power": ref["power"][back]}
+
+
+def _check_regular(model, excitation, ref, k, period):
+    """A 1 mm regular wave: harmonics and mean power within 2 % / 0.05 rad of the linear
+    model, and the energy balance (excitation - radiation - fabric damping = PTO) to 1 %."""
+    omega = 2 * math.pi / period
+    wave = RegularWave(amplitude=AMPLITUDE, period=period, ramp_duration=5 * period)
+    # at least 45 s: the slowest free transients (lightly damped bag modes) must have died out
+    duration = period * math.ceil(max(30 * period, 45.0) / period)
+    res = simulate(model, duration=duration, dt=period / 40, wave=wave,
+                   excitation=excitation, rtol=1e-7, atol=1e-10)
+    assert res.status == "ok"
+    harm, sel = _harmonic(res.dataset, omega)
+    for name, z in harm.items():
+        fd = ref[name][k] * AMPLITUDE
+        assert abs(abs(z) / abs(fd) - 1) < 0.02, (name, period)
+        assert abs(np.angle(z / fd)) < 0.05, (name, period)
+    ds = res.dataset
+    power = ds["pto_power"].values[sel].mean()
+    assert power == pytest.approx(ref["power"][k] * AMPLITUDE**2, rel=0.02)
+    absorbed = (ds["excitation_power"].values[sel].mean() - ds["radiation_power"].values[sel].mean()
+                - ds["damping_power"].values[sel].mean())
+    assert absorbed == pytest.approx(power, rel=0.01)
+
+
+def test_calm_water_stays_at_rest(case_m):
+    res = simulate(case_m.model, duration=10.0, dt=0.1, rtol=1e-6, atol=1e-9)
+    ds = res.dataset
+    assert res.status == "ok" and ds.sizes["time"] == 101
+    for name in ("z_float", "z_cylinder", "z_top", "z_bottom"):
+        assert np.max(np.abs(ds[name].values)) < 1e-9
+    assert np.max(np.abs(ds["p1"].values)) < 1e-5  # [Pa]
+    assert np.max(np.abs(ds["mass_flow"].values)) < 1e-12
+    for name in ds.data_vars:
+        assert "units" in ds[name].attrs
+
+
+def test_regular_wave_case_m_matches_frequency_model(case_m, scenario_dir):
+    """Default-tier version of the slow sweep: case M at one period."""
+    period = 1.4
+    ref = _frequency_reference(case_m.model, _scenario(scenario_dir, "M"), _database("M"),
+                               [2 * math.pi / period])
+    _check_regular(case_m.model, case_m.excitation, ref, 0, period)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["U", "M", "L"])
+def test_regular_waves_match_frequency_model(name, scenario_dir):
+    """1 mm regular waves at 6 periods in 0.8-2.5 s, cases U, M, L (fitted radiation)."""
+    from bagwec.runs import case_model
+
+    scenario = _scenario(scenario_dir, name)
+    database = _database(name)
+    cm = case_model(scenario, database=database)
+    periods = np.linspace(0.8, 2.5, 6)
+    ref = _frequency_reference(cm.model, scenario, database, 2 * np.pi / periods)
+    for k, period in enumerate(periods):
+        _check_regular(cm.model, cm.excitation, ref, k, period)
+
+
+def test_exact_memory_model_matches_its_linearisation(scenario_dir):
+    """With a synthetic memory model whose A(w), B(w) are exact (no fit error), the 1 mm run
+    reproduces the model's own linear response to 0.5 % (time integration check)."""
+    from bagwec.linearise import frequency_response
+    from bagwec.statics import solve_case
+
+    sc = _scenario(scenario_dir, "U")
+    eq = solve_case(sc.device, sc.case)
+    hyd = Hydrodynamics.synthetic(eq, seed=2)
+    model = build_model(sc.device, sc.case, hyd, equilibrium=eq)
+    period = 1.2
+    omega = 2 * math.pi / period
+    omegas = np.linspace(0.3, 14.0, 100)
+    x_basis = np.zeros((omegas.size, 2 * eq.n_elements), dtype=complex)
+    x_basis[:, 0] = sc.device.water.rho_g * math.pi * eq.waterplane_radius**2
+    x_basis[:, 1] = -0.2j * x_basis[:, 0]
+    excitation = (omegas, model.excitation_vector(x_basis))
+    a, b = hyd.frequency_coefficients([omega])
+    lin = frequency_response(model, [omega], a, b, x_basis[:1])
+    wave = RegularWave(amplitude=AMPLITUDE, period=period, ramp_duration=5 * period)
+    res = simulate(model, duration=30 * period, dt=period / 40, wave=wave,
+                   excitation=excitation, rtol=1e-7, atol=1e-10)
+    harm, _ = _harmonic(res.dataset, omega)
+    for name, ref in (("z_top", lin["xi"][0, 0]), ("z_bottom", lin["xi"][0, 1]),
+                      ("p1", lin["p1"][0]), ("p2", lin["p2"][0])):
+        assert abs(harm[name] / (ref * AMPLITUDE) - 1) < 5e-3, name
+
+
+def test_large_wave_stops_at_a_limit_and_saves(case_m, tmp_path):
+    """A 15 cm wave drives the bag past a validity limit: stopped, reported, no NaN, saved."""
+    import xarray as xr
+
+    wave = RegularWave(amplitude=0.15, period=1.6, ramp_duration=3.0)
+    res = simulate(case_m.model, duration=30.0, wave=wave, excitation=case_m.excitation,
+                   rtol=1e-5, atol=1e-8)
+    assert res.status in ("limit", "integration_failure")
+    assert res.limit is not None and 0 < res.limit_time < 30.0
+    ds = res.dataset
+    assert ds["time"].values[-1] <= res.limit_time
+    assert all(np.all(np.isfinite(ds[v].values)) for v in ds.data_vars)
+    path = save_run(res, tmp_path / "run.nc")
+    with xr.open_dataset(path) as back:
+        assert back.attrs["status"] == res.status and back.attrs["limit"] == res.limit
+        assert back["p1"].attrs["units"] == "Pa" and back.sizes["time"] == ds.sizes["time"]
+
+
+def test_integration_failure_is_reported(case_m):
+    wave = RegularWave(amplitude=0.01, period=1.4, ramp_duration=2.0)
+    res = simulate(case_m.model, duration=5.0, wave=wave, excitation=case_m.excitation,
+                   max_steps=3)
+    assert res.status == "integration_failure" and res.limit == "integration_failure"
+    assert res.dataset.sizes["time"] >= 1
+    assert all(np.all(np.isfinite(res.dataset[v].values)) for v in res.dataset.data_vars)
+
+
+def test_irregular_input_reproduces_the_excitation(case_m):
+    """The quintic input polynomials follow the exact excitation between the knots."""
+    from bagwec.runs import sea
+    from bagwec.waves import WaveComponents
+
+    model = case_m.model
+    omega_db, x_model = case_m.excitation
+    waves = sea("jonswap", duration=120.0, omega_range=(omega_db[0], omega_db[-1]))
+    t, eta, u = irregular_input(model, waves, omega_db, x_model, 0.05, 2401)
+    mid = t[:-1] + 0.025
+    coef = u[:-1].reshape(6, model.n_exc, -1)
+    tau = mid - u[-1]
+    poly = sum(coef[j] * tau**j for j in range(6))
+    plain = WaveComponents(omega=waves.omega, amplitude=waves.amplitude, phase=waves.phase)
+    exact = plain.excitation_force(mid, omega_db, x_model).T
+    assert np.max(np.abs(poly - exact)) < 1e-3 * np.max(np.abs(exact))
+    assert eta.shape == t.shape and 4 * np.std(eta) == pytest.approx(0.04, rel=0.1)
+
+
+def test_jonswap_run_and_json_cli(scenario_dir, tmp_path, capsys):
+    from bagwec.cli import main
+
+    out = tmp_path / "js.nc"
+    status = main(["simulate", str(scenario_dir / "case_M.toml"), "--wave", "jonswap",
+                   "--hs", "0.04", "--tp", "1.6", "--gamma", "3.3", "--seed", "1",
+                   "--duration", "20", "--database", str(_database("M")), "--out", str(out),
+                   "--json"])
+    summary = json.loads(capsys.readouterr().out)
+    assert status == 0 and summary["status"] == "ok"
+    assert set(summary) >= {"mean_power_W", "duration_s", "wall_time_s", "n_steps", "status"}
+    assert summary["duration_s"] == pytest.approx(20.0) and summary["mean_power_W"] > 0
+    assert out.exists()
+
+
+def test_excitation_vector_maps_the_database(case_m):
+    from bagwec import hydro
+
+    ds = hydro.load_database(_database("M"))
+    omega, x = excitation_from_database(case_m.model, ds)
+    assert x.shape == (omega.size, case_m.model.n_exc)
+    t0 = case_m.model.basis_jacobian
+    raw = ds["excitation_force"].isel(wave_direction=0).transpose("omega", "influenced_dof")
+    assert np.allclose(x[:, :-1], raw.values @ t0)
