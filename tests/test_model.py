@@ -135,3 +135,36 @@ def test_fabric_damping_spares_the_wave_frequency_modes(model):
     omegas = model.mode_omegas
     assert np.all(np.linalg.eigvalsh(0.5 * (c_f + c_f.T)) > -1e-9 * np.abs(c_f).max())
     assert omegas.max() > 60.0 and np.sum(omegas < 60.0) >= 2  # heave and breathing slow
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_linearisation_with_fitted_memory_within_fit_error(name, scenario_dir):
+    """With A(w), B(w) of the fitted state space (what the time-domain model integrates),
+    the linear response differs from bagwec.frequency on the BEM data by no more than about
+    the fit's own error: 2 x max_rel_error of the peak, over 20 periods in 0.8-2.5 s."""
+    from pathlib import Path
+
+    from bagwec import frequency, hydro
+    from bagwec.linearise import frequency_response
+    from bagwec.runs import case_model
+    from bagwec.scenario import load_scenario
+
+    database = Path(__file__).resolve().parent / "data" / f"hydro_{name}.nc"
+    if not database.exists():
+        pytest.skip(f"no committed database {database.name}")
+    sc = load_scenario(scenario_dir / f"case_{name}.toml")
+    cm = case_model(sc, database=database)
+    model = cm.model
+    ds = hydro.load_database(database)
+    lin = frequency.linear_model(model.equilibrium, sc.case)
+    coeffs = frequency.hydro_coefficients(ds, lin.mode_names, model.equilibrium)
+    omegas = np.sort(2 * np.pi / np.linspace(0.8, 2.5, 20))
+    ref = frequency.solve(lin, coeffs, omegas)
+    a, b = model.hydro.frequency_coefficients(omegas)
+    x = coeffs.at(omegas)[2]
+    mine = frequency_response(model, omegas, a, b, x, model.parameters(fabric_damping=0.0))
+    bound = 2 * cm.fit_report["max_rel_error"]
+    for key in ("p1", "p2", "power"):
+        assert np.max(np.abs(mine[key] - ref[key])) < bound * np.max(np.abs(ref[key])), key
+    err = np.max(np.abs(mine["xi"] - ref["xi"]), axis=0) / np.max(np.abs(ref["xi"]), axis=0)
+    assert np.all(err[:2] < bound)
