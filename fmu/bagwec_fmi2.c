@@ -69,14 +69,21 @@ typedef struct {
 
 /* ---------------------------------------------------------------- logging */
 static void logmsg(inst_t *c, fmi2Status st, const char *cat, const char *fmt, ...) {
-    char buf[512];
+    char buf[512], msg[1024];
+    size_t i, j = 0;
     va_list ap;
     if (!c->cb.logger) return;
     if (st == fmi2OK && !c->logging) return;
     va_start(ap, fmt);
     vsnprintf(buf, sizeof(buf), fmt, ap);
     va_end(ap);
-    c->cb.logger(c->cb.componentEnvironment, c->name, st, cat, "%s", buf);
+    /* the message is the format string: escape '%' (importers may or may not format it) */
+    for (i = 0; buf[i] && j + 2 < sizeof(msg); i++) {
+        if (buf[i] == '%') msg[j++] = '%';
+        msg[j++] = buf[i];
+    }
+    msg[j] = 0;
+    c->cb.logger(c->cb.componentEnvironment, c->name, st, cat, msg);
 }
 
 static fmi2Status fail(inst_t *c, const char *fmt, const char *what) {
@@ -288,8 +295,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     if (!cb || !cb->allocateMemory || !cb->freeMemory) return NULL;
     if (!guid || strcmp(guid, BW_GUID) != 0) {
         if (cb->logger) cb->logger(cb->componentEnvironment, name ? name : "?", fmi2Error,
-                                   "logStatusError", "GUID %s does not match %s",
-                                   guid ? guid : "(null)", BW_GUID);
+                                   "logStatusError", "GUID does not match " BW_GUID);
         return NULL;
     }
     c = (inst_t *)cb->allocateMemory(1, sizeof(inst_t));

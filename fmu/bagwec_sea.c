@@ -115,6 +115,10 @@ int bagwec_sea_init(bagwec_sea *sea, double hs, double tp, double gamma, uint64_
     sea->d_omega = d_omega;
     sea->dt = dt;
     sea->m_period = BAGWEC_TWO_PI / (d_omega * dt);
+    /* a whole number of knots per repeat period (to 1e-9): exactly periodic, as the FFT
+     * path of bagwec.waves.WaveComponents assumes; the phases then reduce exactly */
+    if (fabs(sea->m_period - floor(sea->m_period + 0.5)) <= 1e-9 * sea->m_period)
+        sea->m_period = floor(sea->m_period + 0.5);
     sea->ramp = ramp;
     sea->n0 = -1;
     len = 4096;

@@ -119,7 +119,8 @@ def fmu_sea(omega_db, *, hs: float, tp: float, gamma: float, seed: int, duration
                         omega_max=min(5.0 * wp, omega_db[-1]))
 
 
-def synthetic_excitation(model: BagModel, omegas=None) -> tuple[np.ndarray, np.ndarray]:
+def synthetic_excitation(model: BagModel, omegas=None, *, basis: bool = False
+                         ) -> tuple[np.ndarray, np.ndarray]:
     """A smooth made-up X(w) for builds without BEM (tests, quick exports). Not physical.
 
     Float heave: rho g pi R_w^2 e^{-k d/2} e^{-0.1 i w} (Froude-Krylov-like, d the draught);
@@ -129,8 +130,9 @@ def synthetic_excitation(model: BagModel, omegas=None) -> tuple[np.ndarray, np.n
     -------
     omega : ndarray, shape (n_w,)
         [rad/s], 0.3..14 (the BEM database range).
-    excitation : ndarray, complex, shape (n_w, n_exc)
-        In the model's excitation components (`BagModel.excitation_vector`) [N/m].
+    excitation : ndarray, complex, shape (n_w, n_exc), or (n_w, 2N) with ``basis``
+        In the model's excitation components (`BagModel.excitation_vector`) or on the
+        basis modes [N/m].
     """
     eq = model.equilibrium
     water = model.device.water
@@ -142,7 +144,7 @@ def synthetic_excitation(model: BagModel, omegas=None) -> tuple[np.ndarray, np.n
     x[:, 0] = force * np.exp(-k * eq.draught / 2) * np.exp(-0.1j * w)
     depth = np.concatenate([[eq.nodes_z[-1]], eq.nodes_z[1:n], eq.nodes_z[1:n]])
     x[:, 1:] = 0.02 * force * np.exp(k[:, None] * np.minimum(depth, 0.0)[None, :])
-    return w, model.excitation_vector(x)
+    return (w, x) if basis else (w, model.excitation_vector(x))
 
 
 def _c_array(name: str, values, ctype: str = "double") -> str:

@@ -1,0 +1,535 @@
+"""FMU export (bagwec.fmu): standards, same sea in C, agreement with simulate and the RAOs.
+
+One FMU is built per session (case M, synthetic hydrodynamics with 24 memory states, no BEM)
+and shared by the tests. Reference figures come from the Python model itself:
+`bagwec.simulate` (CVODES), a Python ROS2 with the same algorithm as the C step, and the
+frequency-domain model `bagwec.frequency`.
+"""
+
+import ctypes
+import math
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("fmpy")
+if shutil.which("gcc") is None and shutil.which("cc") is None:
+    pytest.skip("no C compiler", allow_module_level=True)
+
+from fmpy import simulate_fmu  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+GAMMA = 1 + 1 / math.sqrt(2)
+
+
+@pytest.fixture(scope="session")
+def built(tmp_path_factory):
+    from bagwec.fmu import export_fmu, scenario_model
+
+    model, excitation = scenario_model(REPO / "scenarios" / "case_M.toml", hydro="synthetic")
+    path = tmp_path_factory.mktemp("fmu") / "case_M.fmu"
+    result = export_fmu(model, excitation, path, model_identifier="bagwec_M")
+    return {"model": model, "excitation": excitation, "path": str(path), "result": result}
+
+
+def _run(built, fmi_type="CoSimulation", stop=20.0, dt=0.05, outputs=None, **start):
+    names = outputs or ["eta", "z_float", "z_top", "z_bottom", "p1", "p2", "tension",
+                        "pto_power", "mass_flow"]
+    kw = {"relative_tolerance": 1e-9} if fmi_type == "ModelExchange" else {}
+    return simulate_fmu(built["path"], fmi_type=fmi_type, stop_time=stop, output_interval=dt,
+                        start_values=start, output=names, **kw)
+
+
+def _parameters(model, excitation, mode, *, amplitude=0.0, period=1.5, ramp=0.0,
+                pto_conductance=None):
+    """The model parameter vector the C wrapper builds (make_parameters)."""
+    from bagwec.waves import interpolate_excitation
+
+    omega = 2 * math.pi / period
+    g = model.defaults["pto_conductance"] if pto_conductance is None else pto_conductance
+    x = (interpolate_excitation(*excitation, [omega])[0] if mode == 0
+         else np.zeros(model.n_exc, complex))
+    return model.parameters(excitation=x, pto_conductance=g, ramp_duration=ramp,
+                            wave_omega=omega, wave_amplitude=amplitude if mode == 0 else 0.0)
+
+
+def _ros2_reference(model, p, u_of_t, stop, comm, step):
+    """The C Co-Simulation step in Python: ROS2 with the Jacobian at the initial state."""
+    import casadi as ca
+    import scipy.linalg as sl
+
+    x_sym = ca.SX.sym("x", model.n_x)
+    jac = ca.Function("j", [x_sym], [ca.jacobian(model.ode(0.0, x_sym, u_of_t(0.0), p),
+                                                 x_sym)])
+    x = model.initial_state()
+    n_sub = max(1, math.ceil(comm / step - 1e-9))
+    h = comm / n_sub
+    lu = sl.lu_factor(np.eye(model.n_x) - GAMMA * h * np.array(jac(x)))
+
+    def f(t, xx):
+        return np.array(model.ode(t, xx, u_of_t(t), p)).ravel()
+
+    n_comm = int(round(stop / comm))
+    ys = [np.array(model.outputs(0.0, x, u_of_t(0.0), p)).ravel()]
+    for k in range(n_comm):
+        t0 = k * comm
+        for i in range(n_sub):
+            t = t0 + i * h
+            k1 = sl.lu_solve(lu, f(t, x))
+            k2 = sl.lu_solve(lu, f(t + h, x + h * k1) - 2 * k1)
+            x = x + 1.5 * h * k1 + 0.5 * h * k2
+        tc = t0 + comm
+        ys.append(np.array(model.outputs(tc, x, u_of_t(tc), p)).ravel())
+    return np.array(ys)
+
+
+def _compare(fmu_res, y_ref, model, rel):
+    from bagwec.model import OUTPUT_NAMES
+
+    mean_p = model.equilibrium.pressure
+    for name in ("z_float", "z_bottom", "p1", "p2", "tension", "pto_power"):
+        ref = y_ref[:, OUTPUT_NAMES.index(name)] - (mean_p if name in ("p1", "p2") else 0.0)
+        got = fmu_res[name][:ref.size]
+        scale = np.max(np.abs(ref - ref[0])) if name == "tension" else np.max(np.abs(ref))
+        err = np.max(np.abs(got - ref)) / scale
+        assert err < rel, f"{name}: max error {err:.2e} of its range > {rel}"
+
+
+def test_validate(built):
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(built["path"]) == []
+    names = zipfile.ZipFile(built["path"]).namelist()
+    for name in ("modelDescription.xml", "binaries/linux64/bagwec_M.so", "sources/bag_model.c",
+                 "sources/bagwec_fmi2.c", "sources/model_data.h"):
+        assert name in names
+    res = built["result"]
+    assert res.compile_time_s < 60 and res.n_states == built["model"].n_x
+
+
+@pytest.fixture(scope="module")
+def sea_lib(tmp_path_factory):
+    """bagwec_sea.c alone as a shared library with default visibility (ctypes)."""
+    from bagwec.fmu import fmu_source_dir
+
+    out = tmp_path_factory.mktemp("sea") / "libsea.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-std=c99",
+                    str(fmu_source_dir() / "bagwec_sea.c"), "-o", str(out), "-lm"], check=True)
+    lib = ctypes.CDLL(str(out))
+    lib.bagwec_splitmix64.restype = ctypes.c_uint64
+    lib.bagwec_splitmix64.argtypes = [ctypes.c_uint64, ctypes.c_uint64]
+    lib.bagwec_phase.restype = ctypes.c_double
+    lib.bagwec_phase.argtypes = [ctypes.c_uint64, ctypes.c_uint64]
+    lib.bagwec_sea_struct_size.restype = ctypes.c_size_t
+    return lib
+
+
+def test_splitmix64_bit_for_bit(sea_lib):
+    from bagwec.rng import random_phases, splitmix64
+
+    for seed in (0, 1, 12345, 2**63 + 7, 2**64 - 1):
+        z = splitmix64(seed, 300)
+        c = np.array([sea_lib.bagwec_splitmix64(seed, k) for k in range(300)], dtype=np.uint64)
+        assert np.array_equal(z, c)
+        ph = np.array([sea_lib.bagwec_phase(seed, k) for k in range(300)])
+        assert np.array_equal(ph, random_phases(seed, 300))  # bit for bit
+
+
+def test_sea_grid_matches_python(sea_lib, built):
+    """Knot values of eta, the excitation and their two derivatives in C == Python (FFT)
+    to 5e-12 of their maxima, across several Bluestein blocks and the repeat period."""
+    from bagwec.fmu import fmu_sea
+
+    model = built["model"]
+    omega_db, x_model = built["excitation"]
+    hs, tp, gamma, seed, duration, knot, ramp = 0.05, 1.3, 3.3, 7, 600.0, 0.25, 10.0
+    sea = fmu_sea(omega_db, hs=hs, tp=tp, gamma=gamma, seed=seed, duration=duration)
+    buf = ctypes.create_string_buffer(sea_lib.bagwec_sea_struct_size())
+    libc = ctypes.CDLL(None)
+    dp = ctypes.POINTER(ctypes.c_double)
+    x_re = np.ascontiguousarray(x_model.real)
+    x_im = np.ascontiguousarray(x_model.imag)
+    w_db = np.ascontiguousarray(omega_db, dtype=float)
+    rc = sea_lib.bagwec_sea_init(
+        buf, ctypes.c_double(hs), ctypes.c_double(tp), ctypes.c_double(gamma),
+        ctypes.c_uint64(seed), ctypes.c_double(duration), ctypes.c_double(knot),
+        ctypes.c_double(ramp), w_db.ctypes.data_as(dp), x_re.ctypes.data_as(dp),
+        x_im.ctypes.data_as(dp), ctypes.c_int(w_db.size), ctypes.c_int(model.n_exc),
+        ctypes.cast(libc.calloc, ctypes.c_void_p))
+    assert rc == 0
+    n_knots = int(round(1.05 * duration / knot))
+    knots = np.concatenate([np.arange(0, 3 * n_knots, 7), [3 * n_knots - 1]])
+    ncol = 1 + model.n_exc
+    got = np.zeros((3, knots.size, ncol))
+    v, d, e = (np.zeros(ncol) for _ in range(3))
+    for j, n in enumerate(knots):
+        sea_lib.bagwec_sea_knot(buf, ctypes.c_long(int(n)), v.ctypes.data_as(dp),
+                                d.ctypes.data_as(dp), e.ctypes.data_as(dp))
+        got[:, j] = v, d, e
+    sea_lib.bagwec_sea_free(buf, ctypes.cast(libc.free, ctypes.c_void_p))
+    from bagwec.waves import WaveComponents
+
+    t = knots * knot
+    x_ramp = np.clip(t / ramp, 0, 1)
+    k = math.pi / ramp
+    r = 0.5 * (1 - np.cos(math.pi * x_ramp))
+    dr = np.where(t < ramp, 0.5 * k * np.sin(math.pi * x_ramp), 0.0)
+    ddr = np.where(t < ramp, 0.5 * k**2 * np.cos(math.pi * x_ramp), 0.0)
+    series = []
+    for order in range(3):
+        comp = WaveComponents(omega=sea.omega, amplitude=sea.amplitude * sea.omega**order,
+                              phase=sea.phase + 0.5 * math.pi * order,
+                              repeat_period=sea.repeat_period)
+        _, eta = comp.elevation_series(knot, 3 * n_knots)
+        _, force = comp.excitation_series(knot, 3 * n_knots, omega_db, x_model)
+        series.append(np.column_stack([eta, force])[knots])
+    f, df, ddf = series
+    rr, dd, ee = r[:, None], dr[:, None], ddr[:, None]
+    ref = [rr * f, dd * f + rr * df, ee * f + 2 * dd * df + rr * ddf]
+    for order in range(3):
+        scale = np.max(np.abs(ref[order]), axis=0)
+        err = np.max(np.abs(got[order] - ref[order]), axis=0) / scale
+        # round-off of a length-4096 Bluestein transform over 3 repeat periods: ~2e-12
+        assert np.max(err) < 5e-12, f"derivative {order}: relative error {np.max(err):.2e}"
+
+
+def test_cs_equals_same_integrator_regular(built):
+    """CS (ROS2 in C) == ROS2 in Python on the CasADi model, regular wave: 1e-6."""
+    model, exc = built["model"], built["excitation"]
+    a, period, ramp = 0.01, 1.5, 3.0
+    res = _run(built, wave_amplitude=a, wave_period=period, ramp_time=ramp, step_size=0.01)
+    p = _parameters(model, exc, 0, amplitude=a, period=period, ramp=ramp)
+    u0 = model.zero_input()
+    y_ref = _ros2_reference(model, p, lambda t: u0, 20.0, 0.05, 0.01)
+    _compare(res, y_ref, model, 1e-6)
+
+
+def test_cs_equals_same_integrator_jonswap(built):
+    """CS in a JONSWAP sea == Python ROS2 with simulate's quintic input of the same sea."""
+    from bagwec.fmu import fmu_sea
+    from bagwec.simulate import irregular_input
+
+    model, exc = built["model"], built["excitation"]
+    hs, tp, seed, duration, ramp, stop = 0.04, 1.4, 3, 1000.0, 5.0, 15.0
+    sea = fmu_sea(exc[0], hs=hs, tp=tp, gamma=3.3, seed=seed, duration=duration)
+    res = _run(built, stop=stop, wave_mode=1, hs=hs, tp=tp, seed=seed, wave_duration=duration,
+               ramp_time=ramp, wave_dt=0.25, step_size=0.01)
+    _, _, u = irregular_input(model, sea, exc[0], exc[1], 0.05, int(stop / 0.05) + 21, ramp,
+                              hold=5)
+
+    def u_of_t(t):
+        n = int(math.floor(t / 0.25))
+        return u[:, min(5 * n, u.shape[1] - 1)]
+
+    p = _parameters(model, exc, 1, ramp=ramp)
+    y_ref = _ros2_reference(model, p, u_of_t, stop, 0.05, 0.01)
+    _compare(res, y_ref, model, 1e-6)
+
+
+def _simulate_reference(model, exc, wave, stop, ramp=None):
+    from bagwec.simulate import simulate
+
+    r = simulate(model, duration=stop, dt=0.05, wave=wave, excitation=exc, rtol=1e-8,
+                 atol=1e-10, ramp_duration=ramp)
+    assert r.status == "ok"
+    return r.dataset
+
+
+def _compare_ds(res, ds, rel):
+    for name in ("eta", "z_float", "z_bottom", "p1", "p2", "tension", "pto_power"):
+        ref = ds[name].values
+        got = res[name][:ref.size]
+        scale = np.max(np.abs(ref - ref[0])) if name == "tension" else np.max(np.abs(ref))
+        err = np.max(np.abs(got - ref)) / scale
+        assert err < rel, f"{name}: max error {err:.2e} of its range > {rel}"
+
+
+@pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
+def test_regular_wave_equals_simulate(built, fmi_type):
+    """fmpy CS and ME vs `bagwec simulate` (CVODES): different integrators, 1 %."""
+    from bagwec.waves import RegularWave
+
+    a, period, ramp = 0.01, 1.5, 3.0
+    ds = _simulate_reference(built["model"], built["excitation"],
+                             RegularWave(amplitude=a, period=period, ramp_duration=ramp), 20.0)
+    res = _run(built, fmi_type, wave_amplitude=a, wave_period=period, ramp_time=ramp,
+               step_size=0.004)
+    _compare_ds(res, ds, 0.01)
+
+
+def test_jonswap_equals_simulate(built):
+    """The FMU's own JONSWAP sea (same seed) vs `bagwec simulate` of `fmu_sea`: 1 %."""
+    from bagwec.fmu import fmu_sea
+
+    hs, tp, seed, duration, ramp = 0.04, 1.4, 5, 1000.0, 5.0
+    sea = fmu_sea(built["excitation"][0], hs=hs, tp=tp, gamma=3.3, seed=seed,
+                  duration=duration)
+    ds = _simulate_reference(built["model"], built["excitation"], sea, 20.0, ramp=ramp)
+    res = _run(built, wave_mode=1, hs=hs, tp=tp, seed=seed, wave_duration=duration,
+               ramp_time=ramp, step_size=0.004)
+    _compare_ds(res, ds, 0.01)
+
+
+def test_small_regular_waves_reproduce_raos(built):
+    """Steady-state amplitudes at 6 periods (a = 2 mm) within 2 % of bagwec.frequency."""
+    from bagwec import frequency
+    from bagwec.fmu import synthetic_excitation
+    from bagwec.waves import interpolate_excitation
+
+    model = built["model"]
+    periods = np.array([2.8, 2.2, 1.8, 1.5, 1.2, 0.9])  # omega increasing
+    omegas = 2 * np.pi / periods
+    w_tab, x_basis = synthetic_excitation(model, basis=True)
+    x = interpolate_excitation(w_tab, x_basis, omegas)
+    a_w, b_w = model.hydro.frequency_coefficients(omegas)
+    lin = frequency.linear_model(model.equilibrium, model.case)
+    coeffs = frequency.HydroCoefficients(omega=omegas, added_mass=a_w, damping=b_w,
+                                         excitation=x, mode_names=lin.mode_names)
+    ref = frequency.solve(lin, coeffs, omegas)
+    amp = 0.002
+    for k, (period, omega) in enumerate(zip(periods, omegas)):
+        settle = 3.0 + 20.0
+        n_fit = 4
+        stop = settle + n_fit * period
+        dt = period / 40
+        res = _run(built, stop=stop, dt=dt, wave_amplitude=amp, wave_period=period,
+                   ramp_time=3.0, step_size=0.004)
+        t = res["time"]
+        sel = t >= stop - n_fit * period - 1e-9
+        basis = np.column_stack([np.cos(omega * t[sel]), np.sin(omega * t[sel]),
+                                 np.ones(sel.sum())])
+
+        def harmonic(name):
+            c = np.linalg.lstsq(basis, res[name][sel], rcond=None)[0]
+            return abs(c[0] - 1j * c[1]) / amp
+
+        for name, expected in (("z_top", ref["xi"][k, 0]), ("z_bottom", ref["xi"][k, 1]),
+                               ("p1", ref["p1"][k]), ("p2", ref["p2"][k])):
+            assert harmonic(name) == pytest.approx(abs(expected), rel=0.02), (name, period)
+        power = np.mean(res["pto_power"][sel][:-1]) / amp**2
+        assert power == pytest.approx(ref["power"][k], rel=0.02), ("power", period)
+
+
+def _slave(built, name="a"):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import (
+        FMU2Slave,
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
+
+    md = read_model_description(built["path"])
+    folder = built.setdefault("unzipped", extract(built["path"]))
+    messages = []
+
+    def logger(env, instance, status, category, message):
+        messages.append((status, category.decode(), message.decode()))
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(logger)
+    libc = ctypes.CDLL(None)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(("calloc", libc))
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(("free", libc))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=folder,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    fmu.instantiate(callbacks=cb)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    return fmu, vr, messages, cb
+
+
+def _start(fmu, vr, reals=None, ints=None):
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    for k, v in (reals or {}).items():
+        fmu.setReal([vr[k]], [v])
+    for k, v in (ints or {}).items():
+        fmu.setInteger([vr[k]], [v])
+    fmu.exitInitializationMode()
+
+
+def _steps(fmu, vr, t0, n, h=0.05, names=("z_float", "p1", "tension")):
+    out = []
+    for i in range(n):
+        fmu.doStep(t0 + i * h, h)
+        out.append(fmu.getReal([vr[k] for k in names]))
+    return np.array(out)
+
+
+def test_invalid_parameters_are_refused(built):
+    from fmpy.fmi1 import FMICallException
+
+    fmu, vr, messages, _cb = _slave(built)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    for name, value in (("wave_amplitude", -0.1), ("wave_period", float("nan")),
+                        ("gamma", 20.0), ("pto_conductance", -1.0)):
+        with pytest.raises(FMICallException):
+            fmu.setReal([vr[name]], [value])
+        assert name in messages[-1][2] and messages[-1][0] == 3  # fmi2Error
+    with pytest.raises(FMICallException):
+        fmu.setInteger([vr["wave_mode"]], [7])
+    assert "wave_mode" in messages[-1][2]
+    # consistent values only checked at the end of initialisation: a period outside the table
+    fmu.setReal([vr["wave_period"]], [90.0])
+    with pytest.raises(FMICallException):
+        fmu.exitInitializationMode()
+    assert "hydrodynamic table" in messages[-1][2]
+    fmu.freeInstance()
+
+
+def test_limit_is_reported_not_crashed(built):
+    """A wave far too big for the device: CS stops with fmi2Discard, logs the limit."""
+    from bagwec.model import LIMIT_NAMES
+
+    messages = []
+
+    def logger(env, instance, status, category, message):
+        messages.append(message.decode())
+
+    res = simulate_fmu(built["path"], stop_time=30.0, output_interval=0.05, logger=logger,
+                       start_values={"wave_amplitude": 0.6, "wave_period": 2.5,
+                                     "ramp_time": 2.0}, output=["z_float"])
+    assert res["time"][-1] < 30.0
+    assert any("validity limit" in m or "integration failed" in m for m in messages)
+    assert any(name in m for m in messages for name in LIMIT_NAMES) or any(
+        "integration failed" in m for m in messages)
+
+
+def test_instances_reset_and_state(built):
+    fmu_a, vr, _, _cb_a = _slave(built, "a")
+    fmu_b, _, _, _cb_b = _slave(built, "b")
+    _start(fmu_a, vr, {"wave_amplitude": 0.01, "ramp_time": 2.0})
+    _start(fmu_b, vr, {"wave_amplitude": 0.02, "wave_period": 2.0, "ramp_time": 2.0})
+    ya, yb = [], []
+    for i in range(100):  # interleaved
+        ya.append(_steps(fmu_a, vr, i * 0.05, 1)[0])
+        yb.append(_steps(fmu_b, vr, i * 0.05, 1)[0])
+    ya, yb = np.array(ya), np.array(yb)
+    # a alone after a reset equals a interleaved with b
+    fmu_a.reset()
+    _start(fmu_a, vr, {"wave_amplitude": 0.01, "ramp_time": 2.0})
+    again = _steps(fmu_a, vr, 0.0, 100)
+    assert np.array_equal(again, ya)
+    assert not np.allclose(ya, yb)
+    # get/set and serialised state: replaying from t = 5 s gives the same values
+    state = fmu_a.getFMUstate()
+    blob = fmu_a.serializeFMUstate(state)
+    first = _steps(fmu_a, vr, 5.0, 40)
+    fmu_a.setFMUstate(state)
+    assert np.array_equal(_steps(fmu_a, vr, 5.0, 40), first)
+    restored = fmu_a.deSerializeFMUstate(blob)
+    fmu_a.setFMUstate(restored)
+    assert np.array_equal(_steps(fmu_a, vr, 5.0, 40), first)
+    fmu_a.freeFMUstate(state)
+    fmu_a.freeFMUstate(restored)
+    for fmu in (fmu_a, fmu_b):
+        fmu.terminate()
+        fmu.freeInstance()
+
+
+def test_libcosimpy_equals_fmpy(built):
+    """Open Simulation Platform's libcosim (FMI Library) runs the CS FMU like fmpy: 1e-6."""
+    cosim = pytest.importorskip("libcosimpy.CosimExecution")
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.ERROR)
+    names = ["z_float", "p1", "p2", "tension", "pto_power"]
+    start = {"wave_amplitude": 0.01, "wave_period": 1.8, "ramp_time": 3.0}
+    ref = _run(built, stop=10.0, outputs=names, **start)
+    from bagwec.fmu_xml import REAL_PARAMETERS, VR
+
+    par = {name: VR["par0"] + i for i, (name, *_rest) in enumerate(REAL_PARAMETERS)}
+    out_vr = {v.name: v.valueReference for v in _model_variables(built) if v.causality ==
+              "output"}
+    ex = cosim.CosimExecution.from_step_size(step_size=int(0.05e9))
+    slave = CosimLocalSlave(fmu_path=built["path"], instance_name="wec")
+    idx = ex.add_local_slave(local_slave=slave)
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(observer=obs)
+    for name, value in start.items():
+        ex.real_initial_value(slave_index=idx, variable_reference=par[name], value=value)
+    rows = []
+    for _ in range(200):
+        assert ex.step()
+        rows.append(obs.last_real_values(slave_index=idx,
+                                         variable_references=[out_vr[n] for n in names]))
+    rows = np.array(rows)
+    for j, name in enumerate(names):
+        r = ref[name][1:201]
+        scale = np.max(np.abs(r - r[0])) if name == "tension" else np.max(np.abs(r))
+        assert np.max(np.abs(rows[:, j] - r)) <= 1e-6 * scale, name
+
+
+def _model_variables(built):
+    from fmpy import read_model_description
+
+    return read_model_description(built["path"]).modelVariables
+
+
+@pytest.mark.slow
+def test_million_steps_without_memory_growth(built):
+    """1e6 CS steps (dt = 1 ms): the resident memory does not grow."""
+    fmu, vr, _, _cb = _slave(built)
+    _start(fmu, vr, {"wave_amplitude": 0.01, "ramp_time": 2.0, "step_size": 0.001})
+
+    def rss_kb():
+        with open("/proc/self/statm") as fh:
+            return int(fh.read().split()[1]) * 4
+
+    h = 0.001
+    ref = None
+    vr_out = [vr["z_float"]]
+    for i in range(1_000_000):
+        fmu.doStep(i * h, h)
+        if i % 1000 == 0:
+            fmu.getReal(vr_out)
+        if i == 100_000:
+            ref = rss_kb()
+    grown = rss_kb() - ref
+    assert grown < 1024, f"resident memory grew by {grown} kB over 9e5 steps"
+    assert math.isfinite(fmu.getReal(vr_out)[0])
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.slow
+def test_cli_export_and_wheel(tmp_path):
+    """`bagwec export-fmu` works; a built wheel carries the wrapper and finds it."""
+    from fmpy.validation import validate_fmu
+
+    from bagwec.cli import main
+
+    out = tmp_path / "case_M.fmu"
+    assert main(["export-fmu", str(REPO / "scenarios" / "case_M.toml"), "-o", str(out),
+                 "--hydro", "strip", "--optimisation", "-O1"]) == 0
+    assert validate_fmu(str(out)) == []
+    with pytest.raises(ValueError, match="fmi"):
+        _raise_fmi3(out)
+    wheels = tmp_path / "wheels"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", str(REPO), "--no-deps", "-q", "-w",
+                    str(wheels)], check=True, capture_output=True)
+    wheel = next(wheels.glob("bagwec-*.whl"))
+    site = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(site)
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); import bagwec.fmu as f; "
+            "print(f.__file__); print(f.fmu_source_dir())")
+    proc = subprocess.run([sys.executable, "-c", code, str(site)], capture_output=True,
+                          text=True, check=True)
+    module_file, folder = proc.stdout.split()
+    assert module_file.startswith(str(site)) and folder == str(site / "bagwec" / "_fmu")
+    assert (site / "bagwec" / "_fmu" / "bagwec_fmi2.c").is_file()
+
+
+def _raise_fmi3(out):
+    from bagwec.fmu import export_scenario
+
+    export_scenario(REPO / "scenarios" / "case_M.toml", out, fmi_version=3, hydro="strip")
