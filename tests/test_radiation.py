@@ -310,3 +310,25 @@ def test_state_space_matches_direct_convolution_in_irregular_sea(float_fit):
     sel = t > 20.0
     err = np.linalg.norm(z_ss[sel] - z_conv[sel]) / np.linalg.norm(z_conv[sel])
     assert err < 0.01
+
+
+# --- tier 3: the device databases of cases U, M, L (committed by the hydro module) ------
+
+
+@pytest.mark.parametrize("case", ["U", "M", "L"])
+def test_device_fit_acceptance(case, capsys):
+    """`bagwec fit --json` on the committed database: stable, passive, max_rel_error <= 2 %."""
+    import json
+
+    path = DATA / f"hydro_{case}.nc"
+    if not path.exists():
+        pytest.skip(f"{path.name} not committed yet")
+    from bagwec.cli import main
+
+    scenario = Path(__file__).parents[1] / "scenarios" / f"case_{case}.toml"
+    assert main(["fit", str(scenario), "--database", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["stable"] is True
+    assert out["passivity_margin"] >= 0
+    assert out["max_rel_error"] <= 0.02
+    assert out["n_states"] == 2 * out["subspace_rank"] * out["order"]
