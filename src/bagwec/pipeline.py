@@ -105,7 +105,7 @@ class RunOutcome:
     @property
     def passed(self) -> bool:
         """Every sea state ran to the end and every graded row passes."""
-        return all(s.passed is not False for s in self.seas) and bool(self.seas)
+        return all(s.passed is not False for s in self.seas)
 
     def summary(self) -> dict:
         """Plain-type summary (summary.json, batch tables)."""
@@ -319,8 +319,9 @@ def run(scenario_path, out=None, *, shorten: bool = False, overrides: dict | Non
     with prog.stage("radiation fit"):
         _stage_fit(outcome)
     with prog.stage("time domain"):
-        for sea in seas:
-            outcome.seas.append(_stage_time_domain(outcome, sea, stream))
+        if outcome.model is not None:
+            for sea in seas:
+                outcome.seas.append(_stage_time_domain(outcome, sea, stream))
     with prog.stage("FMU"):
         _stage_fmu(outcome, stream)
     with prog.stage("validation and output"):
@@ -380,8 +381,7 @@ def _stage_linear(outcome: RunOutcome) -> None:
     model = linear_model(eq, outcome.scenario.case)
     coeffs = hydro_coefficients(outcome.database, model.mode_names, equilibrium=eq)
     outcome.linear = (model, coeffs)
-    if model.has_air:
-        outcome.response = response(model, coeffs)
+    outcome.response = response(model, coeffs)
 
 
 def _stage_fit(outcome: RunOutcome) -> None:
@@ -389,6 +389,16 @@ def _stage_fit(outcome: RunOutcome) -> None:
     from .simulate import excitation_from_database
 
     sc, eq = outcome.scenario, outcome.equilibrium
+    if not sc.case.inflated:
+        outcome.notes.append(f"case {sc.case.name}: deflated bag (no air, no PTO): the "
+                             "nonlinear model, the time-domain runs and the FMU need an "
+                             "inflated bag, so this run stops after the linear model (rigid "
+                             "device RAOs)")
+        if outcome.database is not None:
+            from .radiation import fit_database
+
+            outcome.fit = fit_database(outcome.database)
+        return
     if outcome.database is None:
         from .runs import case_model
 
@@ -421,6 +431,8 @@ def _stage_time_domain(outcome: RunOutcome, sea: SeaState, stream) -> SeaResult:
 
 
 def _stage_fmu(outcome: RunOutcome, stream) -> None:
+    if outcome.model is None:
+        return
     if not outcome.settings.fmu:
         outcome.notes.append("FMU not run ([run] fmu = false or a shortened run)")
         return
@@ -477,6 +489,10 @@ def _write_outputs(outcome: RunOutcome, plots: bool) -> None:
     path = outcome.out / "timeseries.nc"
     if path.exists():
         path.unlink()
+    if not outcome.seas:
+        if plots:
+            outcome.files.update(write_plots(outcome))
+        return
     many = len(outcome.seas) > 1
     for i, result in enumerate(outcome.seas):
         ds = result.nonlinear.drop_vars("state", errors="ignore")

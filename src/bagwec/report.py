@@ -66,7 +66,7 @@ def _model_lines(outcome) -> list[str]:
     case = sc.case
     lines = [f"- case **{case.name}**: bag volume {eq.bag_volume * 1e3:.3f} L, tanks "
              f"{case.tanks_v1}+{case.tanks_v2}, {case.pto_tubes} open PTO tubes",
-             f"- statics: mean pressure {eq.pressure_m:.5f} m of water"
+             f"- statics: mean pressure {eq.pressure_m or 0.0:.5f} m of water"
              + (f" (table {case.pressure_table / sc.device.water.rho_g:.4f} m)"
                 if case.pressure_table is not None else "")
              + f", branch {eq.branch}, z top {eq.z_top:.4f} m, z bottom {eq.z_bottom:.4f} m, "
@@ -79,9 +79,10 @@ def _model_lines(outcome) -> list[str]:
                      f"{r.band[0]:.3g}-{r.band[1]:.3g} rad/s, stable {r.stable}, passivity "
                      f"margin {r.passivity_margin:.2g}")
     m = outcome.model
-    lines.append(f"- nonlinear model: {m.n_x} states ({getattr(m, 'n_r', '?')} radiation), "
-                 f"PTO law {m.pto_law}")
-    if outcome.response is not None:
+    if m is not None:
+        lines.append(f"- nonlinear model: {m.n_x} states ({getattr(m, 'n_r', '?')} radiation),"
+                     f" PTO law {m.pto_law}")
+    if outcome.response is not None and outcome.linear[0].has_air:
         resp = outcome.response
         i = int(resp["power"].values.argmax())
         lines.append(f"- linear model: power RAO peak {float(resp['power'][i]):.4g} W/m2 at "

@@ -150,7 +150,9 @@ def plot_raos(outcome, path: Path) -> Path:
     ax = flat[5]
     ax.plot(period[keep], resp["capture_width"].values[keep], "k-", label="capture width")
     ax.plot(period[keep], resp["bound_budal"].values[keep], "k:", label="Budal bound")
-    ax.set_ylim(0, 1.5 * float(np.max(resp["capture_width"].values[keep])))
+    top = float(np.max(resp["capture_width"].values[keep]))
+    if top > 0:
+        ax.set_ylim(0, 1.5 * top)
     ax.set_xlabel("period [s]")
     ax.set_ylabel("[m]")
     ax.set_title("capture width", fontsize=9)

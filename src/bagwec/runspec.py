@@ -31,7 +31,7 @@ Without ``[sea]`` the sea is a JONSWAP of Hs 0.02 m, Tp 1.6 s (small, linear reg
                             # committed reference database of the case, else the cache
     rtol = 1e-6             # CVODES tolerances
     atol = 1e-9
-    fmu_step_s = 0.01       # largest ROS2 step of the FMU's Co-Simulation [s]
+    fmu_step_s = 0.005      # largest ROS2 step of the FMU Co-Simulation [s] (0.01: -2.5 % power)
     linear_check_max_amplitude_m = 1.0   # grade nonlinear vs linear only up to this
                                           # amplitude (regular) or Hs/2 (jonswap) [m]
     tol_amplitude = 0.05    # relative tolerance on amplitudes, nonlinear vs linear [-]
@@ -147,7 +147,7 @@ class RunSettings:
     database: str | None = None
     rtol: float = 1e-6
     atol: float = 1e-9
-    fmu_step: float = 0.01
+    fmu_step: float = 0.005
     linear_check_max_amplitude: float = 1.0
     tol_amplitude: float = 0.05
     tol_phase: float = 0.05
@@ -236,7 +236,6 @@ def sea_states(scenario) -> list[SeaState]:
         base[names[key]] = _check(where, key, value, SEA_KEYS[key])
     if kind == "regular":
         base.setdefault("amplitude", 0.005)
-        base.setdefault("ramp", 5 * base.get("period", 1.4))
     if kind == "jonswap":
         base.setdefault("hs", DEFAULT_SEA["hs_m"])
     out = []
@@ -245,6 +244,8 @@ def sea_states(scenario) -> list[SeaState]:
         if swept:
             fields[names[swept[0]]] = _check(where, f"{swept[0]}[{i}]", value,
                                              SEA_KEYS[swept[0]])
+        if kind == "regular" and "ramp" not in fields:  # default: 5 periods
+            fields["ramp"] = 5 * fields.get("period", SeaState.period)
         out.append(SeaState(kind=kind, **fields))
     return out
 

@@ -6,6 +6,7 @@ parser with ``set_defaults(func=...)``; ``func(args)`` returns an exit code or N
 do not exist yet.
 """
 
-COMMANDS = ["statics", "trajectory", "hydro", "rao", "fit", "simulate", "export_fmu"]
+COMMANDS = ["statics", "trajectory", "hydro", "rao", "fit", "simulate", "export_fmu", "run",
+            "batch"]
 
 __all__ = ["COMMANDS"]

@@ -1,0 +1,178 @@
+"""bagwec run / batch: every scenario in a shortened form, the [sea]/[run] checks, the analysis.
+
+The per-scenario test runs each file of scenarios/ with a short window (`RunSettings.
+shortened`), no FMU and at most two sea states; scenarios whose case has no committed
+reference database (and no ``[run] database``) use the strip hydrodynamics so the fast tier
+needs no BEM. The FMU is compiled once, in the slow test of the default scenario.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from bagwec.pipeline import reference_database_dir, run
+from bagwec.runspec import run_settings, sea_states
+from bagwec.scenario import ScenarioError, load_scenario
+from bagwec.validation import component_amplitudes, harmonic_fit
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = sorted(p for p in (REPO_ROOT / "scenarios").glob("*.toml") if p.name != "device.toml")
+
+
+def _has_reference(path: Path) -> bool:
+    sc = load_scenario(path)
+    return ("database" in sc.extras.get("run", {})
+            or (reference_database_dir() / f"hydro_{sc.case.name}.nc").is_file())
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+def test_every_scenario_runs_shortened(path, tmp_path):
+    overrides = {"fmu": False, "window": 20.0}
+    if not _has_reference(path):
+        overrides["hydro"] = "strip"
+    outcome = run(path, tmp_path / path.stem, shorten=True, overrides=overrides, max_seas=2,
+                  stream=None, plots=path.stem == "default")
+    assert (tmp_path / path.stem / "report.md").read_text().startswith("# bagwec run")
+    if not load_scenario(path).case.inflated:  # deflated: statics, BEM and linear model only
+        assert outcome.seas == [] and outcome.response is not None
+        return
+    ts = tmp_path / path.stem / "timeseries.nc"
+    group = "sea_00" if len(outcome.seas) > 1 else None
+    with xr.open_dataset(ts, group=group) as ds:
+        assert ds.sizes["time"] == int(round(outcome.settings.duration / outcome.settings.dt)) + 1
+    for s in outcome.seas:
+        assert s.status == "ok", f"{s.sea.label}: {s.limit} at {s.limit_time}"
+        # graded rows pass: small seas are linear to the tolerances of the report
+        for row in s.analysis.get("rows", []):
+            assert row.passed_nonlinear in (True, None), (s.sea.label, row)
+    if path.stem == "default":
+        for name in ("shape", "raos", "fit", "timeseries_plot", "spectra"):
+            assert outcome.files[name].stat().st_size > 10_000
+
+
+def test_default_irregular_power_matches_spectral_prediction(tmp_path):
+    """Case M, Hs 2 cm: time-domain mean power = sum_k a_k^2 P(w_k) within 5 %, spectra too."""
+    outcome = run(REPO_ROOT / "scenarios" / "default.toml", tmp_path, shorten=True,
+                  overrides={"fmu": False, "window": 60.0}, stream=None, plots=False)
+    a = outcome.seas[0].analysis
+    mp = a["mean_power"]
+    assert abs(mp["nonlinear"] / mp["linear"] - 1) < 0.05
+    rows = {r.quantity: r for r in a["rows"]}
+    for name in ("top heave (float)", "bottom heave (cylinder)"):
+        assert rows[f"{name}: variance m0 over the wave band"].error_nonlinear < 0.05
+
+
+def test_calm_stays_at_rest(tmp_path):
+    outcome = run(REPO_ROOT / "scenarios" / "calm_M.toml", tmp_path, stream=None, plots=False)
+    ds = outcome.seas[0].nonlinear
+    # a fixed point to round-off: micrometres over the run
+    assert np.max(np.abs(ds["z_top"].values)) < 1e-6
+    assert abs(float(np.mean(ds["pto_power"].values))) < 1e-9
+
+
+@pytest.mark.slow
+def test_default_with_fmu(tmp_path):
+    """One FMU compile: the FMU reproduces the nonlinear run of the same JONSWAP sea."""
+    outcome = run(REPO_ROOT / "scenarios" / "default.toml", tmp_path, shorten=True,
+                  overrides={"window": 40.0}, stream=None, plots=False)
+    s = outcome.seas[0]
+    assert s.fmu_status == "ok"
+    assert (tmp_path / "bagwec_M.fmu").is_file()
+    for row in s.analysis["rows"]:
+        assert row.passed_fmu, row
+    assert outcome.passed
+
+
+@pytest.mark.slow
+def test_batch_two_processes(tmp_path):
+    from bagwec.batch import run_batch
+
+    paths = [REPO_ROOT / "scenarios" / "calm_M.toml", REPO_ROOT / "scenarios" / "default.toml"]
+    summaries = run_batch(paths, tmp_path, jobs=2, shorten=True, fmu=False)
+    assert [Path(s["scenario"]).name for s in summaries] == ["calm_M.toml", "default.toml"]
+    assert all(s["passed"] for s in summaries), summaries
+    table = (tmp_path / "summary.md").read_text()
+    assert "default.toml" in table and "calm water" in table
+    assert summaries[1]["seas"][0]["mean_power_W"] > 0
+
+
+# --- [sea] / [run] validation ------------------------------------------------------------
+
+def _scenario(tmp_path, sea: str = "", run_: str = "") -> Path:
+    text = (REPO_ROOT / "scenarios" / "case_M.toml").read_text()
+    text = text.replace('device = "device.toml"',
+                        f'device = "{(REPO_ROOT / "scenarios" / "device.toml").as_posix()}"')
+    path = tmp_path / "s.toml"
+    path.write_text(text + ("\n[sea]\n" + sea if sea else "") + ("\n[run]\n" + run_ if run_
+                                                                  else ""))
+    return path
+
+
+@pytest.mark.parametrize("sea, run_, pattern", [
+    ("kind = 'swell'\n", "", r"sea.kind = 'swell': must be one of"),
+    ("kind = 'jonswap'\nhs_m = -1.0\n", "", r"sea.hs_m = -1.0: must be in \[1e-05, 1\] \[m\]"),
+    ("kind = 'jonswap'\nhs = 0.1\n", "", r"unknown key 'hs'"),
+    ("kind = 'jonswap'\nperiod_s = 1.4\n", "", r"sea.period_s: not a key of a 'jonswap' sea"),
+    ("kind = 'regular'\nperiod_s = [1.0, 1.2]\namplitude_m = [0.01, 0.02]\n", "",
+     "sweep one key at a time"),
+    ("kind = 'regular'\nperiod_s = [1.0, 'x']\n", "", r"period_s\[1\] = 'x': must be a number"),
+    ("kind = 'regular'\ngamma = 3.3\n", "", r"sea.gamma: not a key of a 'regular' sea"),
+    ("", "window_s = 0.0\n", r"run.window_s = 0.0: must be in \[1, 100000\] \[s\]"),
+    ("", "fmu = 1\n", "run.fmu = 1: must be true or false"),
+    ("", "hydro = 'cfd'\n", "run.hydro = 'cfd': must be one of bem, strip"),
+    ("", "window_s = 10.01\n", "must be a whole number of dt_s"),
+    ("", "transient_s = 5.0\n", r"run.transient_s = 5.0: must be >= the sea's ramp_s = 10.0"),
+    ("", "duration = 5.0\n", "unknown key 'duration'"),
+])
+def test_bad_sea_or_run_rejected(tmp_path, sea, run_, pattern):
+    sc = load_scenario(_scenario(tmp_path, sea, run_))
+    with pytest.raises(ScenarioError, match=pattern):
+        sea_states(sc)
+        run_settings(sc)
+
+
+def test_sweep_gives_one_sea_state_per_value(tmp_path):
+    sc = load_scenario(_scenario(tmp_path, "kind = 'regular'\namplitude_m = 0.004\n"
+                                 "period_s = [1.2, 1.4, 1.6]\n"))
+    seas = sea_states(sc)
+    assert [s.period for s in seas] == [1.2, 1.4, 1.6]
+    assert all(s.amplitude == 0.004 for s in seas)
+    assert seas[0].ramp == pytest.approx(5 * 1.2)  # default ramp: 5 periods
+
+
+def test_cli_run_help_and_bad_input(capsys):
+    from bagwec.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    assert "--out DIR" in capsys.readouterr().out
+    assert main(["run", str(REPO_ROOT / "scenarios" / "nonexistent.toml")]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+# --- analysis -----------------------------------------------------------------------------
+
+def test_component_amplitudes_exact_on_a_periodic_signal():
+    window, dt = 20.0, 0.05
+    t = 7.0 + dt * np.arange(int(window / dt))  # any start time: phases are absolute
+    dw = 2 * math.pi / window
+    omega = dw * np.array([13, 25, 40])
+    y_true = np.array([0.3 - 0.1j, 1e-3j, 2.0])
+    y = sum(np.real(c * np.exp(1j * w * t)) for c, w in zip(y_true, omega))
+    np.testing.assert_allclose(component_amplitudes(t, y, omega), y_true, atol=1e-12)
+    with pytest.raises(ValueError, match="multiples"):
+        component_amplitudes(t, y, omega + 0.3 * dw)
+
+
+def test_harmonic_fit_recovers_harmonics_of_a_regular_response():
+    w = 2 * math.pi / 1.4
+    t = np.linspace(0.0, 14.0, 281)
+    y = 0.2 + np.real(0.5j * np.exp(1j * w * t)) + np.real(0.05 * np.exp(2j * w * t))
+    mean, harmonics = harmonic_fit(t, y, w)
+    assert mean == pytest.approx(0.2, abs=1e-12)
+    np.testing.assert_allclose(harmonics, [0.5j, 0.05, 0.0], atol=1e-12)
