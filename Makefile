@@ -35,6 +35,4 @@ bench: venv
 	done
 
 demo: venv
-	mkdir -p build/demo
-	$(VENV)/bin/bagwec statics scenarios/case_M.toml
-	$(VENV)/bin/bagwec trajectory scenarios/case_M.toml --plot build/demo/trajectory.png
+	$(VENV)/bin/bagwec run scenarios/default.toml --out runs/demo
