@@ -510,7 +510,7 @@ def test_cli_export_and_wheel(tmp_path):
 
     out = tmp_path / "case_M.fmu"
     assert main(["export-fmu", str(REPO / "scenarios" / "case_M.toml"), "-o", str(out),
-                 "--hydro", "strip", "--optimisation", "-O1"]) == 0
+                 "--hydro", "strip", "--optimisation=-O1"]) == 0
     assert validate_fmu(str(out)) == []
     with pytest.raises(ValueError, match="fmi"):
         _raise_fmi3(out)
