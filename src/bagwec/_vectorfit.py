@@ -1,8 +1,8 @@
-"""Numerical core of `bagwec.radiation`: vector fitting, section gains, truncation, passivity.
+"""Numerical core of `bagwec.radiation`: vector fitting, mode subspace, sections, passivity.
 
 Private: the public entry point is `bagwec.radiation.fit_radiation` (whose docstring states
 the model and why). Shapes: n_w frequencies, n modes, n_el = n (n + 1) / 2 upper-triangle
-pairs, n_sec sections s / (s^2 + alpha s + beta).
+pairs, n_sec sections (Gamma s + beta M) / (s^2 + alpha s + beta).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import numpy as np
 #: Target of the enforcement at violating points: lambda_min >= PASSIVITY_FLOOR * max ||B||.
 PASSIVITY_FLOOR = 1e-9
 #: Eigenvalues within ZERO_EIG * max ||B|| of 0 are round-off zeros: a Hermitian part with
-#: fewer rank-one components than modes has an exact null space that eigh returns as +-1e-16.
+#: rank below its size has an exact null space that eigh returns as +-1e-16.
 ZERO_EIG = 1e-12
 
 

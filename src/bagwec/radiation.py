@@ -286,12 +286,14 @@ class FitReport:
     order : int
         Number of common second-order sections (poles = 2 * order).
     n_states : int
-        States of the realisation after rank truncation.
+        States of the realisation (2 * subspace_rank * order).
     max_rel_error, mean_rel_error : float
         max / mean over the band of ||K_fit - K||_F / ||K||_F [-].
     passivity_margin : float
-        min over a dense grid of the smallest eigenvalue of Re K_fit(iw) (its Hermitian part),
-        divided by max_w ||B(w)||_2 [-]; >= 0 means passive.
+        min over a dense grid (4000 points, omega_min / 20 .. 20 omega_max, plus the w -> 0
+        and w -> inf limits) of the smallest eigenvalue of V^T Re K_fit(iw) V (the Hermitian
+        part on the fitted subspace; on its orthogonal complement Re K_fit is exactly 0),
+        divided by max_w ||B(w)||_2 [-]; >= 0 means passive (|values| < 1e-12: round-off, 0).
     stable : bool
         All poles in the open left half plane.
     passivity_enforced : bool
@@ -528,7 +530,7 @@ def _report(cand, ss, a_inf_db, band, dofs, rank) -> FitReport:
 
 
 def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6,
-                 direction_index: int = 0, **kwargs) -> RadiationFit:
+                 **kwargs) -> RadiationFit:
     """`fit_radiation` on an xarray database (paper convention, see `bagwec.hydro`).
 
     Without ``transform``, modes whose added-mass diagonal max_w |A_ii| is below
@@ -545,8 +547,6 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
         Names of the model coordinates (with ``transform``).
     drop_negligible : float
         Relative threshold for dropping modes [-].
-    direction_index : int
-        Unused by the radiation fit; kept for symmetry with the excitation helpers.
     **kwargs
         Passed to `fit_radiation`.
     """
