@@ -168,3 +168,43 @@ def test_linearisation_with_fitted_memory_within_fit_error(name, scenario_dir):
         assert np.max(np.abs(mine[key] - ref[key])) < bound * np.max(np.abs(ref[key])), key
     err = np.max(np.abs(mine["xi"] - ref["xi"]), axis=0) / np.max(np.abs(ref["xi"]), axis=0)
     assert np.all(err[:2] < bound)
+
+
+def test_pto_conductance_is_a_parameter(model):
+    """Changing the PTO conductance parameter (no rebuild) matches bagwec.frequency at the
+    same conductance."""
+    from bagwec import frequency
+    from bagwec.linearise import frequency_response
+
+    omegas = 2 * np.pi / np.linspace(2.5, 0.8, 8)
+    a, b, x = _synthetic_coefficients(model, omegas, seed=4)
+    lin = frequency.linear_model(model.equilibrium, model.case)
+    coeffs = frequency.HydroCoefficients(omega=omegas, added_mass=a, damping=b, excitation=x,
+                                         mode_names=lin.mode_names)
+    g = 3.0 * model.defaults["pto_conductance"]
+    ref = frequency.solve(lin, coeffs, omegas, conductance=g)
+    mine = frequency_response(model, omegas, a, b, x,
+                              model.parameters(fabric_damping=0.0, pto_conductance=g))
+    assert np.max(np.abs(mine["power"] - ref["power"])) < 1e-6 * np.max(ref["power"])
+
+
+def test_quadratic_pto_law(scenario_dir):
+    """R Q + K Q|Q| = p1 - p2 for the quadratic option; K = 0 gives the linear law."""
+    from bagwec.scenario import load_scenario
+
+    sc = load_scenario(scenario_dir / "case_M.toml")
+    k_quad = 5e10  # [Pa s2/m6]
+    model = build_model(sc.device, sc.case, pto_law="quadratic", pto_quadratic=k_quad)
+    x = model.initial_state()
+    x[2 * model.n_q] = 0.05  # 0.05 L of air moved into V1: p1 > p2
+    p = model.parameters()
+    _, flow, p1, p2, *_ = model.parts(x, np.zeros(model.n_q), 0.0, 0.0, p)
+    flow, dp = float(flow), float(p1 - p2)
+    r = 1.0 / p[0]
+    assert dp > 0 and flow > 0
+    assert r * flow + k_quad * flow * abs(flow) == pytest.approx(dp, rel=1e-10)
+    lin_flow = float(model.parts(x, np.zeros(model.n_q), 0.0, 0.0,
+                                 model.parameters(pto_quadratic=0.0))[1])
+    assert lin_flow == pytest.approx(dp / r, rel=1e-12)
+    with pytest.raises(ValueError, match="pto_quadratic"):
+        build_model(sc.device, sc.case, pto_law="quadratic")
