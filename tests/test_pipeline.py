@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from bagwec.pipeline import reference_database_dir, run
+from bagwec.pipeline import reference_database, run
 from bagwec.runspec import run_settings, sea_states
 from bagwec.scenario import ScenarioError, load_scenario
 from bagwec.validation import component_amplitudes, harmonic_fit
@@ -25,9 +25,12 @@ SCENARIOS = sorted(p for p in (REPO_ROOT / "scenarios").glob("*.toml") if p.name
 
 
 def _has_reference(path: Path) -> bool:
+    """A database the run can use without BEM: [run] database or a current reference one."""
+    from bagwec.statics import solve_case
+
     sc = load_scenario(path)
     return ("database" in sc.extras.get("run", {})
-            or (reference_database_dir() / f"hydro_{sc.case.name}.nc").is_file())
+            or reference_database(sc.case.name, solve_case(sc.device, sc.case)) is not None)
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])

@@ -39,6 +39,7 @@ import numpy as np
 from .runspec import RunSettings, SeaState, run_settings, sea_states
 
 __all__ = ["RunOutcome", "SeaResult", "run", "resolve_database", "reference_database_dir",
+           "reference_database",
            "fmu_run", "STAGES"]
 
 STAGES = ("statics", "hydrodynamics", "linear model", "radiation fit", "time domain", "FMU",
@@ -118,10 +119,22 @@ class RunOutcome:
                     "mean_power_fmu_W": s.analysis.get("mean_power", {}).get("fmu")}
             if s.nonlinear is not None and s.nonlinear.sizes["time"]:
                 item.update(s.excursion())
+            item.update(_worst_errors(s.analysis.get("rows", [])))
             seas.append(item)
         return {"scenario": str(self.scenario.path), "case": self.scenario.name,
                 "out": str(self.out), "passed": self.passed, "database": self.database_source,
                 "stage_times_s": self.stage_times, "seas": seas}
+
+
+def _worst_errors(rows) -> dict:
+    """Largest errors of a validation table by kind (None where there is no such row)."""
+    out = {}
+    for which in ("nonlinear", "fmu"):
+        for kind in ("amplitude", "phase", "variance", "power", "rest"):
+            errors = [getattr(r, f"error_{which}") for r in rows if r.kind == kind]
+            errors = [e for e in errors if e is not None]
+            out[f"max_error_{which}_{kind}"] = max(errors) if errors else None
+    return out
 
 
 class _Progress:
@@ -159,6 +172,25 @@ def reference_database_dir() -> Path:
     return Path(__file__).resolve().parents[2] / "tests" / "data"
 
 
+def reference_database(case_name: str, eq) -> Path | None:
+    """``tests/data/hydro_<case>.nc`` if it exists and its content hash is ``eq``'s, else None.
+
+    The hash (`bagwec.hydro.content_hash`) covers the equilibrium, the frequencies and the
+    mesh resolution, so a stale reference database is never used.
+    """
+    from . import hydro
+
+    path = reference_database_dir() / f"hydro_{case_name}.nc"
+    if not path.is_file():
+        return None
+    key = hydro.content_hash(eq, hydro.default_omegas(), hydro._resolution(
+        hydro.bmesh.DEFAULT_N_SECTORS, hydro.bmesh.DEFAULT_PANEL_SIZE,
+        hydro.bmesh.DEFAULT_PANELS_PER_ELEMENT))
+    with hydro.load_database(path) as ds:
+        current = ds.attrs.get("content_hash") == key
+    return path if current else None
+
+
 def resolve_database(scenario, eq, settings: RunSettings, *, progress: bool = False):
     """The BEM database of a scenario's equilibrium and where it came from.
 
@@ -183,15 +215,12 @@ def resolve_database(scenario, eq, settings: RunSettings, *, progress: bool = Fa
         ds = hydro.load_database(path)
         ds.attrs["database_path"] = str(path)
         return ds, f"file {path}"
-    reference = reference_database_dir() / f"hydro_{scenario.case.name}.nc"
-    if reference.is_file():
-        key = hydro.content_hash(eq, hydro.default_omegas(), hydro._resolution(
-            hydro.bmesh.DEFAULT_N_SECTORS, hydro.bmesh.DEFAULT_PANEL_SIZE,
-            hydro.bmesh.DEFAULT_PANELS_PER_ELEMENT))
+    reference = reference_database(scenario.case.name, eq)
+    if reference is not None:
         ds = hydro.load_database(reference)
-        if ds.attrs.get("content_hash") == key:
-            ds.attrs["database_path"] = str(reference)
-            return ds, f"reference database {reference.name} (content hash {key[:12]})"
+        ds.attrs["database_path"] = str(reference)
+        return ds, (f"reference database {reference.name} (content hash "
+                    f"{ds.attrs['content_hash'][:12]})")
     ds = hydro.load_or_compute(eq, progress=progress)
     how = "cache" if ds.attrs.get("from_cache") else "computed now (BEM), cached"
     return ds, f"{how}: {ds.attrs.get('database_path')}"

@@ -56,6 +56,8 @@ def plot_shape(outcome, path: Path) -> Path:
     apex = -eq.draught
     rt = fb.tan_alpha * fb.cone_height
     ax2.plot([-rt, 0, rt], [apex + fb.cone_height, apex, apex + fb.cone_height], "k:", lw=0.8)
+    for side in (-1, 1):  # the pipe from the cone's apex down to the top of the bag
+        ax2.plot([side * fb.pipe_radius] * 2, [apex, eq.z_top], "k:", lw=0.8)
     zc = eq.z_bottom
     ax2.plot([-cyl.radius, -cyl.radius, cyl.radius, cyl.radius, -cyl.radius],
              [zc, zc - cyl.height, zc - cyl.height, zc, zc], "k:", lw=0.8)
