@@ -1,21 +1,25 @@
 """Time-domain runs of the nonlinear model (`bagwec.model`) with CasADi's CVODES.
 
-One integrator with a grid of output times covers a chunk of the run (default 30 s); the
-chunks are chained, so the wall time is one BDF run and the output rate is free. BDF order
-is limited to 2 (`max_order`): orders 3-5 are not A-stable and crawl on the bag's lightly
-damped fast modes (notes/nonlinear-model-spike.md).
+One integrator with a grid of output times covers a chunk of the run (default 5 s); the
+chunks are chained from state to state, the output rate is free. BDF order is limited to 2
+(`max_order`): orders 3-5 are not A-stable and crawl on the bag's lightly damped fast modes
+(notes/nonlinear-model-spike.md; here orders 3-5 gave no fewer steps either). With
+``compiled=True`` the right-hand side, its Jacobian d(ode)/dx and the outputs are compiled
+to C once and cached (`bagwec.model_codegen`).
 
 Excitation: a regular wave enters through the model's parameters (amplitude, frequency,
 phase, ramp and X(w) at its frequency: exact in time); an irregular sea through the
-integrator's piecewise input as a cubic Hermite interpolant per output interval of the
-excitation and its exact time derivative (error O((w dt)^4)).
+integrator's piecewise input as a quintic Hermite polynomial per knot interval (default
+0.25 s) matching the exact excitation and its first two derivatives (`irregular_input`).
+Each change of the input restarts the BDF history, hence knots coarser than the output.
 
-Validity limits (`bagwec.model.LIMIT_NAMES`) are checked on every output sample; the first
-sample where one turns negative stops the run: the limit, the crossing time (linear
-interpolation between the last valid and the first invalid sample) and everything computed
-before are kept. An integration failure (CVODES error, non-finite state) also stops the run;
-the chunk is then re-run one output interval at a time to keep what was valid. The result
-never holds NaN: the time axis ends at the last valid sample.
+Validity limits (`bagwec.model.LIMIT_NAMES`) are checked on every output sample after each
+chunk; the first sample where one turns negative stops the run: the limit, the crossing time
+(linear interpolation between the last valid and the first invalid sample) and everything
+computed before are kept. An integration failure (CVODES error, too many steps per output
+interval, non-finite state) also stops the run; the chunk is then re-run one output interval
+at a time to keep what was valid. The result never holds NaN: the time axis ends at the last
+valid sample.
 
 Depends on: model, waves.
 """
@@ -196,6 +200,16 @@ def jit_options(flags=("-O1",)) -> dict:
             "jit_options": {"compiler": compiler, "flags": list(flags), "verbose": False}}
 
 
+def _compiled(model: BagModel) -> dict:
+    """The model's DAE and outputs as cached compiled libraries (`bagwec.model_codegen`)."""
+    if "_compiled" not in model.__dict__:
+        from .model_codegen import compiled_dae, compiled_function
+
+        model.__dict__["_compiled"] = {"dae": compiled_dae(model.dae),
+                                       "outputs": compiled_function(model.outputs)}
+    return model.__dict__["_compiled"]
+
+
 def _integrator(model: BagModel, dt: float, n_intervals: int, rtol: float, atol: float,
                 max_steps: int, compiled: bool):
     import casadi as ca
@@ -206,9 +220,8 @@ def _integrator(model: BagModel, dt: float, n_intervals: int, rtol: float, atol:
         grid = dt * np.arange(1, n_intervals + 1)
         opts = {"max_order": 2, "reltol": rtol, "abstol": atol, "max_num_steps": max_steps,
                 "print_stats": False, "disable_internal_warnings": True}
-        if compiled:
-            opts.update(jit_options())
-        cache[key] = ca.integrator("bag", "cvodes", model.dae, 0.0, grid, opts)
+        dae = _compiled(model)["dae"] if compiled else model.dae
+        cache[key] = ca.integrator("bag", "cvodes", dae, 0.0, grid, opts)
     return cache[key]
 
 
@@ -395,16 +408,8 @@ def _output_function(model, n, compiled):
     cache = model.__dict__.setdefault("_output_functions", {})
     key = (n, compiled)
     if key not in cache:
-        fn = model.outputs.map(n)
-        if compiled:
-            import casadi as ca
-
-            t, x, u, p = (ca.MX.sym(name, *shape) for name, shape in
-                          (("t", (1, n)), ("x", (model.n_x, n)), ("u", (model.n_u, n)),
-                           ("p", (model.n_p, n))))
-            fn = ca.Function("bag_outputs_map", [t, x, u, p], [fn(t, x, u, p)],
-                             jit_options())
-        cache[key] = fn
+        base = _compiled(model)["outputs"] if compiled else model.outputs
+        cache[key] = base.map(n)
     return cache[key]
 
 
