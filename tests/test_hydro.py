@@ -252,3 +252,18 @@ def test_mesh_convergence_case_m():
     b1 = _matrices(fine, "radiation_damping")
     change = np.abs(b1 - b0).max(axis=(1, 2)) / np.abs(b1).max(axis=(1, 2))
     assert np.all(change < 0.02), change
+
+
+def test_hash_ignores_air_and_pto():
+    """Cases that share the mean equilibrium (tanks, PTO tubes) share one database."""
+    import dataclasses
+
+    eq = _equilibrium("M")
+    res = {"n_sectors": 48}
+    omegas = hydro.default_omegas()
+    other_pto = dataclasses.replace(eq.device, pto=dataclasses.replace(
+        eq.device.pto, tube_resistance=2 * eq.device.pto.tube_resistance))
+    same = dataclasses.replace(eq, device=other_pto)
+    assert hydro.content_hash(same, omegas, res) == hydro.content_hash(eq, omegas, res)
+    moved = dataclasses.replace(eq, draught=eq.draught + 1e-6)
+    assert hydro.content_hash(moved, omegas, res) != hydro.content_hash(eq, omegas, res)

@@ -12,18 +12,24 @@ Prony fails at omega = 0) to 14 rad/s: step 0.3 rad/s to 3 rad/s, 0.2 rad/s over
 heave peak of B (3.2-8 rad/s), 0.5 rad/s to 14 rad/s. The float is a surface-piercing cone
 with a flared waterline, so its heave damping does NOT decay exponentially: it falls
 algebraically, about as omega^-1.3 above 8 rad/s (41 % of its peak at 14 rad/s for case M).
-14 rad/s is the limit of the mesh (wavelength 0.31 m, >= 7 panels per wavelength on the float;
-the energy relation degrades above it), so the tail beyond 14 rad/s must be extrapolated by
-the radiation fit (B ~ omega^-p) and A_inf is given separately. The count keeps the case M
+14 rad/s is the limit of the mesh (wavelength 0.31 m, 8 meridian panels per wavelength on the
+float; the energy relation for float heave holds within 2.5 % below 9 rad/s and degrades to
+2-8 % at 14 rad/s), so the tail beyond 14 rad/s must be extrapolated by the radiation fit
+(B ~ omega^-p) and A_inf is given separately. The count keeps the case M
 database (32 modes) near the 120 s target on 2 cores.
 
 Infinite frequency: A_inf is computed in DEEP water (omega = inf, depth = inf). The finite
 depth omega = inf solve only works with capytaine's "python" Prony method, which is
 randomised (3.3 % scatter of the float's A_inf between solver instances); the deep-water
 solve is deterministic, and at kh >= 5 the finite-depth and deep-water A(w) agree to about
-0.1 %: the seabed (1.3 m below the device bottom) does not affect the high-frequency limit
-at the tolerance of the state-space fit. ``tests/test_hydro.py`` checks that A(w_max) tends to
-A_inf.
+0.1 %: the seabed (more than 1 m below the device bottom) does not affect the high-frequency
+limit at the tolerance of the state-space fit. ``tests/test_hydro.py`` checks that the deep
+cylinder's A(14 rad/s) equals the deep-water A_inf within 1 %; the float's A(w) approaches
+its A_inf only algebraically (A33(14) is about 17 % below A_inf), like its damping.
+
+Solver: all radiation problems and the diffraction problem of one frequency share the
+influence matrices; ``_solve_same_frequency`` solves them in one batched block-circulant solve
+(equal to capytaine's per-problem ``solve`` to 3e-16, about 10 times faster for 2N = 32).
 
 Time convention: capytaine computes with e^{-i w t}; the stored netCDF files keep it
 (attribute ``time_convention``). ``to_paper_convention`` is the one function that converts to
@@ -142,16 +148,26 @@ def _equilibrium_inputs(eq) -> dict:
     return attrs
 
 
+def _geometry_inputs(eq) -> dict:
+    """Device parameters the BEM depends on: water, float, bag, cylinder (not air, PTO)."""
+    out: dict = {}
+    for name in ("water", "float_body", "bag", "cylinder"):
+        _flatten(f"{name}_", getattr(eq.device, name), out)
+    return out
+
+
 def content_hash(eq, omegas, resolution: dict) -> str:
     """SHA-256 of everything that defines the database [hex].
 
-    Device and case parameters, bag nodes, draught, frequency list, mesh resolution, the
-    versions of the mode definition and of this module, and the capytaine version.
+    Water, float, bag and cylinder parameters, bag nodes, draught, frequency list, mesh
+    resolution, the versions of the mode definition and of this module, and the capytaine
+    version. The case (air tanks, PTO) and the air/PTO parameters do not enter: cases with
+    the same mean equilibrium share one database.
     """
     import capytaine as cpt
 
     payload = {
-        "inputs": _equilibrium_inputs(eq),
+        "inputs": _geometry_inputs(eq),
         "nodes_r": [float(x).hex() for x in np.asarray(eq.nodes_r, dtype=float)],
         "nodes_z": [float(x).hex() for x in np.asarray(eq.nodes_z, dtype=float)],
         "draught": float(eq.draught).hex(),
