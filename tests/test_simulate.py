@@ -213,3 +213,20 @@ def test_excitation_vector_maps_the_database(case_m):
     t0 = case_m.model.basis_jacobian
     raw = ds["excitation_force"].isel(wave_direction=0).transpose("omega", "influenced_dof")
     assert np.allclose(x[:, :-1], raw.values @ t0)
+
+
+@pytest.mark.slow
+def test_compiled_run_matches_interpreted(case_m, tmp_path, monkeypatch):
+    """The C build of the right-hand side gives the interpreted run's states; the library is
+    cached (a second build of the same model is a file lookup)."""
+    from bagwec.model_codegen import codegen_cache_dir
+    from bagwec.runs import sea
+
+    monkeypatch.setenv("BAGWEC_CACHE_DIR", str(tmp_path))
+    omega_db = case_m.excitation[0]
+    waves = sea("jonswap", duration=20.0, omega_range=(omega_db[0], omega_db[-1]))
+    runs = [simulate(case_m.model, duration=20.0, wave=waves, excitation=case_m.excitation,
+                     rtol=1e-8, atol=1e-11, compiled=flag).dataset for flag in (False, True)]
+    z = [r["z_float"].values for r in runs]
+    assert np.max(np.abs(z[1] - z[0])) < 1e-5 * np.max(np.abs(z[0]))
+    assert len(list(codegen_cache_dir().glob("bag_dae_*.so"))) == 1
