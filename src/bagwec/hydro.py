@@ -424,11 +424,47 @@ def cache_path(eq, *, cache_dir=None, omegas=None, n_sectors: int = bmesh.DEFAUL
     return cache_dir / f"hydro_{name}_{key[:12]}.nc"
 
 
+def reference_database_dirs() -> list[Path]:
+    """Folders of committed reference databases searched before computing.
+
+    ``$BAGWEC_REFERENCE_DIR`` (if set), then ``tests/data`` of a source checkout.
+    """
+    dirs = []
+    if os.environ.get("BAGWEC_REFERENCE_DIR"):
+        dirs.append(Path(os.environ["BAGWEC_REFERENCE_DIR"]))
+    checkout = Path(__file__).resolve().parents[2] / "tests" / "data"
+    if checkout.is_dir():
+        dirs.append(checkout)
+    return dirs
+
+
+def find_reference_database(key: str, name: str | None = None) -> Path | None:
+    """A committed database whose content hash is ``key`` (its own case file first)."""
+    import xarray as xr
+
+    for folder in reference_database_dirs():
+        candidates = sorted(folder.glob("hydro_*.nc"))
+        if name is not None:
+            own = folder / f"hydro_{name}.nc"
+            candidates = ([own] if own.exists() else []) + [c for c in candidates if c != own]
+        for path in candidates:
+            try:
+                with xr.open_dataset(path) as ds:
+                    if ds.attrs.get("content_hash") == key:
+                        return path
+            except (OSError, ValueError):
+                continue
+    return None
+
+
 def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: bool = True,
                     out=None, omegas=None, n_sectors: int = bmesh.DEFAULT_N_SECTORS,
                     panel_size: float = bmesh.DEFAULT_PANEL_SIZE,
                     panels_per_element: int = bmesh.DEFAULT_PANELS_PER_ELEMENT):
     """Database of an equilibrium from the cache if its content hash matches, else computed.
+
+    Looked up in order: ``out`` or the cache file, the committed reference databases
+    (`reference_database_dirs`), and only then computed with the BEM (and cached).
 
     Returns
     -------
@@ -449,6 +485,12 @@ def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: boo
         if cached is not None and cached.attrs.get("content_hash") == key:
             cached.attrs.update(database_path=str(path), from_cache=1)
             return cached
+    if use_cache and out is None:
+        ref = find_reference_database(key, getattr(getattr(eq, "case", None), "name", None))
+        if ref is not None:
+            ds = load_database(ref)
+            ds.attrs.update(database_path=str(ref), from_cache=1)
+            return ds
     ds = compute_database(eq, omegas=omegas, progress=progress, **res)
     save_database(ds, path)
     ds = to_paper_convention(ds)
