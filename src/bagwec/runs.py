@@ -129,7 +129,7 @@ def run_scenario(scenario, *, wave: str = "regular", duration: float = 60.0,
                  dt: float = 0.05, amplitude: float = 0.001, period: float = 1.4,
                  hs: float = 0.04, tp: float = 1.6, gamma: float = 3.3, seed: int = 1,
                  ramp_duration: float | None = None, hydro: str = "bem", database=None,
-                 rtol: float = 1e-5, atol: float = 1e-8, compiled: bool | None = None,
+                 rtol: float = 1e-4, atol: float = 1e-7, compiled: bool | None = None,
                  progress: bool = False, out=None, case: CaseModel | None = None,
                  **model_options) -> SimulationResult:
     """Build (or reuse ``case``) and run one scenario; save to ``out`` (netCDF) if given.

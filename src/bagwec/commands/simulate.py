@@ -61,8 +61,8 @@ def register(subparsers) -> None:
                    "estimate without BEM (development only)")
     p.add_argument("--database", type=Path, default=None,
                    help="BEM database file (default: the cache, computed if missing)")
-    p.add_argument("--rtol", type=float, default=1e-5, help="CVODES relative tolerance")
-    p.add_argument("--atol", type=float, default=1e-8,
+    p.add_argument("--rtol", type=float, default=1e-4, help="CVODES relative tolerance")
+    p.add_argument("--atol", type=float, default=1e-7,
                    help="CVODES absolute tolerance (scaled states: m, m/s, L)")
     p.add_argument("--compiled", action="store_true", default=None,
                    help="compile the right-hand side to C (default: runs > 600 s)")
