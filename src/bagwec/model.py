@@ -94,9 +94,15 @@ Scaled states (CasADi's CVODES has one scalar absolute tolerance)
 -------------------------------------------------------------------
 x = (dd, h dtheta_1..h dtheta_N, dd', h dtheta_1'..h dtheta_N', a1 [L], x_r scaled): every
 position in metres, velocities in m/s, the air volume in litres, the radiation states
-scaled to the size of the displacement that drives them (`bagwec.model_hydro.radiation_matrices`).
+scaled to the size of the displacement that drives them
+(`bagwec.model_hydro.radiation_matrices`).
 
-Depends on: device, statics (chain expressions, Equilibrium), radiation (state space type).
+Related modules: `bagwec.model_hydro` (A_inf and memory model on the basis modes),
+`bagwec.linearise` (exact linearisation, frequency response: the check against
+`bagwec.frequency`), `bagwec.model_codegen` (cached C build), `bagwec.simulate` (CVODES
+runs, limits, datasets), `bagwec.runs` (scenario-level runs, the CLI's library call).
+
+Depends on: device, statics (chain expressions, Equilibrium), model_hydro.
 """
 
 from __future__ import annotations
