@@ -1,7 +1,8 @@
 """FMU export (bagwec.fmu): standards, same sea in C, agreement with simulate and the RAOs.
 
-One FMU is built per session (case M, synthetic hydrodynamics with 24 memory states, no BEM)
-and shared by the tests. Reference figures come from the Python model itself:
+One FMU is built per session (case M with its committed BEM database tests/data/hydro_M.nc
+and the fitted radiation model, as `bagwec export-fmu scenarios/case_M.toml` builds it) and
+shared by the tests. Reference figures come from the Python model itself:
 `bagwec.simulate` (CVODES), a Python ROS2 with the same algorithm as the C step, and the
 frequency-domain model `bagwec.frequency`.
 """
@@ -24,6 +25,7 @@ if shutil.which("gcc") is None and shutil.which("cc") is None:
 from fmpy import simulate_fmu  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
+DATABASE_M = REPO / "tests" / "data" / "hydro_M.nc"
 GAMMA = 1 + 1 / math.sqrt(2)
 
 
@@ -31,7 +33,10 @@ GAMMA = 1 + 1 / math.sqrt(2)
 def built(tmp_path_factory):
     from bagwec.fmu import export_fmu, scenario_model
 
-    model, excitation = scenario_model(REPO / "scenarios" / "case_M.toml", hydro="synthetic")
+    if not DATABASE_M.exists():
+        pytest.skip(f"no committed BEM database {DATABASE_M}")
+    model, excitation = scenario_model(REPO / "scenarios" / "case_M.toml", hydro="bem",
+                                       database=DATABASE_M)
     path = tmp_path_factory.mktemp("fmu") / "case_M.fmu"
     result = export_fmu(model, excitation, path, model_identifier="bagwec_M")
     return {"model": model, "excitation": excitation, "path": str(path), "result": result}
@@ -276,42 +281,37 @@ def test_jonswap_equals_simulate(built):
 
 
 def test_small_regular_waves_reproduce_raos(built):
-    """Steady-state amplitudes at 6 periods (a = 2 mm) within 2 % of bagwec.frequency."""
-    from bagwec import frequency
-    from bagwec.fmu import synthetic_excitation
-    from bagwec.waves import interpolate_excitation
+    """Steady-state harmonics at 6 periods (a = 1 mm) within 2 % of bagwec.frequency with
+    the same BEM database (its tabulated A, B, X; the FMU carries the fitted memory model)."""
+    from bagwec import frequency, hydro
 
     model = built["model"]
-    periods = np.array([2.8, 2.2, 1.8, 1.5, 1.2, 0.9])  # omega increasing
+    periods = np.linspace(0.8, 2.5, 6)[::-1]  # omega increasing
     omegas = 2 * np.pi / periods
-    w_tab, x_basis = synthetic_excitation(model, basis=True)
-    x = interpolate_excitation(w_tab, x_basis, omegas)
-    a_w, b_w = model.hydro.frequency_coefficients(omegas)
     lin = frequency.linear_model(model.equilibrium, model.case)
-    coeffs = frequency.HydroCoefficients(omega=omegas, added_mass=a_w, damping=b_w,
-                                         excitation=x, mode_names=lin.mode_names)
+    coeffs = frequency.hydro_coefficients(hydro.load_database(DATABASE_M), lin.mode_names,
+                                          model.equilibrium)
     ref = frequency.solve(lin, coeffs, omegas)
-    amp = 0.002
+    amp, n_fit = 0.001, 10
     for k, (period, omega) in enumerate(zip(periods, omegas)):
-        settle = 3.0 + 20.0
-        n_fit = 4
-        stop = settle + n_fit * period
+        # >= 45 s: the lightly damped bag modes' free transients must have died out
+        stop = period * math.ceil(max(30 * period, 45.0) / period)
         dt = period / 40
         res = _run(built, stop=stop, dt=dt, wave_amplitude=amp, wave_period=period,
-                   ramp_time=3.0, step_size=0.004)
+                   ramp_time=5 * period, step_size=0.004)
         t = res["time"]
-        sel = t >= stop - n_fit * period - 1e-9
-        basis = np.column_stack([np.cos(omega * t[sel]), np.sin(omega * t[sel]),
-                                 np.ones(sel.sum())])
+        sel = t > stop - n_fit * period + 1e-9
+        phase = np.exp(-1j * omega * t[sel])
 
         def harmonic(name):
-            c = np.linalg.lstsq(basis, res[name][sel], rcond=None)[0]
-            return abs(c[0] - 1j * c[1]) / amp
+            return 2 * np.mean(res[name][sel] * phase) / amp
 
         for name, expected in (("z_top", ref["xi"][k, 0]), ("z_bottom", ref["xi"][k, 1]),
                                ("p1", ref["p1"][k]), ("p2", ref["p2"][k])):
-            assert harmonic(name) == pytest.approx(abs(expected), rel=0.02), (name, period)
-        power = np.mean(res["pto_power"][sel][:-1]) / amp**2
+            z = harmonic(name)
+            assert abs(z) == pytest.approx(abs(expected), rel=0.02), (name, period)
+            assert abs(np.angle(z / expected)) < 0.05, (name, period)
+        power = np.mean(res["pto_power"][sel]) / amp**2
         assert power == pytest.approx(ref["power"][k], rel=0.02), ("power", period)
 
 
@@ -503,14 +503,16 @@ def test_million_steps_without_memory_growth(built):
 
 @pytest.mark.slow
 def test_cli_export_and_wheel(tmp_path):
-    """`bagwec export-fmu` works; a built wheel carries the wrapper and finds it."""
+    """The acceptance command `bagwec export-fmu scenarios/case_M.toml -o FILE` (default BEM
+    hydrodynamics, the committed database found by content hash) gives a valid FMU; a built
+    wheel carries the wrapper and finds it."""
     from fmpy.validation import validate_fmu
 
     from bagwec.cli import main
 
     out = tmp_path / "case_M.fmu"
     assert main(["export-fmu", str(REPO / "scenarios" / "case_M.toml"), "-o", str(out),
-                 "--hydro", "strip", "--optimisation=-O1"]) == 0
+                 "--optimisation=-O1"]) == 0
     assert validate_fmu(str(out)) == []
     with pytest.raises(ValueError, match="fmi"):
         _raise_fmi3(out)
