@@ -131,8 +131,10 @@ def irregular_input(model: BagModel, components, omega_db, excitation, dt: float
         c5 = (6 d0 - 3 d1 D + d2 D^2 / 2) / D^5,
 
     with d0 = F1 - F0 - F0' D - F0'' D^2 / 2, d1 = F1' - F0' - F0'' D, d2 = F1'' - F0''.
-    The error is of order (w D)^6 / 46080: 2e-6 at the JONSWAP peak of Tp = 1.6 s for
-    D = 0.25 s. The input changes only every D (each change restarts the BDF history).
+    The error is of order (w D)^6 / 46080 per component (2e-6 at the JONSWAP peak of
+    Tp = 1.6 s for D = 0.25 s); over the whole band up to 14 rad/s the largest error
+    measured is 3e-4 of the peak force (tests/test_simulate.py checks < 1e-3). The input
+    changes only every D (each change restarts the BDF history).
 
     Returns
     -------
