@@ -39,8 +39,10 @@ with X(t) the wave excitation on the basis modes and zeta C_f qd a fabric dampin
 Fabric damping (why, and why it leaves the wave-frequency physics alone): the massless bag
 carries only the small added mass of its nodes, so the chain has shape modes at 50-100 Hz
 that no wave excites linearly (the BEM range ends at 14 rad/s) and that have no radiation
-damping there (a deep bag makes no waves at 500 rad/s). Undamped, they ring at round-off
-amplitude and force CVODES to 2 ms steps. A real fabric dissipates; the model gives the
+damping there (a deep bag makes no waves at 500 rad/s). Undamped, the nonlinear coupling
+pumps them at large amplitude: in a 0.1 m regular wave (case M, T = 1.38 s) the undamped
+model stops at 8 s on a spurious tendon-slack spike, the damped one runs on (it does not
+change the CVODES step count of ordinary runs). A real fabric dissipates; the model gives the
 modes of the linearised undamped system above w_cut (build option, default 60 rad/s) the
 modal damping ratio zeta (parameter ``fabric_damping``), C_f = M Phi_f diag(2 w_i)
 Phi_f^T M with the M-normalised fast modes Phi_f (constraint G dq = 0 built in). By
