@@ -38,9 +38,18 @@ typedef struct {
     double x[BW_NX];
     double exc_in[BW_NBASIS];
     double pto_control;
+    double g_lin;        /* PTO conductance of the linearisation L in use (< 0: none yet) */
     int terminated;
     phase_t phase;
 } snapshot_t;
+
+/* the matrices of the exponential step for one step size (bagwec_solver.h) */
+typedef struct {
+    double h;            /* <= 0: empty */
+    unsigned long used;  /* last use (least recently used slot is replaced) */
+    double a1[BW_NX * BW_NX], a2[BW_NX * BW_NX], b0[BW_NX * BW_NX];
+} etd_slot_t;
+#define N_ETD_SLOTS 2
 
 typedef struct {
     fmi2CallbackFunctions cb;
@@ -52,11 +61,16 @@ typedef struct {
     int wave_mode, seed;
     double p[BW_NP];
     double xdot[BW_NX];
-    /* solver */
-    double jac[BW_NX * BW_NX], lu[BW_NX * BW_NX];
-    int piv[BW_NX], jac_ok;
-    double lu_h;
-    double k1[BW_NX], k2[BW_NX], xs[BW_NX], f0[BW_NX];
+    /* solver: L = d f / d x at the equilibrium for the conductance jac_g (< 0: none) */
+    double jac[BW_NX * BW_NX], jac_g;
+    etd_slot_t slot[N_ETD_SLOTS];
+    unsigned long slot_clock;
+    double phi_work[BAGWEC_PHI_WORK(BW_NX)], phi_e[BW_NX * BW_NX], phi_1[BW_NX * BW_NX],
+        phi_2[BW_NX * BW_NX];
+    double f0[BW_NX], f1[BW_NX], xa[BW_NX];
+    /* input cache: u is constant over a knot interval (wave_mode 1) or a communication step */
+    int u_valid;
+    long u_knot;
     /* CasADi work */
     const casadi_real *arg[BW_SZ_ARG];
     casadi_real *res[BW_SZ_RES];
@@ -130,58 +144,53 @@ static void make_parameters(inst_t *c) {
     }
 }
 
-/* input vector u(t) (cubic excitation coefficients, see bagwec.model) and eta(t) */
-static double make_input(inst_t *c, double t) {
-    double eta = 0.0;
+/* knot interval of t in the JONSWAP grid (as bagwec_sea_input) */
+static long knot_of(inst_t *c, double t) {
+    long n;
+    if (c->wave_mode != 1 || !c->sea_ok) return 0;
+    n = (long)floor(t / c->sea.dt);
+    return n < 0 ? 0 : n;
+}
+
+/* input vector u(t) (quintic excitation coefficients in local time, see bagwec.model): the
+ * sea's on the knot interval of t plus the external forces mapped to the model's
+ * excitation components. Piecewise constant in t: rebuilt only when the knot interval or
+ * an input changed (u_valid). */
+static void make_input(inst_t *c, double t) {
+    double eta;
+    long n = knot_of(c, t);
     int i, b;
+    if (c->u_valid && n == c->u_knot) return;
     memset(c->u, 0, sizeof(c->u));
-    if (c->wave_mode == 1 && c->sea_ok) {
-        bagwec_sea_input(&c->sea, t, c->u, &eta);
-    } else if (c->wave_mode == 0) {
-        double tr = c->par[P_RAMP_TIME], r;
-        double xr = t / (tr > 1e-9 ? tr : 1e-9);
-        r = t <= 0 ? 0.0 : 0.5 * (1.0 - cos(PI_D * (xr < 1.0 ? xr : 1.0)));
-        eta = r * c->par[P_WAVE_AMPLITUDE] * cos(2.0 * PI_D / c->par[P_WAVE_PERIOD] * t);
-    }
+    if (c->wave_mode == 1 && c->sea_ok) bagwec_sea_input(&c->sea, t, c->u, &eta);
     for (i = 0; i < BW_NEXC; i++) {
         double s = 0.0;
         for (b = 0; b < BW_NBASIS; b++) s += bw_basis_map[i * BW_NBASIS + b] * c->s.exc_in[b];
         c->u[i] += s;
     }
-    return eta;
+    c->u_knot = n;
+    c->u_valid = 1;
+}
+
+/* incident wave elevation eta(t) at the device axis [m] */
+static double elevation(inst_t *c, double t) {
+    if (c->wave_mode == 1 && c->sea_ok) {
+        double u[BW_NU], eta;
+        bagwec_sea_input(&c->sea, t, u, &eta);
+        return eta;
+    }
+    if (c->wave_mode == 0) {
+        double tr = c->par[P_RAMP_TIME], r;
+        double xr = t / (tr > 1e-9 ? tr : 1e-9);
+        r = t <= 0 ? 0.0 : 0.5 * (1.0 - cos(PI_D * (xr < 1.0 ? xr : 1.0)));
+        return r * c->par[P_WAVE_AMPLITUDE] * cos(2.0 * PI_D / c->par[P_WAVE_PERIOD] * t);
+    }
+    return 0.0;
 }
 
 static void rhs(inst_t *c, double t, const double *x, double *xdot) {
     make_input(c, t);
     call_ode(c, t, x, xdot);
-}
-
-/* Jacobian d xdot / dx at (t, x) by BW_NX forward directional derivatives */
-static void jacobian(inst_t *c, double t, const double *x) {
-    static const double zero_u[BW_NU] = {0}, zero_p[BW_NP] = {0};
-    double dx[BW_NX], col[BW_NX];
-    int i, j;
-    make_input(c, t);
-    memset(dx, 0, sizeof(dx));
-    for (j = 0; j < BW_NX; j++) {
-        dx[j] = 1.0;
-        c->arg[0] = &t; c->arg[1] = x; c->arg[2] = c->u; c->arg[3] = c->p;
-        c->arg[4] = dx; c->arg[5] = zero_u; c->arg[6] = zero_p;
-        c->res[0] = col;
-        bag_ode_fwd(c->arg, c->res, c->iw, c->w, 0);
-        for (i = 0; i < BW_NX; i++) c->jac[i * BW_NX + j] = col[i];
-        dx[j] = 0.0;
-    }
-    c->jac_ok = 1;
-    c->lu_h = -1.0;
-}
-
-static int factor(inst_t *c, double h) {
-    int i;
-    for (i = 0; i < BW_NX * BW_NX; i++) c->lu[i] = -BAGWEC_ROS2_GAMMA * h * c->jac[i];
-    for (i = 0; i < BW_NX; i++) c->lu[i * BW_NX + i] += 1.0;
-    c->lu_h = h;
-    return bagwec_lu_factor(c->lu, c->piv, BW_NX);
 }
 
 static int all_finite(const double *v, int n) {
@@ -190,18 +199,68 @@ static int all_finite(const double *v, int n) {
     return 1;
 }
 
-/* one ROS2 step of size h from (t, x) in place; 0 ok */
-static int ros2_step(inst_t *c, double t, double *x, double h) {
+/* L = d f / d x at the static equilibrium bw_x0, t = 0, zero input, with the current model
+ * parameters (PTO conductance c->p[BW_IP_PTO]): BW_NX forward directional derivatives */
+static int linearise(inst_t *c) {
+    static const double zero_u[BW_NU] = {0}, zero_p[BW_NP] = {0};
+    double dx[BW_NX], col[BW_NX], t = 0.0;
+    int i, j, k;
+    memset(dx, 0, sizeof(dx));
+    for (j = 0; j < BW_NX; j++) {
+        dx[j] = 1.0;
+        c->arg[0] = &t; c->arg[1] = bw_x0; c->arg[2] = zero_u; c->arg[3] = c->p;
+        c->arg[4] = dx; c->arg[5] = zero_u; c->arg[6] = zero_p;
+        c->res[0] = col;
+        bag_ode_fwd(c->arg, c->res, c->iw, c->w, 0);
+        for (i = 0; i < BW_NX; i++) c->jac[i * BW_NX + j] = col[i];
+        dx[j] = 0.0;
+    }
+    c->jac_g = c->p[BW_IP_PTO];
+    for (k = 0; k < N_ETD_SLOTS; k++) c->slot[k].h = -1.0;
+    return all_finite(c->jac, BW_NX * BW_NX) ? 0 : -1;
+}
+
+/* the step matrices A1, A2, B0 for step h (cached in the least recently used slot) */
+static etd_slot_t *etd_matrices(inst_t *c, double h) {
+    etd_slot_t *sl = &c->slot[0];
+    int k, q;
+    for (k = 0; k < N_ETD_SLOTS; k++) {
+        if (c->slot[k].h == h) { c->slot[k].used = ++c->slot_clock; return &c->slot[k]; }
+        if (c->slot[k].used < sl->used) sl = &c->slot[k];
+    }
+    for (q = 0; q < BW_NX * BW_NX; q++) sl->a1[q] = h * c->jac[q];  /* hL, overwritten */
+    if (bagwec_phi_functions(sl->a1, BW_NX, c->phi_e, c->phi_1, c->phi_2, c->phi_work) != 0)
+        return NULL;
+    for (q = 0; q < BW_NX * BW_NX; q++) {
+        sl->a1[q] = h * c->phi_1[q];
+        sl->a2[q] = h * c->phi_2[q];
+    }
+    /* B0 = h phi_1 - h phi_2 e^{hL} */
+    for (q = 0; q < BW_NX * BW_NX; q++) sl->b0[q] = sl->a1[q];
+    {
+        int i, j, m;
+        for (i = 0; i < BW_NX; i++)
+            for (m = 0; m < BW_NX; m++) {
+                double v = sl->a2[i * BW_NX + m];
+                for (j = 0; j < BW_NX; j++) sl->b0[i * BW_NX + j] -= v * c->phi_e[m * BW_NX + j];
+            }
+    }
+    sl->h = h;
+    sl->used = ++c->slot_clock;
+    return sl;
+}
+
+/* one ETD2RK step of size h from (t, x) in place (bagwec_solver.h); 0 ok */
+static int etd2_step(inst_t *c, const etd_slot_t *m, double t, double *x, double h) {
     int i;
-    if (c->lu_h != h && factor(c, h) != 0) return -1;
-    rhs(c, t, x, c->k1);
-    bagwec_lu_solve(c->lu, c->piv, BW_NX, c->k1);
-    for (i = 0; i < BW_NX; i++) c->xs[i] = x[i] + h * c->k1[i];
-    rhs(c, t + h, c->xs, c->k2);
-    for (i = 0; i < BW_NX; i++) c->k2[i] -= 2.0 * c->k1[i];
-    bagwec_lu_solve(c->lu, c->piv, BW_NX, c->k2);
-    for (i = 0; i < BW_NX; i++) x[i] += 1.5 * h * c->k1[i] + 0.5 * h * c->k2[i];
-    return all_finite(x, BW_NX) ? 0 : -2;
+    rhs(c, t, x, c->f0);
+    memcpy(c->xa, x, sizeof(c->xa));
+    bagwec_matvec_add(m->a1, c->f0, c->xa, BW_NX);
+    rhs(c, t + h, c->xa, c->f1);
+    bagwec_matvec_add(m->b0, c->f0, x, BW_NX);
+    bagwec_matvec_add(m->a2, c->f1, x, BW_NX);
+    for (i = 0; i < BW_NX; i++) if (!(fabs(x[i]) <= DBL_MAX)) return -2;
+    return 0;
 }
 
 /* first violated validity limit at (t, x) or -1 */
@@ -214,6 +273,14 @@ static int violated_limit(inst_t *c, double t, const double *x) {
 }
 
 /* ---------------------------------------------------------------- defaults, checks */
+/* forget the cached input, linearisation and step matrices (parameters changed) */
+static void invalidate(inst_t *c) {
+    int k;
+    c->u_valid = 0;
+    c->jac_g = -1.0;
+    for (k = 0; k < N_ETD_SLOTS; k++) { c->slot[k].h = -1.0; c->slot[k].used = 0; }
+}
+
 static void set_defaults(inst_t *c) {
     memset(&c->s, 0, sizeof(c->s));
     c->s.pto_control = 1.0;
@@ -222,8 +289,8 @@ static void set_defaults(inst_t *c) {
     memcpy(c->par, bw_real_par_default, sizeof(c->par));
     c->wave_mode = BW_WAVE_MODE_DEFAULT;
     c->seed = BW_SEED_DEFAULT;
-    c->jac_ok = 0;
-    c->lu_h = -1.0;
+    c->s.g_lin = -1.0;
+    invalidate(c);
 }
 
 static fmi2Status check_real_par(inst_t *c, int i, double v) {
@@ -273,6 +340,7 @@ static fmi2Status initialise(inst_t *c) {
         c->sea_ok = 1;
     }
     make_parameters(c);
+    invalidate(c);
     return fmi2OK;
 }
 
@@ -362,8 +430,9 @@ static int is_tunable_phase(inst_t *c) {
 }
 
 static fmi2Status outputs_now(inst_t *c, double *out) {
-    double eta = make_input(c, c->s.time);
+    double eta = elevation(c, c->s.time);
     int i;
+    make_input(c, c->s.time);
     call_outputs(c, c->s.time, c->s.x);
     out[0] = eta;
     for (i = 0; i < BW_NOUT_FMU - 1; i++) out[i + 1] = c->y[bw_out_index[i]] - bw_out_offset[i];
@@ -429,6 +498,7 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
                 return fmi2Error;
             }
             c->s.exc_in[r - BW_VR_EXC0] = v;
+            c->u_valid = 0;
         } else if (r >= BW_VR_X0 && r < BW_VR_X0 + BW_NX) {
             if (!(fabs(v) <= DBL_MAX)) return fail(c, "%s: non-finite state", "fmi2SetReal");
             c->s.x[r - BW_VR_X0] = v;
@@ -516,6 +586,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
     if (!state) return fail(c, "%s: null state", "fmi2SetFMUstate");
     c->s = *(snapshot_t *)state;
     make_parameters(c);
+    c->u_valid = 0;
     return fmi2OK;
 }
 
@@ -709,7 +780,8 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueRefer
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real H, fmi2Boolean no_prior) {
     inst_t *c = (inst_t *)comp;
     double x_save[BW_NX];
-    double h_max = c->par[P_STEP_SIZE], h;
+    double h_max = c->par[P_STEP_SIZE], h, g;
+    const etd_slot_t *m;
     long n, i;
     int lim;
     (void)no_prior;
@@ -722,12 +794,25 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real H, fmi2Boolean no
         return fmi2Error;
     }
     memcpy(x_save, c->s.x, sizeof(x_save));
-    if (!c->jac_ok) jacobian(c, c->s.time, c->s.x);
+    /* linearisation: at the conductance in use unless pto_control moved it by more than
+     * max(g_lin, nominal conductance) (explicit treatment of a large change is unstable) */
+    g = c->p[BW_IP_PTO];
+    if (c->s.g_lin < 0.0 || fabs(g - c->s.g_lin) > fmax(c->s.g_lin, c->par[P_PTO_CONDUCTANCE]))
+        c->s.g_lin = g;
+    if (c->jac_g != c->s.g_lin) {
+        int rc;
+        c->p[BW_IP_PTO] = c->s.g_lin;
+        rc = linearise(c);
+        c->p[BW_IP_PTO] = g;
+        if (rc != 0) return fail(c, "%s: non-finite Jacobian at the equilibrium", "fmi2DoStep");
+    }
     n = (long)ceil(H / h_max - 1e-9);
     if (n < 1) n = 1;
     h = H / (double)n;
+    m = etd_matrices(c, h);
+    if (!m) return fail(c, "%s: matrix exponential of h L not finite", "fmi2DoStep");
     for (i = 0; i < n; i++) {
-        if (ros2_step(c, t + (double)i * h, c->s.x, h) != 0) {
+        if (etd2_step(c, m, t + (double)i * h, c->s.x, h) != 0) {
             memcpy(c->s.x, x_save, sizeof(x_save));
             c->s.terminated = 1;
             c->s.last_time = t;

@@ -1,48 +1,86 @@
-/* Dense LU for the ROS2 step of the bagwec FMU (see bagwec_solver.h). */
+/* Matrix functions of the exponential step of the bagwec FMU (see bagwec_solver.h). */
 #include "bagwec_solver.h"
 
+#include <float.h>
 #include <math.h>
+#include <string.h>
 
-int bagwec_lu_factor(double *a, int *piv, int n) {
+#define TAYLOR_DEGREE 14
+
+/* c = a b (row-major n x n; c distinct from a and b) */
+static void matmul(const double *a, const double *b, double *c, int n) {
     int i, j, k;
-    for (k = 0; k < n; k++) {
-        int p = k;
-        double big = fabs(a[k * n + k]);
-        for (i = k + 1; i < n; i++) {
-            if (fabs(a[i * n + k]) > big) { big = fabs(a[i * n + k]); p = i; }
-        }
-        piv[k] = p;
-        if (!(big > 0.0)) return -1;
-        if (p != k) {
-            for (j = 0; j < n; j++) {
-                double t = a[k * n + j]; a[k * n + j] = a[p * n + j]; a[p * n + j] = t;
-            }
-        }
-        for (i = k + 1; i < n; i++) {
-            double l = a[i * n + k] / a[k * n + k];
-            a[i * n + k] = l;
-            if (l != 0.0) {
-                for (j = k + 1; j < n; j++) a[i * n + j] -= l * a[k * n + j];
-            }
+    memset(c, 0, sizeof(double) * (size_t)n * (size_t)n);
+    for (i = 0; i < n; i++) {
+        double *ci = c + (size_t)i * n;
+        for (k = 0; k < n; k++) {
+            double aik = a[(size_t)i * n + k];
+            const double *bk = b + (size_t)k * n;
+            if (aik == 0.0) continue;
+            for (j = 0; j < n; j++) ci[j] += aik * bk[j];
         }
     }
-    return 0;
 }
 
-void bagwec_lu_solve(const double *lu, const int *piv, int n, double *b) {
+void bagwec_matvec_add(const double *a, const double *x, double *y, int n) {
     int i, j;
     for (i = 0; i < n; i++) {
-        int p = piv[i];
-        if (p != i) { double t = b[i]; b[i] = b[p]; b[p] = t; }
+        const double *ai = a + (size_t)i * n;
+        double s0 = 0.0, s1 = 0.0;
+        for (j = 0; j + 1 < n; j += 2) { s0 += ai[j] * x[j]; s1 += ai[j + 1] * x[j + 1]; }
+        if (j < n) s0 += ai[j] * x[j];
+        y[i] += s0 + s1;
     }
-    for (i = 1; i < n; i++) {
-        double s = b[i];
-        for (j = 0; j < i; j++) s -= lu[i * n + j] * b[j];
-        b[i] = s;
+}
+
+int bagwec_phi_functions(const double *a, int n, double *e, double *p1, double *p2,
+                         double *work) {
+    size_t nn = (size_t)n * (size_t)n, q;
+    double *scaled = work, *power = work + nn, *tmp = work + 2 * nn, *tmp2 = work + 3 * nn;
+    double norm = 0.0, scale, fact;
+    int i, j, k, s = 0;
+    for (j = 0; j < n; j++) {
+        double col = 0.0;
+        for (i = 0; i < n; i++) col += fabs(a[(size_t)i * n + j]);
+        if (!(col <= DBL_MAX)) return -1;
+        if (col > norm) norm = col;
     }
-    for (i = n - 1; i >= 0; i--) {
-        double s = b[i];
-        for (j = i + 1; j < n; j++) s -= lu[i * n + j] * b[j];
-        b[i] = s / lu[i * n + i];
+    while (norm / ldexp(1.0, s) > 0.5) s++;
+    scale = ldexp(1.0, -s);
+    for (q = 0; q < nn; q++) scaled[q] = a[q] * scale;
+    /* Taylor: e = sum A^k / k!, p1 = sum A^k / (k+1)!, p2 = sum A^k / (k+2)! */
+    memset(e, 0, sizeof(double) * nn);
+    memset(p1, 0, sizeof(double) * nn);
+    memset(p2, 0, sizeof(double) * nn);
+    memset(power, 0, sizeof(double) * nn);
+    for (i = 0; i < n; i++) power[(size_t)i * n + i] = 1.0;
+    fact = 1.0;  /* k! */
+    for (k = 0; k <= TAYLOR_DEGREE; k++) {
+        double c0 = 1.0 / fact, c1 = c0 / (k + 1.0), c2 = c1 / (k + 2.0);
+        for (q = 0; q < nn; q++) {
+            e[q] += c0 * power[q];
+            p1[q] += c1 * power[q];
+            p2[q] += c2 * power[q];
+        }
+        if (k < TAYLOR_DEGREE) {
+            matmul(scaled, power, tmp, n);
+            memcpy(power, tmp, sizeof(double) * nn);
+            fact *= (k + 1.0);
+        }
     }
+    /* s doublings; all matrices are functions of A and commute */
+    for (k = 0; k < s; k++) {
+        matmul(p1, p1, tmp, n);                        /* phi_1^2 */
+        for (q = 0; q < nn; q++) p2[q] = 0.25 * (tmp[q] + 2.0 * p2[q]);
+        memcpy(tmp2, e, sizeof(double) * nn);
+        for (i = 0; i < n; i++) tmp2[(size_t)i * n + i] += 1.0;  /* e + I */
+        matmul(tmp2, p1, tmp, n);
+        for (q = 0; q < nn; q++) p1[q] = 0.5 * tmp[q];
+        matmul(e, e, tmp, n);
+        memcpy(e, tmp, sizeof(double) * nn);
+    }
+    for (q = 0; q < nn; q++)
+        if (!(fabs(e[q]) <= DBL_MAX && fabs(p1[q]) <= DBL_MAX && fabs(p2[q]) <= DBL_MAX))
+            return -1;
+    return 0;
 }

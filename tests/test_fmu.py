@@ -26,7 +26,6 @@ from fmpy import simulate_fmu  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 DATABASE_M = REPO / "tests" / "data" / "hydro_M.nc"
-GAMMA = 1 + 1 / math.sqrt(2)
 
 
 @pytest.fixture(scope="session")
@@ -63,18 +62,25 @@ def _parameters(model, excitation, mode, *, amplitude=0.0, period=1.5, ramp=0.0,
                             wave_omega=omega, wave_amplitude=amplitude if mode == 0 else 0.0)
 
 
-def _ros2_reference(model, p, u_of_t, stop, comm, step):
-    """The C Co-Simulation step in Python: ROS2 with the Jacobian at the initial state."""
+def _etd2_reference(model, p, u_of_t, stop, comm, step):
+    """The C Co-Simulation step in Python: ETD2RK on L = df/dx at the equilibrium (zero
+    input, t = 0), its phi functions from scipy's expm of the augmented matrix."""
     import casadi as ca
     import scipy.linalg as sl
 
-    x_sym = ca.SX.sym("x", model.n_x)
-    jac = ca.Function("j", [x_sym], [ca.jacobian(model.ode(0.0, x_sym, u_of_t(0.0), p),
-                                                 x_sym)])
+    n = model.n_x
+    x_sym = ca.SX.sym("x", n)
     x = model.initial_state()
+    jac = np.array(ca.Function("j", [x_sym], [ca.jacobian(
+        model.ode(0.0, x_sym, model.zero_input(), p), x_sym)])(x))
     n_sub = max(1, math.ceil(comm / step - 1e-9))
     h = comm / n_sub
-    lu = sl.lu_factor(np.eye(model.n_x) - GAMMA * h * np.array(jac(x)))
+    aug = np.zeros((3 * n, 3 * n))
+    aug[:n, :n] = h * jac
+    aug[:n, n:2 * n] = np.eye(n)
+    aug[n:2 * n, 2 * n:] = np.eye(n)
+    big = sl.expm(aug)  # [[e^{hL}, phi_1(hL), phi_2(hL)], ...]
+    phi1, phi2 = big[:n, n:2 * n], big[:n, 2 * n:]
 
     def f(t, xx):
         return np.array(model.ode(t, xx, u_of_t(t), p)).ravel()
@@ -85,9 +91,9 @@ def _ros2_reference(model, p, u_of_t, stop, comm, step):
         t0 = k * comm
         for i in range(n_sub):
             t = t0 + i * h
-            k1 = sl.lu_solve(lu, f(t, x))
-            k2 = sl.lu_solve(lu, f(t + h, x + h * k1) - 2 * k1)
-            x = x + 1.5 * h * k1 + 0.5 * h * k2
+            f0 = f(t, x)
+            a = x + h * phi1 @ f0
+            x = a + h * phi2 @ (f(t + h, a) - jac @ a - f0 + jac @ x)
         tc = t0 + comm
         ys.append(np.array(model.outputs(tc, x, u_of_t(tc), p)).ravel())
     return np.array(ys)
@@ -204,18 +210,18 @@ def test_sea_grid_matches_python(sea_lib, built):
 
 
 def test_cs_equals_same_integrator_regular(built):
-    """CS (ROS2 in C) == ROS2 in Python on the CasADi model, regular wave: 1e-6."""
+    """CS (ETD2RK in C) == ETD2RK in Python on the CasADi model, regular wave: 1e-6."""
     model, exc = built["model"], built["excitation"]
     a, period, ramp = 0.01, 1.5, 3.0
-    res = _run(built, wave_amplitude=a, wave_period=period, ramp_time=ramp, step_size=0.01)
+    res = _run(built, wave_amplitude=a, wave_period=period, ramp_time=ramp, step_size=0.025)
     p = _parameters(model, exc, 0, amplitude=a, period=period, ramp=ramp)
     u0 = model.zero_input()
-    y_ref = _ros2_reference(model, p, lambda t: u0, 20.0, 0.05, 0.01)
+    y_ref = _etd2_reference(model, p, lambda t: u0, 20.0, 0.05, 0.025)
     _compare(res, y_ref, model, 1e-6)
 
 
 def test_cs_equals_same_integrator_jonswap(built):
-    """CS in a JONSWAP sea == Python ROS2 with simulate's quintic input of the same sea."""
+    """CS in a JONSWAP sea == Python ETD2RK with simulate's quintic input of the same sea."""
     from bagwec.fmu import fmu_sea
     from bagwec.simulate import irregular_input
 
@@ -223,7 +229,7 @@ def test_cs_equals_same_integrator_jonswap(built):
     hs, tp, seed, duration, ramp, stop = 0.04, 1.4, 3, 1000.0, 5.0, 15.0
     sea = fmu_sea(exc[0], hs=hs, tp=tp, gamma=3.3, seed=seed, duration=duration)
     res = _run(built, stop=stop, wave_mode=1, hs=hs, tp=tp, seed=seed, wave_duration=duration,
-               ramp_time=ramp, wave_dt=0.25, step_size=0.01)
+               ramp_time=ramp, wave_dt=0.25, step_size=0.025)
     _, _, u = irregular_input(model, sea, exc[0], exc[1], 0.05, int(stop / 0.05) + 21, ramp,
                               hold=5)
 
@@ -232,7 +238,7 @@ def test_cs_equals_same_integrator_jonswap(built):
         return u[:, min(5 * n, u.shape[1] - 1)]
 
     p = _parameters(model, exc, 1, ramp=ramp)
-    y_ref = _ros2_reference(model, p, u_of_t, stop, 0.05, 0.01)
+    y_ref = _etd2_reference(model, p, u_of_t, stop, 0.05, 0.025)
     _compare(res, y_ref, model, 1e-6)
 
 
@@ -262,8 +268,7 @@ def test_regular_wave_equals_simulate(built, fmi_type):
     a, period, ramp = 0.01, 1.5, 3.0
     ds = _simulate_reference(built["model"], built["excitation"],
                              RegularWave(amplitude=a, period=period, ramp_duration=ramp), 20.0)
-    res = _run(built, fmi_type, wave_amplitude=a, wave_period=period, ramp_time=ramp,
-               step_size=0.004)
+    res = _run(built, fmi_type, wave_amplitude=a, wave_period=period, ramp_time=ramp)
     _compare_ds(res, ds, 0.01)
 
 
@@ -276,7 +281,7 @@ def test_jonswap_equals_simulate(built):
                   duration=duration)
     ds = _simulate_reference(built["model"], built["excitation"], sea, 20.0, ramp=ramp)
     res = _run(built, wave_mode=1, hs=hs, tp=tp, seed=seed, wave_duration=duration,
-               ramp_time=ramp, step_size=0.004)
+               ramp_time=ramp)
     _compare_ds(res, ds, 0.01)
 
 
@@ -298,7 +303,7 @@ def test_small_regular_waves_reproduce_raos(built):
         stop = period * math.ceil(max(30 * period, 45.0) / period)
         dt = period / 40
         res = _run(built, stop=stop, dt=dt, wave_amplitude=amp, wave_period=period,
-                   ramp_time=5 * period, step_size=0.004)
+                   ramp_time=5 * period)
         t = res["time"]
         sel = t > stop - n_fit * period + 1e-9
         phase = np.exp(-1j * omega * t[sel])

@@ -15,12 +15,18 @@ What goes into the archive
   (needs only libc and libm), FMI headers from fmpy's installed package.
 - ``modelDescription.xml`` (`bagwec.fmu_xml`), ``documentation/README.md``.
 
-Co-Simulation integrates with ROS2, a linearly implicit W-method of order 2 (L-stable with
-the exact Jacobian), the Jacobian J evaluated once at the initial state with the actual
-parameters:
+Co-Simulation integrates with ETD2RK (Cox & Matthews 2002), an exponential integrator of
+order 2 built on L, the Jacobian of the right-hand side at the static equilibrium (zero
+input) with the current PTO conductance; with phi_1(z) = (e^z - 1)/z, phi_2(z) =
+(e^z - 1 - z)/z^2 and N = f - L x:
 
-    W = I - gamma h J, gamma = 1 + 1/sqrt(2),
-    W k1 = f(t, x),  W k2 = f(t + h, x + h k1) - 2 k1,  x(t + h) = x + 3/2 h k1 + 1/2 h k2.
+    a = x + h phi_1(hL) f(t, x),
+    x(t + h) = a + h phi_2(hL) (N(t + h, a) - N(t, x)).
+
+The stiff, lightly damped linear dynamics (bag modes up to ~830 rad/s) are integrated
+exactly; the error comes from the forcing's variation over a step and the nonlinearity.
+e^{hL}, phi_1, phi_2 are computed in C (Taylor series and doubling) once per step size and
+whenever pto_control moves the conductance by more than max(linearised, nominal) value.
 
 Model Exchange leaves the integration to the importer; the validity limits are event
 indicators there.

@@ -45,7 +45,8 @@ REAL_PARAMETERS = (
     ("wave_dt", "s", 0.25, 1e-3, 2.0,
      "knot spacing of the JONSWAP excitation: quintic Hermite in between, as bagwec "
      "simulate's input (hold x dt = 5 x 0.05 s)"),
-    ("step_size", "s", 0.01, 1e-5, 1.0, "largest internal ROS2 step of Co-Simulation"),
+    ("step_size", "s", 0.025, 1e-5, 1.0,
+     "largest internal step of Co-Simulation (exponential integrator ETD2RK)"),
 )
 #: (name, default, description)
 INTEGER_PARAMETERS = (
