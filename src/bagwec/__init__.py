@@ -5,8 +5,10 @@ submerged air bag connected to a rigid float". Module dependencies are one-way (
 ``docs/architecture.md``)::
 
     device -> scenario -> statics -> trajectory/paper_method -> calibration
-           -> mesh -> modes -> hydro
-           -> frequency -> radiation -> waves -> commands/* (cli)
+           -> mesh -> modes -> hydro -> frequency/bounds/response
+           -> radiation -> waves -> model_hydro -> model -> linearise/model_codegen
+           -> simulate -> runs -> fmu -> validation -> pipeline/report/batch
+           -> commands/* (cli)
 """
 
 from .device import (
@@ -32,6 +34,31 @@ from .statics import (
 from .trajectory import Trajectory, equilibria_at_pressure, turning_points
 
 __version__ = "0.1.0"
+
+# The higher layers are imported on first use (PEP 562), so `import bagwec` stays light.
+_LAZY = {
+    # hydrodynamics
+    "compute_database": "hydro", "load_database": "hydro", "load_or_compute": "hydro",
+    "to_paper_convention": "hydro", "meshes_from_equilibrium": "mesh",
+    # frequency domain
+    "linear_model": "frequency", "solve": "frequency", "scenario_response": "response",
+    # radiation and waves
+    "fit_radiation": "radiation", "fit_database": "radiation", "RegularWave": "waves",
+    "jonswap_wave": "waves", "irregular_wave": "waves",
+    # nonlinear model and runs
+    "build_model": "model", "run_scenario": "runs",
+    # FMU, main job
+    "export_fmu": "fmu", "export_scenario": "fmu", "run": "pipeline", "run_batch": "batch",
+}
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'bagwec' has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(f".{module}", __name__), name)
 
 __all__ = [
     "__version__",
@@ -61,4 +88,6 @@ __all__ = [
     "Trajectory",
     "turning_points",
     "equilibria_at_pressure",
+    # higher layers (lazy)
+    *sorted(_LAZY),
 ]
