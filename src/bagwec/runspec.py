@@ -31,7 +31,8 @@ Without ``[sea]`` the sea is a JONSWAP of Hs 0.02 m, Tp 1.6 s (small, linear reg
                             # committed reference database of the case, else the cache
     rtol = 1e-6             # CVODES tolerances
     atol = 1e-9
-    fmu_step_s = 0.005      # largest ROS2 step of the FMU Co-Simulation [s] (0.01: -2.5 % power)
+    fmu_step_s = 0.01       # largest Co-Simulation step of the FMU [s] (ETD2RK; 0.025 s:
+                            # -3.4 % power in a 5 cm regular wave at 1.4 s)
     linear_check_max_amplitude_m = 1.0   # grade nonlinear vs linear only up to this
                                           # amplitude (regular) or Hs/2 (jonswap) [m]
     tol_amplitude = 0.05    # relative tolerance on amplitudes, nonlinear vs linear [-]
@@ -79,7 +80,7 @@ RUN_KEYS = {
     "database": ("str", None, None, "", "BEM database file"),
     "rtol": ("real", 1e-12, 1e-2, "", "CVODES relative tolerance"),
     "atol": ("real", 1e-14, 1e-2, "", "CVODES absolute tolerance"),
-    "fmu_step_s": ("real", 1e-5, 0.1, "s", "largest ROS2 step of the FMU"),
+    "fmu_step_s": ("real", 1e-5, 0.1, "s", "largest Co-Simulation step of the FMU"),
     "linear_check_max_amplitude_m": ("real", 0.0, 10.0, "m",
                                      "largest wave amplitude graded against the linear model"),
     "tol_amplitude": ("real", 1e-6, 1.0, "", "relative amplitude tolerance"),
@@ -147,7 +148,7 @@ class RunSettings:
     database: str | None = None
     rtol: float = 1e-6
     atol: float = 1e-9
-    fmu_step: float = 0.005
+    fmu_step: float = 0.01
     linear_check_max_amplitude: float = 1.0
     tol_amplitude: float = 0.05
     tol_phase: float = 0.05
