@@ -26,7 +26,8 @@ def main() -> None:
     parser.add_argument("--hydro", default="bem", choices=("bem", "strip", "synthetic"))
     parser.add_argument("--duration", type=float, default=10800.0)
     parser.add_argument("--output-interval", type=float, default=0.1)
-    parser.add_argument("--steps", default="0.01,0.004", help="internal ROS2 steps [s]")
+    parser.add_argument("--steps", default="0.025,0.01",
+                        help="largest internal ETD2RK steps [s], comma separated")
     args = parser.parse_args()
     database = REPO / "tests" / "data" / "hydro_M.nc"
     t0 = time.perf_counter()

@@ -43,11 +43,14 @@ typedef struct {
     phase_t phase;
 } snapshot_t;
 
-/* the matrices of the exponential step for one step size (bagwec_solver.h) */
+/* the matrices of the exponential step for one step size (bagwec_solver.h), stored by
+ * columns padded to BW_NXP rows: the products are axpy loops of fixed length that the
+ * compiler vectorises */
+#define BW_NXP (((BW_NX) + 3) / 4 * 4)
 typedef struct {
     double h;            /* <= 0: empty */
     unsigned long used;  /* last use (least recently used slot is replaced) */
-    double a1[BW_NX * BW_NX], a2[BW_NX * BW_NX], b0[BW_NX * BW_NX];
+    double a1[BW_NX * BW_NXP], a2[BW_NX * BW_NXP], b0[BW_NX * BW_NXP];
 } etd_slot_t;
 #define N_ETD_SLOTS 2
 
@@ -65,9 +68,9 @@ typedef struct {
     double jac[BW_NX * BW_NX], jac_g;
     etd_slot_t slot[N_ETD_SLOTS];
     unsigned long slot_clock;
-    double phi_work[BAGWEC_PHI_WORK(BW_NX)], phi_e[BW_NX * BW_NX], phi_1[BW_NX * BW_NX],
+    double hl[BW_NX * BW_NX], phi_work[BAGWEC_PHI_WORK(BW_NX)], phi_e[BW_NX * BW_NX], phi_1[BW_NX * BW_NX],
         phi_2[BW_NX * BW_NX];
-    double f0[BW_NX], f1[BW_NX], xa[BW_NX];
+    double f0[BW_NX], f1[BW_NX], xa[BW_NXP], dx[BW_NXP];
     /* input cache: u is constant over a knot interval (wave_mode 1) or a communication step */
     int u_valid;
     long u_knot;
@@ -223,42 +226,54 @@ static int linearise(inst_t *c) {
 /* the step matrices A1, A2, B0 for step h (cached in the least recently used slot) */
 static etd_slot_t *etd_matrices(inst_t *c, double h) {
     etd_slot_t *sl = &c->slot[0];
-    int k, q;
+    int k, q, i, j, m;
     for (k = 0; k < N_ETD_SLOTS; k++) {
         if (c->slot[k].h == h) { c->slot[k].used = ++c->slot_clock; return &c->slot[k]; }
         if (c->slot[k].used < sl->used) sl = &c->slot[k];
     }
-    for (q = 0; q < BW_NX * BW_NX; q++) sl->a1[q] = h * c->jac[q];  /* hL, overwritten */
-    if (bagwec_phi_functions(sl->a1, BW_NX, c->phi_e, c->phi_1, c->phi_2, c->phi_work) != 0)
+    for (q = 0; q < BW_NX * BW_NX; q++) c->hl[q] = h * c->jac[q];
+    if (bagwec_phi_functions(c->hl, BW_NX, c->phi_e, c->phi_1, c->phi_2, c->phi_work) != 0)
         return NULL;
-    for (q = 0; q < BW_NX * BW_NX; q++) {
-        sl->a1[q] = h * c->phi_1[q];
-        sl->a2[q] = h * c->phi_2[q];
-    }
-    /* B0 = h phi_1 - h phi_2 e^{hL} */
-    for (q = 0; q < BW_NX * BW_NX; q++) sl->b0[q] = sl->a1[q];
-    {
-        int i, j, m;
-        for (i = 0; i < BW_NX; i++)
-            for (m = 0; m < BW_NX; m++) {
-                double v = sl->a2[i * BW_NX + m];
-                for (j = 0; j < BW_NX; j++) sl->b0[i * BW_NX + j] -= v * c->phi_e[m * BW_NX + j];
-            }
-    }
+    memset(sl->a1, 0, sizeof(sl->a1));
+    memset(sl->a2, 0, sizeof(sl->a2));
+    memset(sl->b0, 0, sizeof(sl->b0));
+    for (i = 0; i < BW_NX; i++)
+        for (j = 0; j < BW_NX; j++) {
+            double b0 = h * c->phi_1[i * BW_NX + j];
+            for (m = 0; m < BW_NX; m++)  /* B0 = h phi_1 - h phi_2 e^{hL} */
+                b0 -= h * c->phi_2[i * BW_NX + m] * c->phi_e[m * BW_NX + j];
+            sl->a1[j * BW_NXP + i] = h * c->phi_1[i * BW_NX + j];
+            sl->a2[j * BW_NXP + i] = h * c->phi_2[i * BW_NX + j];
+            sl->b0[j * BW_NXP + i] = b0;
+        }
     sl->h = h;
     sl->used = ++c->slot_clock;
     return sl;
+}
+
+/* y += M x for a column-stored padded matrix (etd_slot_t) */
+static void col_matvec_add(const double *restrict m, const double *restrict x,
+                           double *restrict y) {
+    int i, j;
+    for (j = 0; j < BW_NX; j++) {
+        const double *restrict col = m + j * BW_NXP;
+        double xj = x[j];
+        for (i = 0; i < BW_NXP; i++) y[i] += col[i] * xj;
+    }
 }
 
 /* one ETD2RK step of size h from (t, x) in place (bagwec_solver.h); 0 ok */
 static int etd2_step(inst_t *c, const etd_slot_t *m, double t, double *x, double h) {
     int i;
     rhs(c, t, x, c->f0);
-    memcpy(c->xa, x, sizeof(c->xa));
-    bagwec_matvec_add(m->a1, c->f0, c->xa, BW_NX);
+    memset(c->xa, 0, sizeof(c->xa));
+    memcpy(c->xa, x, sizeof(double) * BW_NX);
+    col_matvec_add(m->a1, c->f0, c->xa);
     rhs(c, t + h, c->xa, c->f1);
-    bagwec_matvec_add(m->b0, c->f0, x, BW_NX);
-    bagwec_matvec_add(m->a2, c->f1, x, BW_NX);
+    memset(c->dx, 0, sizeof(c->dx));
+    col_matvec_add(m->b0, c->f0, c->dx);
+    col_matvec_add(m->a2, c->f1, c->dx);
+    for (i = 0; i < BW_NX; i++) x[i] += c->dx[i];
     for (i = 0; i < BW_NX; i++) if (!(fabs(x[i]) <= DBL_MAX)) return -2;
     return 0;
 }

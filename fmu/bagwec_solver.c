@@ -22,17 +22,6 @@ static void matmul(const double *a, const double *b, double *c, int n) {
     }
 }
 
-void bagwec_matvec_add(const double *a, const double *x, double *y, int n) {
-    int i, j;
-    for (i = 0; i < n; i++) {
-        const double *ai = a + (size_t)i * n;
-        double s0 = 0.0, s1 = 0.0;
-        for (j = 0; j + 1 < n; j += 2) { s0 += ai[j] * x[j]; s1 += ai[j + 1] * x[j + 1]; }
-        if (j < n) s0 += ai[j] * x[j];
-        y[i] += s0 + s1;
-    }
-}
-
 int bagwec_phi_functions(const double *a, int n, double *e, double *p1, double *p2,
                          double *work) {
     size_t nn = (size_t)n * (size_t)n, q;

@@ -22,7 +22,5 @@
  * work: BAGWEC_PHI_WORK(n) doubles. Returns 0, or -1 if A is not finite. */
 int bagwec_phi_functions(const double *a, int n, double *e, double *p1, double *p2,
                          double *work);
-/* y += A x for the row-major n x n matrix A. */
-void bagwec_matvec_add(const double *a, const double *x, double *y, int n);
 
 #endif

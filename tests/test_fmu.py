@@ -62,17 +62,19 @@ def _parameters(model, excitation, mode, *, amplitude=0.0, period=1.5, ramp=0.0,
                             wave_omega=omega, wave_amplitude=amplitude if mode == 0 else 0.0)
 
 
-def _etd2_reference(model, p, u_of_t, stop, comm, step):
+def _etd2_reference(model, p, u_of_t, stop, comm, step, *, x0=None, t_start=0.0,
+                    return_state=False):
     """The C Co-Simulation step in Python: ETD2RK on L = df/dx at the equilibrium (zero
-    input, t = 0), its phi functions from scipy's expm of the augmented matrix."""
+    input, t = 0), its phi functions from scipy's expm of the augmented matrix; outputs at
+    the communication points t_start + k comm (and the final state)."""
     import casadi as ca
     import scipy.linalg as sl
 
     n = model.n_x
     x_sym = ca.SX.sym("x", n)
-    x = model.initial_state()
     jac = np.array(ca.Function("j", [x_sym], [ca.jacobian(
-        model.ode(0.0, x_sym, model.zero_input(), p), x_sym)])(x))
+        model.ode(0.0, x_sym, model.zero_input(), p), x_sym)])(model.initial_state()))
+    x = model.initial_state() if x0 is None else np.array(x0, dtype=float)
     n_sub = max(1, math.ceil(comm / step - 1e-9))
     h = comm / n_sub
     aug = np.zeros((3 * n, 3 * n))
@@ -86,9 +88,9 @@ def _etd2_reference(model, p, u_of_t, stop, comm, step):
         return np.array(model.ode(t, xx, u_of_t(t), p)).ravel()
 
     n_comm = int(round(stop / comm))
-    ys = [np.array(model.outputs(0.0, x, u_of_t(0.0), p)).ravel()]
+    ys = [np.array(model.outputs(t_start, x, u_of_t(t_start), p)).ravel()]
     for k in range(n_comm):
-        t0 = k * comm
+        t0 = t_start + k * comm
         for i in range(n_sub):
             t = t0 + i * h
             f0 = f(t, x)
@@ -96,7 +98,7 @@ def _etd2_reference(model, p, u_of_t, stop, comm, step):
             x = a + h * phi2 @ (f(t + h, a) - jac @ a - f0 + jac @ x)
         tc = t0 + comm
         ys.append(np.array(model.outputs(tc, x, u_of_t(tc), p)).ravel())
-    return np.array(ys)
+    return (np.array(ys), x) if return_state else np.array(ys)
 
 
 def _compare(fmu_res, y_ref, model, rel):
@@ -240,6 +242,39 @@ def test_cs_equals_same_integrator_jonswap(built):
     p = _parameters(model, exc, 1, ramp=ramp)
     y_ref = _etd2_reference(model, p, u_of_t, stop, 0.05, 0.025)
     _compare(res, y_ref, model, 1e-6)
+
+
+def test_pto_control_step_relinearises(built):
+    """pto_control 1 -> 20 at t = 2 s: the FMU recomputes L at the new conductance (with L
+    kept at the old one the explicit remainder is unstable at this step) and equals a
+    Python ETD2RK that does the same, to 1e-6."""
+    from bagwec.model import OUTPUT_NAMES
+
+    model, exc = built["model"], built["excitation"]
+    a, period, ramp, factor = 0.01, 1.5, 3.0, 20.0
+    fmu, vr, _, _cb = _slave(built)
+    _start(fmu, vr, {"wave_amplitude": a, "wave_period": period, "ramp_time": ramp})
+    names = ("z_float", "p1", "tension")
+    first = _steps(fmu, vr, 0.0, 40, names=names)
+    fmu.setReal([vr["pto_control"]], [factor])
+    second = _steps(fmu, vr, 2.0, 100, names=names)
+    fmu.terminate()
+    fmu.freeInstance()
+    g0 = model.defaults["pto_conductance"]
+    p1 = _parameters(model, exc, 0, amplitude=a, period=period, ramp=ramp)
+    p2 = _parameters(model, exc, 0, amplitude=a, period=period, ramp=ramp,
+                     pto_conductance=factor * g0)
+    u0 = model.zero_input()
+    y1, x = _etd2_reference(model, p1, lambda t: u0, 2.0, 0.05, 0.025, return_state=True)
+    y2 = _etd2_reference(model, p2, lambda t: u0, 5.0, 0.05, 0.025, x0=x, t_start=2.0)
+    mean_p = model.equilibrium.pressure
+    ref = np.vstack([y1[1:], y2[1:]])
+    got = np.vstack([first, second])
+    assert np.all(np.isfinite(got))
+    for j, name in enumerate(names):
+        r = ref[:, OUTPUT_NAMES.index(name)] - (mean_p if name == "p1" else 0.0)
+        scale = np.max(np.abs(r - r[0])) if name == "tension" else np.max(np.abs(r))
+        assert np.max(np.abs(got[:, j] - r)) <= 1e-6 * scale, name
 
 
 def _simulate_reference(model, exc, wave, stop, ramp=None):
