@@ -359,6 +359,10 @@ static fmi2Status initialise(inst_t *c) {
     return fmi2OK;
 }
 
+/* number of continuous states (for the FMI 3 adapter bagwec_fmi3.c; not exported) */
+int bagwec_n_states(void);
+int bagwec_n_states(void) { return BW_NX; }
+
 /* ---------------------------------------------------------------- FMI: common */
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }

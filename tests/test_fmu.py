@@ -555,7 +555,7 @@ def test_cli_export_and_wheel(tmp_path):
                  "--optimisation=-O1"]) == 0
     assert validate_fmu(str(out)) == []
     with pytest.raises(ValueError, match="fmi"):
-        _raise_fmi3(out)
+        _raise_fmi4(out)
     wheels = tmp_path / "wheels"
     subprocess.run([sys.executable, "-m", "pip", "wheel", str(REPO), "--no-deps", "-q", "-w",
                     str(wheels)], check=True, capture_output=True)
@@ -571,7 +571,52 @@ def test_cli_export_and_wheel(tmp_path):
     assert (site / "bagwec" / "_fmu" / "bagwec_fmi2.c").is_file()
 
 
-def _raise_fmi3(out):
+def _raise_fmi4(out):
     from bagwec.fmu import export_scenario
 
-    export_scenario(REPO / "scenarios" / "case_M.toml", out, fmi_version=3, hydro="strip")
+    export_scenario(REPO / "scenarios" / "case_M.toml", out, fmi_version=4, hydro="strip")
+
+
+@pytest.mark.slow
+def test_fmi3_equals_fmi2(built, tmp_path):
+    """The FMI 3.0 FMU of the same model: validates, exports only fmi3*, and its CS and ME
+    runs in fmpy equal the FMI 2.0 FMU's (the same C underneath) to 1e-12; a validity limit
+    ends the run early with the logged message."""
+    from fmpy import extract
+    from fmpy.validation import validate_fmu
+
+    from bagwec.fmu import export_fmu
+
+    path = tmp_path / "case_M_fmi3.fmu"
+    res = export_fmu(built["model"], built["excitation"], path, fmi_version=3,
+                     model_identifier="bagwec_M", optimisation="-O1")
+    assert res.compile_time_s < 60
+    assert validate_fmu(str(path)) == []
+    lib = ctypes.CDLL(str(Path(extract(str(path))) / "binaries" / "x86_64-linux"
+                          / "bagwec_M.so"))
+    assert hasattr(lib, "fmi3DoStep") and not hasattr(lib, "fmi2DoStep")
+    start = {"wave_amplitude": 0.01, "wave_period": 1.5, "ramp_time": 3.0}
+    jonswap = {"wave_mode": 1, "hs": 0.04, "tp": 1.4, "seed": 5, "wave_duration": 1000.0,
+               "ramp_time": 5.0}
+    names = ["eta", "z_float", "z_bottom", "p1", "p2", "pto_power"]
+    for fmi_type, values in (("CoSimulation", start), ("ModelExchange", start),
+                             ("CoSimulation", jonswap)):
+        kw = {"relative_tolerance": 1e-9} if fmi_type == "ModelExchange" else {}
+        ref = simulate_fmu(built["path"], fmi_type=fmi_type, stop_time=10.0,
+                           output_interval=0.05, start_values=values, output=names, **kw)
+        got = simulate_fmu(str(path), fmi_type=fmi_type, stop_time=10.0, output_interval=0.05,
+                           start_values=values, output=names, **kw)
+        assert got.size == ref.size
+        for name in names:
+            scale = np.max(np.abs(ref[name]))
+            assert np.max(np.abs(got[name] - ref[name])) <= 1e-12 * scale, (fmi_type, name)
+    messages = []
+
+    def logger(env, status, category, message):
+        messages.append(message.decode())
+
+    res = simulate_fmu(str(path), stop_time=30.0, output_interval=0.05, logger=logger,
+                       start_values={"wave_amplitude": 0.6, "wave_period": 2.5,
+                                     "ramp_time": 2.0}, output=["z_float"])
+    assert res["time"][-1] < 30.0
+    assert any("validity limit" in m or "integration failed" in m for m in messages)

@@ -59,16 +59,28 @@ from pathlib import Path
 
 import numpy as np
 
-from .fmu_xml import OUTPUTS, REAL_PARAMETERS, VR, fmu_variables, model_description
+from .fmu_xml import (
+    OUTPUTS,
+    REAL_PARAMETERS,
+    VR,
+    build_description_fmi3,
+    fmu_variables,
+    model_description,
+    model_description_fmi3,
+)
 from .model import LIMIT_NAMES, OUTPUT_NAMES, PARAMETER_NAMES, BagModel
 
 __all__ = ["ExportResult", "fmu_source_dir", "fmi_header_dir", "fmu_sea",
            "synthetic_excitation", "generate_sources", "compile_binary", "export_fmu",
            "export_scenario", "WRAPPER_FILES"]
 
-#: The hand-written C files of ``fmu/`` copied into ``sources/``.
+#: The hand-written C files of ``fmu/`` copied into ``sources/`` (FMI 2.0).
 WRAPPER_FILES = ("bagwec_fmi2.c", "bagwec_sea.c", "bagwec_sea.h", "bagwec_solver.c",
                  "bagwec_solver.h")
+#: FMI 3.0 adds the adapter over the FMI 2.0 functions.
+WRAPPER_FILES_FMI3 = (*WRAPPER_FILES, "bagwec_fmi3.c")
+#: Platform folder of the binary per FMI version.
+PLATFORM_DIR = {2: "linux64", 3: "x86_64-linux"}
 _STATE_TAG = 0xBA6EC002
 
 
@@ -179,7 +191,8 @@ def _model_functions(model: BagModel):
     return [model.ode, model.outputs, model.limits, ode_fwd, out_fwd]
 
 
-def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}") -> dict:
+def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}",
+                     fmi_version: int = 2) -> dict:
     """Write the C sources of the FMU into ``folder``.
 
     Parameters
@@ -191,6 +204,8 @@ def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}
     folder : path
     guid : str
         Written into model_data.h.
+    fmi_version : int
+        2, or 3 (adds the FMI 3.0 adapter ``bagwec_fmi3.c``).
 
     Returns
     -------
@@ -216,7 +231,8 @@ def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}
     gen.generate(str(folder) + "/")
     c_bytes = (folder / "bag_model.c").stat().st_size
     src = fmu_source_dir()
-    for name in WRAPPER_FILES:
+    wrapper = WRAPPER_FILES_FMI3 if fmi_version == 3 else WRAPPER_FILES
+    for name in wrapper:
         shutil.copyfile(src / name, folder / name)
     basis = basis_mode_names(model.equilibrium.n_elements)
     p_default = model.parameters()
@@ -264,15 +280,17 @@ def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}
         + ", ".join(f'"excitation_{n}"' for n in basis) + "};",
         "#endif", ""]
     (folder / "model_data.h").write_text("\n".join(lines))
-    files = ["bag_model.c", "bag_model.h", "model_data.h", *WRAPPER_FILES]
+    files = ["bag_model.c", "bag_model.h", "model_data.h", *wrapper]
     return {"files": files, "generated_c_bytes": c_bytes}
 
 
-def compile_binary(folder, output, *, optimisation: str = "-O2", compiler: str | None = None
-                   ) -> float:
+def compile_binary(folder, output, *, optimisation: str = "-O2", compiler: str | None = None,
+                   export_prefix: str | None = None) -> float:
     """Compile the C sources of ``folder`` into the shared library ``output``; seconds taken.
 
-    gcc -shared -fPIC <opt> -std=c99 -fvisibility=hidden -I<fmpy headers> *.c -lm.
+    gcc -shared -fPIC <opt> -std=c99 -fvisibility=hidden -I<fmpy headers> *.c -lm; with
+    ``export_prefix`` (e.g. "fmi3") a linker version script keeps only the symbols starting
+    with it global (the FMI 3.0 binary hides the fmi2* functions it is built on).
     """
     cc = compiler or shutil.which("gcc") or shutil.which("cc")
     if cc is None:
@@ -283,9 +301,15 @@ def compile_binary(folder, output, *, optimisation: str = "-O2", compiler: str |
     sources = sorted(str(p) for p in folder.glob("*.c"))
     cmd = [cc, "-shared", "-fPIC", optimisation, "-std=c99", "-fvisibility=hidden",
            f"-I{folder}", f"-I{fmi_header_dir()}", *sources, "-o", str(output), "-lm"]
+    if export_prefix is not None:
+        script = output.parent / f".{output.stem}.map"
+        script.write_text(f"{{ global: {export_prefix}*; local: *; }};\n")
+        cmd.append(f"-Wl,--version-script={script}")
     start = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     elapsed = time.perf_counter() - start
+    if export_prefix is not None:
+        script.unlink()
     if proc.returncode != 0:
         raise RuntimeError(f"FMU compilation failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
     return elapsed
@@ -305,7 +329,7 @@ def _state_descriptions(model: BagModel) -> list[str]:
 def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
                model_identifier: str = "bagwec", optimisation: str = "-O2",
                description: str | None = None) -> ExportResult:
-    """Export the model as one FMI 2.0 FMU (Model Exchange + Co-Simulation).
+    """Export the model as one FMU with Model Exchange and Co-Simulation (FMI 2.0 or 3.0).
 
     Parameters
     ----------
@@ -315,7 +339,8 @@ def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
     path : path
         The .fmu file written.
     fmi_version : int
-        2 (FMI 3.0 is not implemented: ValueError).
+        2 or 3 (the FMI 3.0 interface is an adapter over the FMI 2.0 functions, same
+        variables and value references plus ``time``; ``binaries/x86_64-linux``).
     model_identifier : str
         C identifier: the binary's name.
     optimisation : str
@@ -328,9 +353,8 @@ def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
     from . import __version__
     from .statics import basis_mode_names
 
-    if fmi_version != 2:
-        raise ValueError(f"fmi_version = {fmi_version!r}: only 2 (FMI 2.0 ME + CS) is "
-                         "implemented")
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version = {fmi_version!r}: must be 2 or 3")
     if not model_identifier.isidentifier():
         raise ValueError(f"model_identifier = {model_identifier!r}: must be a C identifier")
     path = Path(path)
@@ -342,25 +366,34 @@ def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
     with tempfile.TemporaryDirectory(prefix="bagwec_fmu_") as tmp:
         tmp = Path(tmp)
         src = tmp / "sources"
-        info = generate_sources(model, excitation, src)
+        info = generate_sources(model, excitation, src, fmi_version=fmi_version)
         digest = hashlib.sha256()
         for name in info["files"]:
             digest.update((src / name).read_bytes())
         guid = "{" + str(uuid.UUID(digest.hexdigest()[:32])) + "}"
         data = (src / "model_data.h").read_text().replace('"{GUID}"', f'"{guid}"')
         (src / "model_data.h").write_text(data)
-        xml = model_description(variables, model_identifier=model_identifier, guid=guid,
-                                description=desc, n_event_indicators=len(LIMIT_NAMES),
-                                source_files=[f for f in info["files"] if f.endswith(".c")],
-                                version=__version__)
+        c_files = [f for f in info["files"] if f.endswith(".c")]
+        if fmi_version == 2:
+            xml = model_description(variables, model_identifier=model_identifier, guid=guid,
+                                    description=desc, n_event_indicators=len(LIMIT_NAMES),
+                                    source_files=c_files, version=__version__)
+        else:
+            xml = model_description_fmi3(variables, model_identifier=model_identifier,
+                                         token=guid, description=desc, version=__version__)
+            (src / "buildDescription.xml").write_text(
+                build_description_fmi3(model_identifier, c_files))
+            info["files"].append("buildDescription.xml")
         (tmp / "modelDescription.xml").write_text(xml)
-        binary = tmp / "binaries" / "linux64" / f"{model_identifier}.so"
-        seconds = compile_binary(src, binary, optimisation=optimisation)
+        platform = PLATFORM_DIR[fmi_version]
+        binary = tmp / "binaries" / platform / f"{model_identifier}.so"
+        seconds = compile_binary(src, binary, optimisation=optimisation,
+                                 export_prefix="fmi3" if fmi_version == 3 else None)
         readme = fmu_source_dir() / "README.md"
         path.parent.mkdir(parents=True, exist_ok=True)
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
             zf.write(tmp / "modelDescription.xml", "modelDescription.xml")
-            zf.write(binary, f"binaries/linux64/{model_identifier}.so")
+            zf.write(binary, f"binaries/{platform}/{model_identifier}.so")
             for name in info["files"]:
                 zf.write(src / name, f"sources/{name}")
             if readme.is_file():
@@ -398,8 +431,8 @@ def scenario_model(scenario_path, *, database=None, hydro: str = "bem"):
 def export_scenario(scenario_path, path, *, fmi_version: int = 2, database=None,
                     hydro: str = "bem", optimisation: str = "-O2") -> ExportResult:
     """`export_fmu` of a scenario file (see `scenario_model`)."""
-    if fmi_version != 2:
-        raise ValueError(f"--fmi {fmi_version}: only FMI 2 (ME + CS) is implemented")
+    if fmi_version not in (2, 3):
+        raise ValueError(f"--fmi {fmi_version}: must be 2 or 3")
     model, excitation = scenario_model(scenario_path, database=database, hydro=hydro)
     return export_fmu(model, excitation, path, optimisation=optimisation,
                       model_identifier="bagwec_" + "".join(

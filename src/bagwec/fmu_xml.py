@@ -1,4 +1,4 @@
-"""Variables, value references and ``modelDescription.xml`` of the bagwec FMU (FMI 2.0).
+"""Variables, value references and ``modelDescription.xml`` of the bagwec FMU (FMI 2.0, 3.0).
 
 One table (`fmu_variables`) drives the XML, the C value-reference macros of
 ``model_data.h`` and the variable list of ``fmu/README.md``, so the three cannot disagree.
@@ -23,7 +23,8 @@ from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
 __all__ = ["REAL_PARAMETERS", "INTEGER_PARAMETERS", "OUTPUTS", "UNITS", "FmuVariable",
-           "fmu_variables", "model_description", "VR"]
+           "fmu_variables", "model_description", "model_description_fmi3",
+           "build_description_fmi3", "VR"]
 
 #: Value-reference bases (see the module docstring).
 VR = {"time": 0, "par0": 1, "wave_mode": 20, "seed": 21, "out0": 100, "pto_control": 200,
@@ -224,4 +225,94 @@ def model_description(variables, *, model_identifier: str, guid: str, descriptio
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
+"""
+
+
+def _variable_xml3(v: FmuVariable, vr_of_index) -> str:
+    kind = {"Real": "Float64", "Integer": "Int32"}[v.kind]
+    attrs = [f"name={quoteattr(v.name)}", f'valueReference="{v.vr}"',
+             f"description={quoteattr(v.description)}", f'causality="{v.causality}"',
+             f'variability="{v.variability}"']
+    if v.initial is not None:
+        attrs.append(f'initial="{v.initial}"')
+    if v.unit is not None:
+        attrs.append(f'unit="{v.unit}"')
+    if v.derivative_of is not None:
+        attrs.append(f'derivative="{vr_of_index[v.derivative_of]}"')
+    if v.minimum is not None:
+        attrs.append(f'min="{_fmt(v.minimum)}"')
+    if v.maximum is not None:
+        attrs.append(f'max="{_fmt(v.maximum)}"')
+    if v.start is not None:
+        attrs.append(f'start="{_fmt(v.start)}"')
+    return f'    <{kind} {" ".join(attrs)}/>'
+
+
+def model_description_fmi3(variables, *, model_identifier: str, token: str, description: str,
+                           version: str, stop_time: float = 60.0, step: float = 0.05) -> str:
+    """The FMI 3.0 ``modelDescription.xml`` (Model Exchange and Co-Simulation) as text.
+
+    The same variables and value references as `model_description`, plus ``time`` (value
+    reference 0) as the independent variable; FMI 3 refers to states, outputs and
+    derivatives by value reference. No event indicators (see fmu/bagwec_fmi3.c).
+    """
+    units = []
+    for name, (kg, m, s) in UNITS.items():
+        exps = " ".join(f'{k}="{e}"' for k, e in (("kg", kg), ("m", m), ("s", s)) if e)
+        units.append(f'    <Unit name="{name}"><BaseUnit {exps}/></Unit>')
+    caps = ('canGetAndSetFMUState="true" canSerializeFMUState="true" '
+            'providesDirectionalDerivatives="true"')
+    vr_of_index = {i + 1: v.vr for i, v in enumerate(variables)}
+    outputs = [v.vr for v in variables if v.causality == "output"]
+    derivs = [v.vr for v in variables if v.derivative_of is not None]
+
+    def listing(tag, vrs):
+        return "\n".join(f'    <{tag} valueReference="{r}"/>' for r in vrs)
+
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    time_var = ('    <Float64 name="time" valueReference="0" causality="independent" '
+                'variability="continuous" unit="s" description="simulation time"/>')
+    body = "\n".join([time_var] + [_variable_xml3(v, vr_of_index) for v in variables])
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName={quoteattr(model_identifier)}
+  instantiationToken="{token}" description={quoteattr(description)}
+  generationTool="bagwec {version}" generationDateAndTime="{now}"
+  variableNamingConvention="flat">
+  <ModelExchange modelIdentifier="{model_identifier}" {caps}/>
+  <CoSimulation modelIdentifier="{model_identifier}" canHandleVariableCommunicationStepSize="true"
+    {caps}/>
+  <UnitDefinitions>
+{chr(10).join(units)}
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logStatusWarning" description="warnings"/>
+    <Category name="logStatusError" description="errors (invalid parameters or calls)"/>
+    <Category name="logLimits" description="validity limits of the model left"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="{_fmt(float(stop_time))}"
+    stepSize="{_fmt(float(step))}"/>
+  <ModelVariables>
+{body}
+  </ModelVariables>
+  <ModelStructure>
+{listing("Output", outputs)}
+{listing("ContinuousStateDerivative", derivs)}
+{listing("InitialUnknown", sorted(outputs + derivs))}
+  </ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def build_description_fmi3(model_identifier: str, source_files) -> str:
+    """``sources/buildDescription.xml`` of an FMI 3.0 FMU (C99 sources, libm)."""
+    files = "\n".join(f'      <SourceFile name="{f}"/>' for f in source_files)
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiBuildDescription fmiVersion="3.0">
+  <BuildConfiguration modelIdentifier="{model_identifier}">
+    <SourceFileSet language="C99">
+{files}
+    </SourceFileSet>
+    <Library name="m"/>
+  </BuildConfiguration>
+</fmiBuildDescription>
 """

@@ -1,7 +1,7 @@
-"""``bagwec export-fmu SCENARIO -o FILE.fmu [--fmi 2] [--hydro KIND] [--database FILE]``.
+"""``bagwec export-fmu SCENARIO -o FILE.fmu [--fmi 2|3] [--hydro KIND] [--database FILE]``.
 
-Exports the case's nonlinear model as one FMI 2.0 FMU with Model Exchange and
-Co-Simulation (`bagwec.fmu.export_scenario`): CasADi C code, the wrapper of ``fmu/``, gcc.
+Exports the case's nonlinear model as one FMI 2.0 (default) or 3.0 FMU with Model Exchange
+and Co-Simulation (`bagwec.fmu.export_scenario`): CasADi C code, the wrapper of ``fmu/``, gcc.
 Prints the FMU path, its size, the number of states, the generated C size and the compile
 time. The hydrodynamics are the case's cached BEM database with its radiation fit (computed
 if missing) unless ``--database`` names one, as for ``bagwec simulate``; ``--hydro strip``
@@ -35,21 +35,21 @@ def _run(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    print(f"FMU {result.path}: {result.fmu_bytes / 1e6:.2f} MB, FMI 2.0 ME + CS, "
+    print(f"FMU {result.path}: {result.fmu_bytes / 1e6:.2f} MB, FMI {args.fmi}.0 ME + CS, "
           f"{result.n_states} states; generated C {result.generated_c_bytes / 1e6:.2f} MB, "
           f"compile time {result.compile_time_s:.1f} s")
     return 0
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("export-fmu", help="export the model as an FMU (FMI 2.0 ME + CS)",
+    p = subparsers.add_parser("export-fmu", help="export the model as an FMU (FMI 2.0 or 3.0)",
                               description="Export the case's nonlinear model as a Functional "
                               "Mock-up Unit (C code, no Python at run time).")
     add_scenario_argument(p)
     p.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.fmu",
                    help="FMU file to write")
     p.add_argument("--fmi", type=int, default=2, metavar="2|3",
-                   help="FMI version (2; 3 is not implemented yet)")
+                   help="FMI version: 2 (default) or 3 (both with ME + CS)")
     p.add_argument("--database", type=Path, default=None, metavar="FILE.nc",
                    help="BEM database to use (default: the cached one of the case)")
     p.add_argument("--hydro", choices=("bem", "strip", "synthetic"), default="bem",
