@@ -78,6 +78,18 @@ def test_calm_stays_at_rest(tmp_path):
     assert abs(float(np.mean(ds["pto_power"].values))) < 1e-9
 
 
+def test_strip_hydrodynamics_runs_without_linear_model(tmp_path):
+    """[run] hydro = "strip": no BEM, no linear model, so nothing is graded (but it runs)."""
+    path = _scenario(tmp_path, "kind = 'regular'\namplitude_m = 0.002\nperiod_s = 1.4\n",
+                     "hydro = 'strip'\nwindow_s = 14.0\ntransient_s = 7.0\nfmu = false\n")
+    outcome = run(path, tmp_path / "out", stream=None, plots=False)
+    assert outcome.database is None and outcome.linear is None
+    s = outcome.seas[0]
+    assert s.status == "ok" and s.analysis["rows"] == [] and s.passed is None
+    assert s.analysis["mean_power"]["nonlinear"] > 0
+    assert "no linear validation" in (tmp_path / "out" / "report.md").read_text()
+
+
 @pytest.mark.slow
 def test_default_with_fmu(tmp_path):
     """One FMU compile: the FMU reproduces the nonlinear run of the same JONSWAP sea."""
