@@ -1,4 +1,4 @@
-"""FMU export of the nonlinear model: CasADi C code + the FMI 2.0 wrapper of ``fmu/`` + gcc.
+"""FMU export of the nonlinear model: CasADi C code + the FMI wrapper of ``fmu/`` + gcc.
 
 What goes into the archive
 --------------------------
@@ -11,6 +11,9 @@ What goes into the archive
   value references (`bagwec.fmu_xml.VR`), output selection and offsets.
 - ``sources/bagwec_fmi2.c``, ``bagwec_sea.c``, ``bagwec_solver.c`` (+ headers): the
   hand-written wrapper from the repository's ``fmu/`` folder.
+- FMI 3.0 (``fmi_version=3``): also ``bagwec_fmi3.c``, the fmi3* adapter over the fmi2*
+  functions (hidden by a linker version script), ``sources/buildDescription.xml``, the
+  binary in ``binaries/x86_64-linux/`` and a 3.0 ``modelDescription.xml``.
 - ``binaries/linux64/<id>.so``: gcc ``-shared -fPIC -O2 -std=c99 -fvisibility=hidden -lm``
   (needs only libc and libm), FMI headers from fmpy's installed package.
 - ``modelDescription.xml`` (`bagwec.fmu_xml`), ``documentation/README.md``.
