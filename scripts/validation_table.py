@@ -17,6 +17,8 @@ import argparse
 import json
 from pathlib import Path
 
+from bagwec.batch import verdict as batch_verdict
+
 
 def _pct(x):
     return "-" if x is None else f"{100 * x:.2f} %"
@@ -52,7 +54,7 @@ def main(argv=None) -> int:
                 continue
             for sea in s["seas"]:
                 status = sea["status"] if sea["limit"] is None else f"{sea['limit']}"
-                verdict = {True: "pass", False: "FAIL", None: "not graded"}[sea["passed"]]
+                verdict = batch_verdict(sea)
                 if sea.get("max_error_nonlinear_rest") is not None:  # calm water
                     print(f"| {name} | {sea['sea']} | {status} | 0 | "
                           f"{_num(sea['mean_power_W'])} | {_num(sea['mean_power_fmu_W'])} | "

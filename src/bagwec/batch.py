@@ -25,7 +25,7 @@ import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-__all__ = ["run_one", "run_batch", "summary_rows", "summary_markdown"]
+__all__ = ["run_one", "run_batch", "summary_rows", "summary_markdown", "verdict"]
 
 
 def run_one(scenario_path, out, shorten: bool = False, fmu: bool | None = None,
@@ -115,6 +115,15 @@ def _progress(stream, summary, done, total):
               f"({summary['wall_time_s']:.1f} s)", file=stream, flush=True)
 
 
+def verdict(sea: dict) -> str:
+    """"pass", "FAIL", "not graded", or "pass (FMU only)" when only the FMU was graded."""
+    if sea["passed"] is None:
+        return "not graded"
+    if not sea["passed"]:
+        return "FAIL"
+    return "pass" if sea.get("linear_graded", True) else "pass (FMU only)"
+
+
 def summary_rows(summaries) -> list[dict]:
     """One row per (scenario, sea state): mean power, max excursion, validity, validation."""
     rows = []
@@ -132,8 +141,7 @@ def summary_rows(summaries) -> list[dict]:
                          "mean_power_linear_W": sea["mean_power_linear_W"],
                          "max_abs_z_top_m": sea.get("max_abs_z_top_m"),
                          "max_abs_z_bottom_m": sea.get("max_abs_z_bottom_m"),
-                         "validation": {True: "pass", False: "FAIL",
-                                        None: "not graded"}[sea["passed"]]})
+                         "validation": verdict(sea)})
     return rows
 
 

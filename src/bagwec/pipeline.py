@@ -114,6 +114,8 @@ class RunOutcome:
         for s in self.seas:
             item = {"sea": s.sea.label, "status": s.status, "limit": s.limit,
                     "fmu_status": s.fmu_status, "passed": s.passed,
+                    "linear_graded": bool(s.analysis.get("graded", False)
+                                          and s.analysis.get("rows")),
                     "mean_power_W": s.analysis.get("mean_power", {}).get("nonlinear"),
                     "mean_power_linear_W": s.analysis.get("mean_power", {}).get("linear"),
                     "mean_power_fmu_W": s.analysis.get("mean_power", {}).get("fmu")}

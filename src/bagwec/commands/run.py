@@ -18,6 +18,7 @@ __all__ = ["register"]
 
 
 def _run(args) -> int:
+    from ..batch import verdict
     from ..pipeline import run
 
     overrides = {}
@@ -32,8 +33,7 @@ def _run(args) -> int:
         for s in outcome.summary()["seas"]:
             power = s["mean_power_W"]
             print(f"  {s['sea']}: {s['status']}, mean power "
-                  f"{'-' if power is None else f'{power:.4g} W'}, validation "
-                  f"{ {True: 'pass', False: 'FAIL', None: 'not graded'}[s['passed']] }")
+                  f"{'-' if power is None else f'{power:.4g} W'}, validation {verdict(s)}")
     return 0 if outcome.passed else 1
 
 
