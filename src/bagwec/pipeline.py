@@ -465,7 +465,7 @@ def _stage_fmu(outcome: RunOutcome, stream) -> None:
     if outcome.model is None:
         return
     if not outcome.settings.fmu:
-        outcome.notes.append("FMU not run ([run] fmu = false or a shortened run)")
+        outcome.notes.append("FMU not run ([run] fmu = false, or --no-fmu)")
         return
     from .fmu import export_fmu
 
