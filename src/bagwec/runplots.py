@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .plots import draw_device, draw_trajectory
+
 __all__ = ["write_plots", "plot_shape", "plot_raos", "plot_timeseries", "plot_spectra"]
 
 _COLORS = {"linear": "k", "nonlinear": "tab:blue", "fmu": "tab:orange"}
@@ -35,32 +37,12 @@ def plot_shape(outcome, path: Path) -> Path:
     """Trajectory (P vs z of the bag's top and bottom) with the case, and the bag shapes."""
     plt = _plt()
     traj, eq = outcome.trajectory, outcome.equilibrium
-    device = outcome.scenario.device
-    rho_g = device.water.rho_g
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 5), gridspec_kw=dict(width_ratios=[1.2, 1]))
-    p = traj.pressure / rho_g
-    ax.plot(p, traj.z_top, "k-", label="top of bag")
-    ax.plot(p, traj.z_bottom, "k--", label="bottom of bag")
-    for tp in traj.turning_points:
-        ax.plot([tp.pressure_m] * 2, [tp.z_top, tp.z_bottom], "o", mfc="none", mec="tab:red")
+    draw_trajectory(ax, traj)
     ax.plot([eq.pressure_m] * 2, [eq.z_top, eq.z_bottom], "s", color="tab:blue",
             label=f"case {eq.case.name} ({eq.branch}), {eq.bag_volume * 1e3:.2f} L")
-    ax.set_xlabel("bag pressure P [m of water]")
-    ax.set_ylabel("elevation z [m]")
-    ax.set_title("static trajectory (vertical tangents circled)")
     ax.legend(fontsize=8)
-    r = np.concatenate([-eq.nodes_r[::-1], eq.nodes_r])
-    z = np.concatenate([eq.nodes_z[::-1], eq.nodes_z])
-    ax2.plot(r, z, "-", color="tab:blue", label="mean shape")
-    fb, cyl = device.float_body, device.cylinder
-    apex = -eq.draught
-    rt = fb.tan_alpha * fb.cone_height
-    ax2.plot([-rt, 0, rt], [apex + fb.cone_height, apex, apex + fb.cone_height], "k:", lw=0.8)
-    for side in (-1, 1):  # the pipe from the cone's apex down to the top of the bag
-        ax2.plot([side * fb.pipe_radius] * 2, [apex, eq.z_top], "k:", lw=0.8)
-    zc = eq.z_bottom
-    ax2.plot([-cyl.radius, -cyl.radius, cyl.radius, cyl.radius, -cyl.radius],
-             [zc, zc - cyl.height, zc - cyl.height, zc, zc], "k:", lw=0.8)
+    draw_device(ax2, eq, color="tab:blue", label="mean shape")
     for s in outcome.seas[:1]:
         ds = s.nonlinear
         if ds is None or ds.sizes["time"] < 2:
