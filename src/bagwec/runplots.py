@@ -57,7 +57,7 @@ def plot_shape(outcome, path: Path) -> Path:
     ax2.set_xlabel("r [m]")
     ax2.set_ylabel("z [m]")
     ax2.set_title("mean bag shape; extreme top/bottom of the run")
-    ax2.legend(fontsize=7, loc="lower right")
+    ax2.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
