@@ -33,7 +33,7 @@ def built(tmp_path_factory):
     from bagwec.fmu import export_fmu, scenario_model
 
     if not DATABASE_M.exists():
-        pytest.skip(f"no committed BEM database {DATABASE_M}")
+        pytest.fail(f"no committed BEM database {DATABASE_M}")
     model, excitation = scenario_model(REPO / "scenarios" / "case_M.toml", hydro="bem",
                                        database=DATABASE_M)
     path = tmp_path_factory.mktemp("fmu") / "case_M.fmu"

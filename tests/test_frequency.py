@@ -72,7 +72,7 @@ def synthetic_database(model, omegas=None, seed=0):
 def _database(name):
     path = DATA / f"hydro_{name}.nc"
     if not path.exists():
-        pytest.skip(f"{path.name} not committed yet (BEM database of case {name})")
+        pytest.fail(f"{path.name} not committed yet (BEM database of case {name})")
     from bagwec.hydro import load_database
 
     return load_database(path)
@@ -405,10 +405,10 @@ def regression_values(scenario, database) -> dict:
 @pytest.mark.parametrize("name", ["U", "M", "L"])
 def test_regression(name):
     if not REGRESSION.exists():
-        pytest.skip("frequency_regression.json not generated yet")
+        pytest.fail("frequency_regression.json not generated yet")
     stored = json.loads(REGRESSION.read_text())
     if name not in stored:
-        pytest.skip(f"no regression values for case {name}")
+        pytest.fail(f"no regression values for case {name}")
     got = regression_values(_scenario(name), _database(name))
     ref = dict(stored[name])
     if got.pop("database_content_hash") != ref.pop("database_content_hash"):

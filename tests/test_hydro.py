@@ -24,7 +24,7 @@ CASES = ("U", "M", "L", "M1", "M2", "M3", "deflated")
 def _database(case, convention="paper"):
     path = DATA / f"hydro_{case}.nc"
     if not path.exists():
-        pytest.skip(f"{path.name} not generated (scripts/make_reference_databases.py)")
+        pytest.fail(f"{path.name} not generated (scripts/make_reference_databases.py)")
     return hydro.load_database(path, convention=convention)
 
 

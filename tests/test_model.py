@@ -151,7 +151,7 @@ def test_linearisation_with_fitted_memory_within_fit_error(name, scenario_dir):
 
     database = Path(__file__).resolve().parent / "data" / f"hydro_{name}.nc"
     if not database.exists():
-        pytest.skip(f"no committed database {database.name}")
+        pytest.fail(f"no committed database {database.name}")
     sc = load_scenario(scenario_dir / f"case_{name}.toml")
     cm = case_model(sc, database=database)
     model = cm.model

@@ -169,7 +169,7 @@ def float_database():
     xr = pytest.importorskip("xarray")
     path = DATA / "float_alone.nc"
     if not path.exists():
-        pytest.skip("tests/data/float_alone.nc missing: run tests/data/make_float_alone.py")
+        pytest.fail("tests/data/float_alone.nc missing: run tests/data/make_float_alone.py")
     ds = xr.open_dataset(path).load()
     assert ds.attrs["convention"] == "exp(+iwt)"
     x = (ds["excitation_force_re"] + 1j * ds["excitation_force_im"]).isel(wave_direction=0)
@@ -322,7 +322,7 @@ def test_device_fit_acceptance(case, capsys):
 
     path = DATA / f"hydro_{case}.nc"
     if not path.exists():
-        pytest.skip(f"{path.name} not committed yet")
+        pytest.fail(f"{path.name} not committed yet")
     from bagwec.cli import main
 
     scenario = Path(__file__).parents[1] / "scenarios" / f"case_{case}.toml"

@@ -23,7 +23,7 @@ def _scenario(scenario_dir, name):
 def _database(name):
     path = DATA / f"hydro_{name}.nc"
     if not path.exists():
-        pytest.skip(f"no committed BEM database {path.name}")
+        pytest.fail(f"no committed BEM database {path.name}")
     return path
 
 
