@@ -164,14 +164,28 @@ def _variable_xml(v: FmuVariable) -> str:
             f'      <{v.kind} {" ".join(inner)}/>\n    </ScalarVariable>')
 
 
-def model_description(variables, *, model_identifier: str, guid: str, description: str,
-                      n_event_indicators: int, source_files, version: str,
-                      stop_time: float = 60.0, step: float = 0.05) -> str:
-    """The FMI 2.0 ``modelDescription.xml`` (Model Exchange and Co-Simulation) as text."""
+def _common_sections(stop_time: float, step: float) -> str:
+    """Unit definitions, log categories and default experiment, shared by FMI 2.0 and 3.0."""
     units = []
     for name, (kg, m, s) in UNITS.items():
         exps = " ".join(f'{k}="{e}"' for k, e in (("kg", kg), ("m", m), ("s", s)) if e)
         units.append(f'    <Unit name="{name}"><BaseUnit {exps}/></Unit>')
+    return f"""  <UnitDefinitions>
+{chr(10).join(units)}
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logStatusWarning" description="warnings"/>
+    <Category name="logStatusError" description="errors (invalid parameters or calls)"/>
+    <Category name="logLimits" description="validity limits of the model left"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="{_fmt(float(stop_time))}"
+    stepSize="{_fmt(float(step))}"/>"""
+
+
+def model_description(variables, *, model_identifier: str, guid: str, description: str,
+                      n_event_indicators: int, source_files, version: str,
+                      stop_time: float = 60.0, step: float = 0.05) -> str:
+    """The FMI 2.0 ``modelDescription.xml`` (Model Exchange and Co-Simulation) as text."""
     files = "\n".join(f'      <File name="{f}"/>' for f in source_files)
     caps = ('canGetAndSetFMUstate="true" canSerializeFMUstate="true" '
             'providesDirectionalDerivative="true"')
@@ -200,16 +214,7 @@ def model_description(variables, *, model_identifier: str, guid: str, descriptio
 {files}
     </SourceFiles>
   </CoSimulation>
-  <UnitDefinitions>
-{chr(10).join(units)}
-  </UnitDefinitions>
-  <LogCategories>
-    <Category name="logStatusWarning" description="warnings"/>
-    <Category name="logStatusError" description="errors (invalid parameters or calls)"/>
-    <Category name="logLimits" description="validity limits of the model left"/>
-  </LogCategories>
-  <DefaultExperiment startTime="0.0" stopTime="{_fmt(float(stop_time))}"
-    stepSize="{_fmt(float(step))}"/>
+{_common_sections(stop_time, step)}
   <ModelVariables>
 {body}
   </ModelVariables>
@@ -256,10 +261,6 @@ def model_description_fmi3(variables, *, model_identifier: str, token: str, desc
     reference 0) as the independent variable; FMI 3 refers to states, outputs and
     derivatives by value reference. No event indicators (see fmu/bagwec_fmi3.c).
     """
-    units = []
-    for name, (kg, m, s) in UNITS.items():
-        exps = " ".join(f'{k}="{e}"' for k, e in (("kg", kg), ("m", m), ("s", s)) if e)
-        units.append(f'    <Unit name="{name}"><BaseUnit {exps}/></Unit>')
     caps = ('canGetAndSetFMUState="true" canSerializeFMUState="true" '
             'providesDirectionalDerivatives="true"')
     vr_of_index = {i + 1: v.vr for i, v in enumerate(variables)}
@@ -281,16 +282,7 @@ def model_description_fmi3(variables, *, model_identifier: str, token: str, desc
   <ModelExchange modelIdentifier="{model_identifier}" {caps}/>
   <CoSimulation modelIdentifier="{model_identifier}" canHandleVariableCommunicationStepSize="true"
     {caps}/>
-  <UnitDefinitions>
-{chr(10).join(units)}
-  </UnitDefinitions>
-  <LogCategories>
-    <Category name="logStatusWarning" description="warnings"/>
-    <Category name="logStatusError" description="errors (invalid parameters or calls)"/>
-    <Category name="logLimits" description="validity limits of the model left"/>
-  </LogCategories>
-  <DefaultExperiment startTime="0.0" stopTime="{_fmt(float(stop_time))}"
-    stepSize="{_fmt(float(step))}"/>
+{_common_sections(stop_time, step)}
   <ModelVariables>
 {body}
   </ModelVariables>
