@@ -11,8 +11,8 @@ import sys
 import time
 from pathlib import Path
 
-from bagwec import hydro
-from bagwec.radiation import fit_database
+from bagwec.hydro import bem as hydro
+from bagwec.timedomain.radiation import fit_database
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -20,8 +20,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def load_case_m(path=None):
     if path is not None:
         return hydro.load_database(path)
-    from bagwec.scenario import load_scenario
-    from bagwec.statics import solve_case
+    from bagwec.config.scenario import load_scenario
+    from bagwec.statics.chain import solve_case
 
     scenario = load_scenario(ROOT / "scenarios" / "case_M.toml")
     return hydro.load_or_compute(solve_case(scenario.device, scenario.case), progress=False)

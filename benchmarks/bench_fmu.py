@@ -2,7 +2,7 @@
 
 Prints the generated C size, the gcc compile time, the FMU size, the state count, and for
 the CS run the wall time and real-time factor (target >= 1000) at the default internal step
-and a finer one. Hydrodynamics: the case's BEM database (tests/data/hydro_M.nc when present,
+and a finer one. Hydrodynamics: the case's BEM database (bagwec/hydro/data/hydro_M.nc when present,
 else the cache) with its radiation fit; ``--hydro synthetic`` avoids BEM.
 
     python benchmarks/bench_fmu.py [--hydro bem|strip|synthetic] [--duration 10800]
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from fmpy import simulate_fmu
 
-from bagwec.fmu import export_fmu, scenario_model
+from bagwec.fmu.export import export_fmu, scenario_model
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -29,7 +29,7 @@ def main() -> None:
     parser.add_argument("--steps", default="0.025,0.01",
                         help="largest internal ETD2RK steps [s], comma separated")
     args = parser.parse_args()
-    database = REPO / "tests" / "data" / "hydro_M.nc"
+    database = REPO / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc"
     t0 = time.perf_counter()
     model, excitation = scenario_model(
         REPO / "scenarios" / "case_M.toml", hydro=args.hydro,

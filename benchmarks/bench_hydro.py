@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def _one_frequency(body, omega, depth, batched):
     import capytaine as cpt
 
-    from bagwec import hydro
+    from bagwec.hydro import bem as hydro
 
     solver = hydro._solver()
     problems = [cpt.RadiationProblem(body=body, radiating_dof=d, omega=omega, water_depth=depth)
@@ -42,10 +42,10 @@ def _one_frequency(body, omega, depth, batched):
 def main(argv=None) -> int:
     import capytaine as cpt
 
-    from bagwec import hydro
-    from bagwec import mesh as bm
-    from bagwec.scenario import load_scenario
-    from bagwec.statics import solve_case
+    from bagwec.config.scenario import load_scenario
+    from bagwec.hydro import bem as hydro
+    from bagwec.hydro import mesh as bm
+    from bagwec.statics.chain import solve_case
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--skip-database", action="store_true", help="only the one-frequency part")

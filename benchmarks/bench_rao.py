@@ -4,7 +4,7 @@ reference, Dataset).
 
     .venv/bin/python benchmarks/bench_rao.py [DATABASE.nc]
 
-Default database: tests/data/hydro_M.nc.
+Default database: src/bagwec/hydro/data/hydro_M.nc.
 """
 
 from __future__ import annotations
@@ -16,14 +16,17 @@ from pathlib import Path
 
 import numpy as np
 
-from bagwec import frequency, hydro, response, statics
-from bagwec.scenario import load_scenario
+from bagwec.config.scenario import load_scenario
+from bagwec.frequency import linear as frequency
+from bagwec.frequency import response
+from bagwec.hydro import bem as hydro
+from bagwec.statics import chain as statics
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:
-    path = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "tests" / "data" / "hydro_M.nc"
+    path = Path(sys.argv[1]) if len(sys.argv) > 1 else hydro.reference_dir() / "hydro_M.nc"
     if not path.exists():
         raise SystemExit(f"database {path} not found: pass one as the first argument")
     database = hydro.load_database(path)

@@ -6,7 +6,7 @@ steps, the cost of the right-hand side (per call and per simulated second), the 
 of the run's tolerances against a tight reference over the first 300 s, and the long-run
 drift checks (mean float position per hour, constraint error, air volume transfer).
 
-Database: tests/data/hydro_M.nc if present, else the cache of case M's equilibrium
+Database: src/bagwec/hydro/data/hydro_M.nc if present, else the cache of case M's equilibrium
 (computed on the first run: minutes of BEM), or the file given as the first argument.
 
 Run:  .venv/bin/python benchmarks/bench_simulate.py [DATABASE.nc]
@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from bagwec.runs import case_model, run_scenario, sea
-from bagwec.scenario import load_scenario
-from bagwec.simulate import simulate
+from bagwec.config.scenario import load_scenario
+from bagwec.timedomain.integrate import simulate
+from bagwec.workflow.simulate import case_model, run_scenario, sea
 
 ROOT = Path(__file__).resolve().parents[1]
 DURATION = 10800.0
@@ -31,8 +31,8 @@ RUN = dict(dt=0.1, rtol=1e-3, atol=1e-6)  # output at 10 Hz (16 samples per Tp)
 def main() -> None:
     scenario = load_scenario(ROOT / "scenarios" / "case_M.toml")
     database = sys.argv[1] if len(sys.argv) > 1 else None
-    if database is None and (ROOT / "tests" / "data" / "hydro_M.nc").exists():
-        database = ROOT / "tests" / "data" / "hydro_M.nc"
+    if database is None and (ROOT / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc").exists():
+        database = ROOT / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc"
     start = time.perf_counter()
     cm = case_model(scenario, database=database)
     model = cm.model

@@ -8,8 +8,9 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from bagwec import statics, trajectory
-from bagwec.scenario import load_scenario
+from bagwec.config.scenario import load_scenario
+from bagwec.statics import chain as statics
+from bagwec.statics import trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 

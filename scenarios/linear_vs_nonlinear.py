@@ -9,7 +9,7 @@ amplitude where the run leaves a validity limit (`bagwec.model.LIMIT_NAMES`); th
 valid amplitude is then bracketed by bisection and printed with the limit reached.
 
 Run:  .venv/bin/python scenarios/linear_vs_nonlinear.py [OUT.png]   (default
-build/linear_vs_nonlinear.png; uses the committed databases tests/data/hydro_<case>.nc,
+build/linear_vs_nonlinear.png; uses the committed databases src/bagwec/hydro/data/hydro_<case>.nc,
 else the cache).
 """
 
@@ -19,11 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from bagwec import frequency, hydro
-from bagwec.runs import case_model
-from bagwec.scenario import load_scenario
-from bagwec.simulate import simulate
-from bagwec.waves import RegularWave
+from bagwec.config.scenario import load_scenario
+from bagwec.frequency import linear as frequency
+from bagwec.hydro import bem as hydro
+from bagwec.timedomain.integrate import simulate
+from bagwec.timedomain.waves import RegularWave
+from bagwec.workflow.simulate import case_model
 
 ROOT = Path(__file__).resolve().parents[1]
 AMPLITUDES = (0.001, 0.002, 0.005, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.1, 0.12, 0.15)
@@ -31,7 +32,7 @@ N_PERIODS = 30  # run length [periods]; harmonics from the last 10
 
 
 def _database(name):
-    path = ROOT / "tests" / "data" / f"hydro_{name}.nc"
+    path = ROOT / "src" / "bagwec" / "hydro" / "data" / f"hydro_{name}.nc"
     return path if path.exists() else None
 
 

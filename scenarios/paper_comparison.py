@@ -27,9 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from bagwec import hydro, response, statics
-from bagwec.commands.rao import plot_figure10
-from bagwec.scenario import load_scenario
+from bagwec.cli.rao import plot_figure10
+from bagwec.config.scenario import load_scenario
+from bagwec.frequency import response
+from bagwec.hydro import bem as hydro
+from bagwec.statics import chain as statics
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -89,7 +91,7 @@ def _fmt(values) -> str:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--database-dir", type=Path, default=ROOT / "tests" / "data")
+    parser.add_argument("--database-dir", type=Path, default=hydro.reference_dir())
     parser.add_argument("--compute", action="store_true")
     parser.add_argument("--plot", type=Path, default=ROOT / "build" / "paper_comparison.png")
     args = parser.parse_args(argv)

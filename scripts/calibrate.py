@@ -27,8 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-from bagwec import calibration, hydro
-from bagwec.scenario import dump_device_toml, load_device
+from bagwec.config.scenario import dump_device_toml, load_device
+from bagwec.hydro import bem as hydro
+from bagwec.statics import calibration
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_PERIOD = 1.17  # [s] paper, section 4c

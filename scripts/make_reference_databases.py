@@ -1,4 +1,4 @@
-"""Regenerate the committed BEM reference databases tests/data/hydro_<case>.nc.
+"""Regenerate the committed BEM reference databases src/bagwec/hydro/data/hydro_<case>.nc.
 
 For each reference case (U, M, L, M1, M2, M3, deflated) the scenario file is loaded, its mean
 equilibrium solved (`bagwec.statics.solve_case`) and the database computed with the default
@@ -18,9 +18,9 @@ import argparse
 import time
 from pathlib import Path
 
-from bagwec import hydro
-from bagwec.scenario import load_scenario
-from bagwec.statics import solve_case
+from bagwec.config.scenario import load_scenario
+from bagwec.hydro import bem as hydro
+from bagwec.statics.chain import solve_case
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ("U", "M", "L", "M1", "M2", "M3", "deflated")
@@ -35,7 +35,7 @@ def scenario_path(case: str) -> Path:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("cases", nargs="*", default=list(CASES), help="cases (default: all)")
-    ap.add_argument("--out-dir", default=str(ROOT / "tests" / "data"))
+    ap.add_argument("--out-dir", default=str(ROOT / "src" / "bagwec" / "hydro" / "data"))
     args = ap.parse_args(argv)
     for case in args.cases:
         if case not in CASES:

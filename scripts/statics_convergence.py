@@ -12,8 +12,9 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from bagwec import paper_method, statics
-from bagwec.scenario import load_scenario
+from bagwec.config.scenario import load_scenario
+from bagwec.statics import chain as statics
+from bagwec.statics import paper_method
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -17,7 +17,7 @@ import argparse
 import json
 from pathlib import Path
 
-from bagwec.batch import verdict as batch_verdict
+from bagwec.workflow.batch import verdict as batch_verdict
 
 
 def _pct(x):

@@ -18,7 +18,7 @@ def scenario_dir() -> Path:
 @pytest.fixture(scope="session")
 def reference_device():
     """The reference device of scenarios/device.toml."""
-    from bagwec.scenario import load_device
+    from bagwec.config.scenario import load_device
 
     return load_device(SCENARIO_DIR / "device.toml")
 

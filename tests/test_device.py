@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from bagwec.device import (
+from bagwec.config.device import (
     PTO,
     AirSystem,
     Bag,

@@ -1,6 +1,6 @@
 """FMU export (bagwec.fmu): standards, same sea in C, agreement with simulate and the RAOs.
 
-One FMU is built per session (case M with its committed BEM database tests/data/hydro_M.nc
+One FMU is built per session (case M with its committed BEM database bagwec/hydro/data/hydro_M.nc
 and the fitted radiation model, as `bagwec export-fmu scenarios/case_M.toml` builds it) and
 shared by the tests. Reference figures come from the Python model itself:
 `bagwec.simulate` (CVODES), a Python ROS2 with the same algorithm as the C step, and the
@@ -25,12 +25,12 @@ if shutil.which("gcc") is None and shutil.which("cc") is None:
 from fmpy import simulate_fmu  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
-DATABASE_M = REPO / "tests" / "data" / "hydro_M.nc"
+DATABASE_M = REPO / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc"
 
 
 @pytest.fixture(scope="session")
 def built(tmp_path_factory):
-    from bagwec.fmu import export_fmu, scenario_model
+    from bagwec.fmu.export import export_fmu, scenario_model
 
     if not DATABASE_M.exists():
         pytest.fail(f"no committed BEM database {DATABASE_M}")
@@ -52,7 +52,7 @@ def _run(built, fmi_type="CoSimulation", stop=20.0, dt=0.05, outputs=None, **sta
 def _parameters(model, excitation, mode, *, amplitude=0.0, period=1.5, ramp=0.0,
                 pto_conductance=None):
     """The model parameter vector the C wrapper builds (make_parameters)."""
-    from bagwec.waves import interpolate_excitation
+    from bagwec.timedomain.waves import interpolate_excitation
 
     omega = 2 * math.pi / period
     g = model.defaults["pto_conductance"] if pto_conductance is None else pto_conductance
@@ -102,7 +102,7 @@ def _etd2_reference(model, p, u_of_t, stop, comm, step, *, x0=None, t_start=0.0,
 
 
 def _compare(fmu_res, y_ref, model, rel):
-    from bagwec.model import OUTPUT_NAMES
+    from bagwec.timedomain.model import OUTPUT_NAMES
 
     mean_p = model.equilibrium.pressure
     for name in ("z_float", "z_bottom", "p1", "p2", "tension", "pto_power"):
@@ -128,7 +128,7 @@ def test_validate(built):
 @pytest.fixture(scope="module")
 def sea_lib(tmp_path_factory):
     """bagwec_sea.c alone as a shared library with default visibility (ctypes)."""
-    from bagwec.fmu import fmu_source_dir
+    from bagwec.fmu.export import fmu_source_dir
 
     out = tmp_path_factory.mktemp("sea") / "libsea.so"
     subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-std=c99",
@@ -143,7 +143,7 @@ def sea_lib(tmp_path_factory):
 
 
 def test_splitmix64_bit_for_bit(sea_lib):
-    from bagwec.rng import random_phases, splitmix64
+    from bagwec.timedomain.rng import random_phases, splitmix64
 
     for seed in (0, 1, 12345, 2**63 + 7, 2**64 - 1):
         z = splitmix64(seed, 300)
@@ -156,7 +156,7 @@ def test_splitmix64_bit_for_bit(sea_lib):
 def test_sea_grid_matches_python(sea_lib, built):
     """Knot values of eta, the excitation and their two derivatives in C == Python (FFT)
     to 5e-12 of their maxima, across several Bluestein blocks and the repeat period."""
-    from bagwec.fmu import fmu_sea
+    from bagwec.fmu.export import fmu_sea
 
     model = built["model"]
     omega_db, x_model = built["excitation"]
@@ -185,7 +185,7 @@ def test_sea_grid_matches_python(sea_lib, built):
                                 d.ctypes.data_as(dp), e.ctypes.data_as(dp))
         got[:, j] = v, d, e
     sea_lib.bagwec_sea_free(buf, ctypes.cast(libc.free, ctypes.c_void_p))
-    from bagwec.waves import WaveComponents
+    from bagwec.timedomain.waves import WaveComponents
 
     t = knots * knot
     x_ramp = np.clip(t / ramp, 0, 1)
@@ -224,8 +224,8 @@ def test_cs_equals_same_integrator_regular(built):
 
 def test_cs_equals_same_integrator_jonswap(built):
     """CS in a JONSWAP sea == Python ETD2RK with simulate's quintic input of the same sea."""
-    from bagwec.fmu import fmu_sea
-    from bagwec.simulate import irregular_input
+    from bagwec.fmu.export import fmu_sea
+    from bagwec.timedomain.integrate import irregular_input
 
     model, exc = built["model"], built["excitation"]
     hs, tp, seed, duration, ramp, stop = 0.04, 1.4, 3, 1000.0, 5.0, 15.0
@@ -248,7 +248,7 @@ def test_pto_control_step_relinearises(built):
     """pto_control 1 -> 20 at t = 2 s: the FMU recomputes L at the new conductance (with L
     kept at the old one the explicit remainder is unstable at this step) and equals a
     Python ETD2RK that does the same, to 1e-6."""
-    from bagwec.model import OUTPUT_NAMES
+    from bagwec.timedomain.model import OUTPUT_NAMES
 
     model, exc = built["model"], built["excitation"]
     a, period, ramp, factor = 0.01, 1.5, 3.0, 20.0
@@ -278,7 +278,7 @@ def test_pto_control_step_relinearises(built):
 
 
 def _simulate_reference(model, exc, wave, stop, ramp=None):
-    from bagwec.simulate import simulate
+    from bagwec.timedomain.integrate import simulate
 
     r = simulate(model, duration=stop, dt=0.05, wave=wave, excitation=exc, rtol=1e-8,
                  atol=1e-10, ramp_duration=ramp)
@@ -298,7 +298,7 @@ def _compare_ds(res, ds, rel):
 @pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
 def test_regular_wave_equals_simulate(built, fmi_type):
     """fmpy CS and ME vs `bagwec simulate` (CVODES): different integrators, 1 %."""
-    from bagwec.waves import RegularWave
+    from bagwec.timedomain.waves import RegularWave
 
     a, period, ramp = 0.01, 1.5, 3.0
     ds = _simulate_reference(built["model"], built["excitation"],
@@ -309,7 +309,7 @@ def test_regular_wave_equals_simulate(built, fmi_type):
 
 def test_jonswap_equals_simulate(built):
     """The FMU's own JONSWAP sea (same seed) vs `bagwec simulate` of `fmu_sea`: 1 %."""
-    from bagwec.fmu import fmu_sea
+    from bagwec.fmu.export import fmu_sea
 
     hs, tp, seed, duration, ramp = 0.04, 1.4, 5, 1000.0, 5.0
     sea = fmu_sea(built["excitation"][0], hs=hs, tp=tp, gamma=3.3, seed=seed,
@@ -323,7 +323,8 @@ def test_jonswap_equals_simulate(built):
 def test_small_regular_waves_reproduce_raos(built):
     """Steady-state harmonics at 6 periods (a = 1 mm) within 2 % of bagwec.frequency with
     the same BEM database (its tabulated A, B, X; the FMU carries the fitted memory model)."""
-    from bagwec import frequency, hydro
+    from bagwec.frequency import linear as frequency
+    from bagwec.hydro import bem as hydro
 
     model = built["model"]
     periods = np.linspace(0.8, 2.5, 6)[::-1]  # omega increasing
@@ -426,7 +427,7 @@ def test_invalid_parameters_are_refused(built):
 
 def test_limit_is_reported_not_crashed(built):
     """A wave far too big for the device: CS stops with fmi2Discard, logs the limit."""
-    from bagwec.model import LIMIT_NAMES
+    from bagwec.timedomain.model import LIMIT_NAMES
 
     messages = []
 
@@ -485,7 +486,7 @@ def test_libcosimpy_equals_fmpy(built):
     names = ["z_float", "p1", "p2", "tension", "pto_power"]
     start = {"wave_amplitude": 0.01, "wave_period": 1.8, "ramp_time": 3.0}
     ref = _run(built, stop=10.0, outputs=names, **start)
-    from bagwec.fmu_xml import REAL_PARAMETERS, VR
+    from bagwec.fmu.description import REAL_PARAMETERS, VR
 
     par = {name: VR["par0"] + i for i, (name, *_rest) in enumerate(REAL_PARAMETERS)}
     out_vr = {v.name: v.valueReference for v in _model_variables(built) if v.causality ==
@@ -548,7 +549,7 @@ def test_cli_export_and_wheel(tmp_path):
     wheel carries the wrapper and finds it."""
     from fmpy.validation import validate_fmu
 
-    from bagwec.cli import main
+    from bagwec.cli.main import main
 
     out = tmp_path / "case_M.fmu"
     assert main(["export-fmu", str(REPO / "scenarios" / "case_M.toml"), "-o", str(out),
@@ -562,17 +563,18 @@ def test_cli_export_and_wheel(tmp_path):
     wheel = next(wheels.glob("bagwec-*.whl"))
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
-    code = ("import sys; sys.path.insert(0, sys.argv[1]); import bagwec.fmu as f; "
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); import bagwec.fmu.export as f; "
             "print(f.__file__); print(f.fmu_source_dir())")
     proc = subprocess.run([sys.executable, "-c", code, str(site)], capture_output=True,
                           text=True, check=True)
     module_file, folder = proc.stdout.split()
-    assert module_file.startswith(str(site)) and folder == str(site / "bagwec" / "_fmu")
-    assert (site / "bagwec" / "_fmu" / "bagwec_fmi2.c").is_file()
+    assert module_file.startswith(str(site)) and folder == str(site / "bagwec" / "fmu" / "c")
+    assert (site / "bagwec" / "fmu" / "c" / "bagwec_fmi2.c").is_file()
+    assert (site / "bagwec" / "hydro" / "data" / "hydro_M.nc").is_file()
 
 
 def _raise_fmi4(out):
-    from bagwec.fmu import export_scenario
+    from bagwec.fmu.export import export_scenario
 
     export_scenario(REPO / "scenarios" / "case_M.toml", out, fmi_version=4, hydro="strip")
 
@@ -585,7 +587,7 @@ def test_fmi3_equals_fmi2(built, tmp_path):
     from fmpy import extract
     from fmpy.validation import validate_fmu
 
-    from bagwec.fmu import export_fmu
+    from bagwec.fmu.export import export_fmu
 
     path = tmp_path / "case_M_fmi3.fmu"
     res = export_fmu(built["model"], built["excitation"], path, fmi_version=3,

@@ -4,7 +4,7 @@ Tiers: the hand-derived loads and stiffness against the lead's statics (round-of
 independent finite difference of the CasADi residual); physics identities that hold for ANY
 database (energy balance, optimal PTO, the rigid-body limit against capytaine's own RAO)
 checked on a small synthetic database that obeys the finite-depth Haskind relation; then
-the committed BEM databases (tests/data/hydro_<case>.nc) when they exist: the deflated
+the committed BEM databases (src/bagwec/hydro/data/hydro_<case>.nc) when they exist: the deflated
 natural period and the regression values of U, M, L.
 """
 
@@ -17,10 +17,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bagwec import bounds, frequency, response, statics
-from bagwec.scenario import load_scenario
+from bagwec.config.scenario import load_scenario
+from bagwec.frequency import bounds, response
+from bagwec.frequency import linear as frequency
+from bagwec.statics import chain as statics
 
 DATA = Path(__file__).resolve().parent / "data"
+REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
 SCEN = Path(__file__).resolve().parents[1] / "scenarios"
 REGRESSION = DATA / "frequency_regression.json"
 
@@ -70,10 +73,10 @@ def synthetic_database(model, omegas=None, seed=0):
 
 
 def _database(name):
-    path = DATA / f"hydro_{name}.nc"
+    path = REFERENCE / f"hydro_{name}.nc"
     if not path.exists():
         pytest.fail(f"{path.name} not committed yet (BEM database of case {name})")
-    from bagwec.hydro import load_database
+    from bagwec.hydro.bem import load_database
 
     return load_database(path)
 
@@ -225,7 +228,7 @@ def _capytaine_rigid_rao(model, ds_paper):
     import capytaine as cpt  # noqa: F401  (post_pro needs the package)
     from capytaine.post_pro import rao
 
-    from bagwec.modes import rigid_heave_combination
+    from bagwec.hydro.modes import rigid_heave_combination
 
     c = rigid_heave_combination(model.mode_names)
     sel = dict(radiating_dof=model.mode_names, influenced_dof=model.mode_names)
@@ -274,7 +277,7 @@ def test_deflated_device_is_one_rigid_body(source):
 
 def test_deflated_undamped_resonance_is_the_natural_period():
     """C33 - w^2 (M + A33(w)) = 0 of this model gives the hydro natural period (1.17 s)."""
-    from bagwec.hydro import rigid_device_heave_period
+    from bagwec.hydro.bem import rigid_device_heave_period
 
     ds = _database("deflated")
     eq = _equilibrium("deflated")
@@ -350,7 +353,7 @@ def test_bad_input():
         frequency.solve(model, coeffs, [2.0], conductance=-1.0)
     with pytest.raises(ValueError, match="tanks"):
         response.case_with_air_system(model.case, tanks="1-6")
-    from bagwec.commands.rao import parse_periods
+    from bagwec.cli.rao import parse_periods
 
     with pytest.raises(ValueError, match="--periods"):
         parse_periods("0.6:3.0")
@@ -359,9 +362,9 @@ def test_bad_input():
 
 def test_cli_json_keys(tmp_path, capsys):
     """``bagwec rao`` on a synthetic database file: the keys of the issue, one per period."""
-    from bagwec import hydro
-    from bagwec.cli import main
-    from bagwec.commands.rao import JSON_KEYS
+    from bagwec.cli.main import main
+    from bagwec.cli.rao import JSON_KEYS
+    from bagwec.hydro import bem as hydro
 
     model = frequency.linear_model(_equilibrium("M"))
     ds = synthetic_database(model)
@@ -412,7 +415,7 @@ def test_regression(name):
     got = regression_values(_scenario(name), _database(name))
     ref = dict(stored[name])
     if got.pop("database_content_hash") != ref.pop("database_content_hash"):
-        pytest.fail(f"tests/data/hydro_{name}.nc changed since the regression values were "
+        pytest.fail(f"bagwec/hydro/data/hydro_{name}.nc changed since the regression values were "
                     "stored: check the change, then run "
                     "`.venv/bin/python tests/test_frequency.py --regenerate`")
     for key, value in ref.items():
@@ -422,11 +425,11 @@ def test_regression(name):
 
 def _regenerate() -> None:
     """Write tests/data/frequency_regression.json from the committed databases."""
-    from bagwec.hydro import load_database
+    from bagwec.hydro.bem import load_database
 
     out = {}
     for name in ("U", "M", "L"):
-        path = DATA / f"hydro_{name}.nc"
+        path = REFERENCE / f"hydro_{name}.nc"
         if path.exists():
             out[name] = regression_values(_scenario(name), load_database(path))
             print(f"case {name}: {path.name}")

@@ -1,6 +1,6 @@
 """BEM database checks: symmetry, passivity, energy relation, A_inf, convergence, reference.
 
-Fast tests read the committed databases tests/data/hydro_<case>.nc (regenerate with
+Fast tests read the committed databases src/bagwec/hydro/data/hydro_<case>.nc (regenerate with
 ``scripts/make_reference_databases.py``); tests that run the BEM are marked slow, except the
 small infinite-frequency hemisphere.
 """
@@ -13,24 +13,25 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bagwec import hydro
-from bagwec import mesh as bm
+from bagwec.hydro import bem as hydro
+from bagwec.hydro import mesh as bm
 
 DATA = Path(__file__).resolve().parent / "data"
+REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 CASES = ("U", "M", "L", "M1", "M2", "M3", "deflated")
 
 
 def _database(case, convention="paper"):
-    path = DATA / f"hydro_{case}.nc"
+    path = REFERENCE / f"hydro_{case}.nc"
     if not path.exists():
         pytest.fail(f"{path.name} not generated (scripts/make_reference_databases.py)")
     return hydro.load_database(path, convention=convention)
 
 
 def _equilibrium(case):
-    from bagwec.scenario import load_scenario
-    from bagwec.statics import solve_case
+    from bagwec.config.scenario import load_scenario
+    from bagwec.statics.chain import solve_case
 
     name = "deflated.toml" if case == "deflated" else f"case_{case}.toml"
     scenario = load_scenario(SCENARIOS / name)
@@ -225,7 +226,7 @@ def test_mesh_convergence_case_m():
     """A, B of four representative modes at 4-10 rad/s change < 2 % when the panels double."""
     import capytaine as cpt
 
-    from bagwec import modes
+    from bagwec.hydro import modes
 
     eq = _equilibrium("M")
     keep = ("float_heave", "cylinder_heave", "bag_r_08", "bag_z_08")

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from bagwec import mesh as bm
-from bagwec import modes as bmodes
+from bagwec.hydro import mesh as bm
+from bagwec.hydro import modes as bmodes
 
 N_SECTORS = 48
 

@@ -5,14 +5,14 @@ import math
 import numpy as np
 import pytest
 
-from bagwec.model import LIMIT_NAMES, OUTPUT_NAMES, Hydrodynamics, build_model
+from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, Hydrodynamics, build_model
 
 CASES = ["U", "M", "L"]
 
 
 @pytest.fixture(scope="module", params=CASES)
 def model(request, scenario_dir):
-    from bagwec.scenario import load_scenario
+    from bagwec.config.scenario import load_scenario
 
     sc = load_scenario(scenario_dir / f"case_{request.param}.toml")
     return build_model(sc.device, sc.case)
@@ -109,8 +109,8 @@ def _synthetic_coefficients(model, omegas, seed=1):
 def test_linearisation_reproduces_frequency_model(model):
     """Exact CasADi linearisation + A(w), B(w) == bagwec.frequency (node coordinates) at 20
     periods in 0.8-2.5 s, for every output, to relative 1e-6 (two independent derivations)."""
-    from bagwec import frequency
-    from bagwec.linearise import frequency_response
+    from bagwec.frequency import linear as frequency
+    from bagwec.timedomain.linearise import frequency_response
 
     eq = model.equilibrium
     omegas = 2 * np.pi / np.linspace(2.5, 0.8, 20)  # increasing
@@ -142,14 +142,14 @@ def test_linearisation_with_fitted_memory_within_fit_error(name, scenario_dir):
     """With A(w), B(w) of the fitted state space (what the time-domain model integrates),
     the linear response differs from bagwec.frequency on the BEM data by no more than about
     the fit's own error: 2 x max_rel_error of the peak, over 20 periods in 0.8-2.5 s."""
-    from pathlib import Path
 
-    from bagwec import frequency, hydro
-    from bagwec.linearise import frequency_response
-    from bagwec.runs import case_model
-    from bagwec.scenario import load_scenario
+    from bagwec.config.scenario import load_scenario
+    from bagwec.frequency import linear as frequency
+    from bagwec.hydro import bem as hydro
+    from bagwec.timedomain.linearise import frequency_response
+    from bagwec.workflow.simulate import case_model
 
-    database = Path(__file__).resolve().parent / "data" / f"hydro_{name}.nc"
+    database = __import__("bagwec.hydro.bem").hydro.bem.reference_dir() / f"hydro_{name}.nc"
     if not database.exists():
         pytest.fail(f"no committed database {database.name}")
     sc = load_scenario(scenario_dir / f"case_{name}.toml")
@@ -173,8 +173,8 @@ def test_linearisation_with_fitted_memory_within_fit_error(name, scenario_dir):
 def test_pto_conductance_is_a_parameter(model):
     """Changing the PTO conductance parameter (no rebuild) matches bagwec.frequency at the
     same conductance."""
-    from bagwec import frequency
-    from bagwec.linearise import frequency_response
+    from bagwec.frequency import linear as frequency
+    from bagwec.timedomain.linearise import frequency_response
 
     omegas = 2 * np.pi / np.linspace(2.5, 0.8, 8)
     a, b, x = _synthetic_coefficients(model, omegas, seed=4)
@@ -190,7 +190,7 @@ def test_pto_conductance_is_a_parameter(model):
 
 def test_quadratic_pto_law(scenario_dir):
     """R Q + K Q|Q| = p1 - p2 for the quadratic option; K = 0 gives the linear law."""
-    from bagwec.scenario import load_scenario
+    from bagwec.config.scenario import load_scenario
 
     sc = load_scenario(scenario_dir / "case_M.toml")
     k_quad = 5e10  # [Pa s2/m6]

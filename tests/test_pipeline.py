@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from bagwec.pipeline import reference_database, run
-from bagwec.runspec import run_settings, sea_states
-from bagwec.scenario import ScenarioError, load_scenario
-from bagwec.validation import component_amplitudes, harmonic_fit
+from bagwec.config.runspec import run_settings, sea_states
+from bagwec.config.scenario import ScenarioError, load_scenario
+from bagwec.validation.analysis import component_amplitudes, harmonic_fit
+from bagwec.workflow.run import reference_database, run
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted(p for p in (REPO_ROOT / "scenarios").glob("*.toml") if p.name != "device.toml")
@@ -26,7 +26,7 @@ SCENARIOS = sorted(p for p in (REPO_ROOT / "scenarios").glob("*.toml") if p.name
 
 def _has_reference(path: Path) -> bool:
     """A database the run can use without BEM: [run] database or a current reference one."""
-    from bagwec.statics import solve_case
+    from bagwec.statics.chain import solve_case
 
     sc = load_scenario(path)
     return ("database" in sc.extras.get("run", {})
@@ -105,7 +105,7 @@ def test_default_with_fmu(tmp_path):
 
 @pytest.mark.slow
 def test_batch_two_processes(tmp_path):
-    from bagwec.batch import run_batch
+    from bagwec.workflow.batch import run_batch
 
     paths = [REPO_ROOT / "scenarios" / "calm_M.toml", REPO_ROOT / "scenarios" / "default.toml"]
     summaries = run_batch(paths, tmp_path, jobs=2, shorten=True, fmu=False)
@@ -161,7 +161,7 @@ def test_sweep_gives_one_sea_state_per_value(tmp_path):
 
 
 def test_cli_run_help_and_bad_input(capsys):
-    from bagwec.cli import main
+    from bagwec.cli.main import main
 
     with pytest.raises(SystemExit):
         main(["run", "--help"])

@@ -10,10 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bagwec import radiation as rad
-from bagwec._vectorfit import section_impulse, section_response
+from bagwec.timedomain import radiation as rad
+from bagwec.timedomain.vectorfit import section_impulse, section_response
 
 DATA = Path(__file__).parent / "data"
+REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
 OMEGA = np.concatenate([np.arange(0.3, 12.0, 0.15), np.arange(12.5, 25.01, 0.5)])
 
 
@@ -235,7 +236,7 @@ def _harmonic(t, z, omega):
 def test_cummins_regular_waves_reproduce_the_rao(float_fit):
     from scipy.integrate import solve_ivp
 
-    from bagwec.waves import RegularWave
+    from bagwec.timedomain.waves import RegularWave
 
     fit, (omega, a, b, _a_inf, x, mass, c33) = float_fit
     ss = fit.state_space
@@ -288,7 +289,7 @@ def _convolution_heave(t, force, kernel, mass, a_inf, c33):
 def test_state_space_matches_direct_convolution_in_irregular_sea(float_fit):
     from scipy.integrate import solve_ivp
 
-    from bagwec.waves import jonswap_wave
+    from bagwec.timedomain.waves import jonswap_wave
 
     fit, (omega, _a, b, _a_inf, x, mass, c33) = float_fit
     ss = fit.state_space
@@ -320,10 +321,10 @@ def test_device_fit_acceptance(case, capsys):
     """`bagwec fit --json` on the committed database: stable, passive, max_rel_error <= 2 %."""
     import json
 
-    path = DATA / f"hydro_{case}.nc"
+    path = REFERENCE / f"hydro_{case}.nc"
     if not path.exists():
         pytest.fail(f"{path.name} not committed yet")
-    from bagwec.cli import main
+    from bagwec.cli.main import main
 
     scenario = Path(__file__).parents[1] / "scenarios" / f"case_{case}.toml"
     assert main(["fit", str(scenario), "--database", str(path), "--json"]) == 0

@@ -5,8 +5,8 @@ import textwrap
 
 import pytest
 
-from bagwec.device import Device
-from bagwec.scenario import (
+from bagwec.config.device import Device
+from bagwec.config.scenario import (
     Scenario,
     ScenarioError,
     dump_device_toml,

@@ -6,22 +6,28 @@ import math
 import numpy as np
 import pytest
 
-from bagwec.model import Hydrodynamics, build_model
-from bagwec.simulate import excitation_from_database, irregular_input, save_run, simulate
-from bagwec.waves import RegularWave
+from bagwec.timedomain.integrate import (
+    excitation_from_database,
+    irregular_input,
+    save_run,
+    simulate,
+)
+from bagwec.timedomain.model import Hydrodynamics, build_model
+from bagwec.timedomain.waves import RegularWave
 
 DATA = __import__("pathlib").Path(__file__).resolve().parent / "data"
+REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
 AMPLITUDE = 0.001  # [m] small enough for the linear model (1 mm)
 
 
 def _scenario(scenario_dir, name):
-    from bagwec.scenario import load_scenario
+    from bagwec.config.scenario import load_scenario
 
     return load_scenario(scenario_dir / f"case_{name}.toml")
 
 
 def _database(name):
-    path = DATA / f"hydro_{name}.nc"
+    path = REFERENCE / f"hydro_{name}.nc"
     if not path.exists():
         pytest.fail(f"no committed BEM database {path.name}")
     return path
@@ -29,7 +35,7 @@ def _database(name):
 
 @pytest.fixture(scope="module")
 def case_m(scenario_dir):
-    from bagwec.runs import case_model
+    from bagwec.workflow.simulate import case_model
 
     return case_model(_scenario(scenario_dir, "M"), database=_database("M"))
 
@@ -45,7 +51,8 @@ def _harmonic(ds, omega, n_periods=10):
 
 
 def _frequency_reference(model, scenario, database, omegas):
-    from bagwec import frequency, hydro
+    from bagwec.frequency import linear as frequency
+    from bagwec.hydro import bem as hydro
 
     ds = hydro.load_database(database)
     lin = frequency.linear_model(model.equilibrium, scenario.case)
@@ -104,7 +111,7 @@ def test_regular_wave_case_m_matches_frequency_model(case_m, scenario_dir):
 @pytest.mark.parametrize("name", ["U", "M", "L"])
 def test_regular_waves_match_frequency_model(name, scenario_dir):
     """1 mm regular waves at 6 periods in 0.8-2.5 s, cases U, M, L (fitted radiation)."""
-    from bagwec.runs import case_model
+    from bagwec.workflow.simulate import case_model
 
     scenario = _scenario(scenario_dir, name)
     database = _database(name)
@@ -118,8 +125,8 @@ def test_regular_waves_match_frequency_model(name, scenario_dir):
 def test_exact_memory_model_matches_its_linearisation(scenario_dir):
     """With a synthetic memory model whose A(w), B(w) are exact (no fit error), the 1 mm run
     reproduces the model's own linear response to 0.5 % (time integration check)."""
-    from bagwec.linearise import frequency_response
-    from bagwec.statics import solve_case
+    from bagwec.statics.chain import solve_case
+    from bagwec.timedomain.linearise import frequency_response
 
     sc = _scenario(scenario_dir, "U")
     eq = solve_case(sc.device, sc.case)
@@ -172,8 +179,8 @@ def test_integration_failure_is_reported(case_m):
 
 def test_irregular_input_reproduces_the_excitation(case_m):
     """The quintic input polynomials follow the exact excitation between the knots."""
-    from bagwec.runs import sea
-    from bagwec.waves import WaveComponents
+    from bagwec.timedomain.waves import WaveComponents
+    from bagwec.workflow.simulate import sea
 
     model = case_m.model
     omega_db, x_model = case_m.excitation
@@ -190,7 +197,7 @@ def test_irregular_input_reproduces_the_excitation(case_m):
 
 
 def test_jonswap_run_and_json_cli(scenario_dir, tmp_path, capsys):
-    from bagwec.cli import main
+    from bagwec.cli.main import main
 
     out = tmp_path / "js.nc"
     status = main(["simulate", str(scenario_dir / "case_M.toml"), "--wave", "jonswap",
@@ -205,7 +212,7 @@ def test_jonswap_run_and_json_cli(scenario_dir, tmp_path, capsys):
 
 
 def test_excitation_vector_maps_the_database(case_m):
-    from bagwec import hydro
+    from bagwec.hydro import bem as hydro
 
     ds = hydro.load_database(_database("M"))
     omega, x = excitation_from_database(case_m.model, ds)
@@ -219,8 +226,8 @@ def test_excitation_vector_maps_the_database(case_m):
 def test_compiled_run_matches_interpreted(case_m, tmp_path, monkeypatch):
     """The C build of the right-hand side gives the interpreted run's states; the library is
     cached (a second build of the same model is a file lookup)."""
-    from bagwec.model_codegen import codegen_cache_dir
-    from bagwec.runs import sea
+    from bagwec.timedomain.codegen import codegen_cache_dir
+    from bagwec.workflow.simulate import sea
 
     monkeypatch.setenv("BAGWEC_CACHE_DIR", str(tmp_path))
     omega_db = case_m.excitation[0]

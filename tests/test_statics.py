@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 from scipy import optimize
 
-from bagwec import paper_method, statics, trajectory
-from bagwec.scenario import load_scenario
+from bagwec.config.scenario import load_scenario
+from bagwec.statics import chain as statics
+from bagwec.statics import paper_method, trajectory
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 TABLE = {  # name: (bag volume [L], pressure [m], branch)  -- paper Tables 1 and 2

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.signal import welch
 
-from bagwec import rng, waves
+from bagwec.timedomain import rng, waves
 
 G = 9.81
 DEPTH = 3.0

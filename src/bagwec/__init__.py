@@ -11,7 +11,7 @@ submerged air bag connected to a rigid float". Module dependencies are one-way (
            -> commands/* (cli)
 """
 
-from .device import (
+from bagwec.config.device import (
     PTO,
     AirSystem,
     Bag,
@@ -22,8 +22,14 @@ from .device import (
     FloatBody,
     Water,
 )
-from .scenario import Scenario, ScenarioError, dump_device_toml, load_device, load_scenario
-from .statics import (
+from bagwec.config.scenario import (
+    Scenario,
+    ScenarioError,
+    dump_device_toml,
+    load_device,
+    load_scenario,
+)
+from bagwec.statics.chain import (
     Equilibrium,
     StaticsError,
     deflated_equilibrium,
@@ -31,24 +37,28 @@ from .statics import (
     solve_volume,
     stability_limit,
 )
-from .trajectory import Trajectory, equilibria_at_pressure, turning_points
+from bagwec.statics.trajectory import Trajectory, equilibria_at_pressure, turning_points
 
 __version__ = "0.1.0"
 
 # The higher layers are imported on first use (PEP 562), so `import bagwec` stays light.
 _LAZY = {
     # hydrodynamics
-    "compute_database": "hydro", "load_database": "hydro", "load_or_compute": "hydro",
-    "to_paper_convention": "hydro", "meshes_from_equilibrium": "mesh",
+    "compute_database": "hydro.bem", "load_database": "hydro.bem",
+    "load_or_compute": "hydro.bem", "to_paper_convention": "hydro.bem",
+    "meshes_from_equilibrium": "hydro.mesh",
     # frequency domain
-    "linear_model": "frequency", "solve": "frequency", "scenario_response": "response",
+    "linear_model": "frequency.linear", "solve": "frequency.linear",
+    "scenario_response": "frequency.response",
     # radiation and waves
-    "fit_radiation": "radiation", "fit_database": "radiation", "RegularWave": "waves",
-    "jonswap_wave": "waves", "irregular_wave": "waves",
+    "fit_radiation": "timedomain.radiation", "fit_database": "timedomain.radiation",
+    "RegularWave": "timedomain.waves", "jonswap_wave": "timedomain.waves",
+    "irregular_wave": "timedomain.waves",
     # nonlinear model and runs
-    "build_model": "model", "run_scenario": "runs",
+    "build_model": "timedomain.model", "run_scenario": "workflow.simulate",
     # FMU, main job
-    "export_fmu": "fmu", "export_scenario": "fmu", "run": "pipeline", "run_batch": "batch",
+    "export_fmu": "fmu.export", "export_scenario": "fmu.export", "run": "workflow.run",
+    "run_batch": "workflow.batch",
 }
 
 

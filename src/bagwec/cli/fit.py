@@ -1,0 +1,102 @@
+"""``bagwec fit SCENARIO [--json] [--plot FILE.png] [--database FILE.nc] [--transform T.npy]``.
+
+The MIMO radiation state-space fit of the case's BEM database (`bagwec.radiation`). The
+database is the cached one of the case's mean equilibrium (`bagwec.hydro.load_or_compute`,
+computed if missing) unless ``--database`` names one. Without ``--transform`` the kernel is
+fitted on the database's own basis modes, after dropping modes whose added-mass diagonal is
+negligible; ``--transform T.npy`` (array (n_basis, n_q)) fits it on model coordinates
+A_q = T^T A T.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from bagwec.cli.common import print_json
+
+__all__ = ["register", "fit_summary", "fit_scenario"]
+
+JSON_KEYS = ("order", "n_states", "max_rel_error", "mean_rel_error", "passivity_margin",
+             "stable")
+
+
+def fit_summary(fit) -> dict:
+    """The JSON of ``bagwec fit``: the report's keys plus the fitted modes."""
+    out = fit.report.as_dict()
+    out["dofs"] = list(fit.state_space.dofs)
+    return out
+
+
+def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error: float = 0.02):
+    """Load the case's database and fit it; returns a `bagwec.radiation.RadiationFit`.
+
+    Parameters
+    ----------
+    scenario_path : str or Path
+        Case TOML file.
+    database : str or Path, optional
+        BEM database file to use instead of the cached one.
+    transform : array_like, optional
+        Jacobian (n_basis, n_q) of the basis modes w.r.t. the model coordinates.
+    max_rel_error : float
+        Error target over periods 0.6-4 s [-].
+    """
+    from bagwec.hydro import bem as hydro
+    from bagwec.timedomain.radiation import fit_database
+
+    if database is not None:
+        ds = hydro.load_database(database)
+    else:
+        from bagwec.config.scenario import load_scenario
+        from bagwec.statics.chain import solve_case
+
+        scenario = load_scenario(scenario_path)
+        ds = hydro.load_or_compute(solve_case(scenario.device, scenario.case))
+    return fit_database(ds, transform=transform, max_rel_error=max_rel_error)
+
+
+def _run(args) -> int:
+    transform = None
+    if args.transform is not None:
+        transform = np.load(args.transform)
+    if not 0 < args.max_rel_error < 1:
+        raise ValueError(f"--max-rel-error = {args.max_rel_error}: must be in (0, 1)")
+    fit = fit_scenario(args.scenario, database=args.database, transform=transform,
+                       max_rel_error=args.max_rel_error)
+    if args.plot is not None:
+        from bagwec.timedomain.radiation import plot_fit
+
+        Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
+        plot_fit(fit, args.plot)
+    summary = fit_summary(fit)
+    if args.json:
+        print_json(summary)
+        return 0
+    r = fit.report
+    print(f"{len(summary['dofs'])} modes: order {r.order}, {r.n_states} states "
+          f"(subspace rank {r.subspace_rank}), max rel error {r.max_rel_error:.4f}, mean "
+          f"{r.mean_rel_error:.4f} over {r.band[0]:.3f}-{r.band[1]:.3f} rad/s, passivity margin "
+          f"{r.passivity_margin:.3g}, stable {r.stable}")
+    if args.plot is not None:
+        print(f"figure: {args.plot}")
+    return 0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("fit", help="MIMO radiation state-space fit (Cummins)",
+                              description="Common-pole MIMO state-space fit of the radiation "
+                              "kernel K(s) = B + i w (A - A_inf): stable, passive, K(0) = 0.")
+    p.add_argument("scenario", type=Path, metavar="SCENARIO",
+                   help="case file, e.g. scenarios/case_M.toml")
+    p.add_argument("--json", action="store_true", help="print the fit report as JSON")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
+                   help="plot A and B fitted vs BEM for the main mode pairs")
+    p.add_argument("--database", type=Path, default=None, metavar="FILE.nc",
+                   help="BEM database to use (default: the cached one of the case)")
+    p.add_argument("--transform", type=Path, default=None, metavar="T.npy",
+                   help="Jacobian (n_basis, n_q) of the basis modes w.r.t. model coordinates")
+    p.add_argument("--max-rel-error", type=float, default=0.02,
+                   help="error target over periods 0.6-4 s (default 0.02)")
+    p.set_defaults(func=_run)

@@ -1,0 +1,58 @@
+"""``bagwec run SCENARIO [--out DIR]``: the main job, end to end (`bagwec.pipeline.run`).
+
+Statics, hydrodynamics (reference database, cache or BEM), the linear model, the radiation
+fit, a nonlinear time-domain run per sea state, the FMU export and FMU runs of the same
+seas, then the run folder: ``timeseries.nc``, PNG plots, ``report.md`` with the validation
+table, ``summary.json``. Exit status 0 when every graded check passes, 1 otherwise (the
+folder is written either way).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from bagwec.cli.common import add_scenario_argument, print_json
+
+__all__ = ["register"]
+
+
+def _run(args) -> int:
+    from bagwec.workflow.batch import verdict
+    from bagwec.workflow.run import run
+
+    overrides = {}
+    if args.no_fmu:
+        overrides["fmu"] = False
+    outcome = run(args.scenario, args.out, shorten=args.short, overrides=overrides or None,
+                  max_seas=args.max_seas, stream=None if args.quiet else sys.stderr)
+    if args.json:
+        print_json(outcome.summary())
+    else:
+        print(f"report: {outcome.files['report']}")
+        for s in outcome.summary()["seas"]:
+            power = s["mean_power_W"]
+            print(f"  {s['sea']}: {s['status']}, mean power "
+                  f"{'-' if power is None else f'{power:.4g} W'}, validation {verdict(s)}")
+    return 0 if outcome.passed else 1
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "run", help="the whole job: statics to FMU, with a validation report",
+        description="Run a scenario end to end: statics, hydrodynamics, linear model, "
+        "radiation fit, nonlinear time-domain runs of the [sea] states, FMU export and FMU "
+        "runs, validation (linear vs nonlinear vs FMU) and a run folder with timeseries.nc, "
+        "PNG plots and report.md. Exit status 1 if a graded check fails or a run stops at a "
+        "validity limit.")
+    add_scenario_argument(p)
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="run folder (default runs/<scenario name>)")
+    p.add_argument("--short", action="store_true",
+                   help="shortened run: 40 s window, short transient (quick look, tests)")
+    p.add_argument("--no-fmu", action="store_true", help="skip the FMU export and runs")
+    p.add_argument("--max-seas", type=int, default=None, metavar="N",
+                   help="only the first N sea states of a sweep")
+    p.add_argument("--quiet", action="store_true", help="no per-stage progress on stderr")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=_run)

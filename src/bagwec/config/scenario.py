@@ -1,0 +1,436 @@
+"""Scenario files: TOML in, validated `Device` and `Case` out.
+
+A device file holds the sections ``[water]``, ``[float]``, ``[bag]``, ``[cylinder]``,
+``[air]``, ``[pto]``. A case file says ``device = "device.toml"`` (a path relative to the
+case file), may override any device key in its own device sections, and holds ``[case]``.
+Keys carry their unit in their name where it is not SI-obvious (litres, degrees, metres of
+water); inside bagwec everything is SI.
+
+Sections ``[sea]`` and ``[run]`` are known but their contents are checked by their owners
+(waves, the run command); they are handed on untouched in `Scenario.extras`. Any other
+top-level section or key, and any unknown key inside a device or case section, is an error.
+
+Depends on: device.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import MISSING, dataclass, field, fields
+from numbers import Integral, Real
+from pathlib import Path
+
+from bagwec.config.device import (
+    PTO,
+    AirSystem,
+    Bag,
+    Case,
+    Cylinder,
+    Device,
+    FieldValueError,
+    FloatBody,
+    Water,
+)
+
+__all__ = [
+    "ScenarioError",
+    "Scenario",
+    "load_scenario",
+    "load_device",
+    "dump_device_toml",
+    "DEVICE_KEYS",
+    "CASE_KEYS",
+    "EXTRA_SECTIONS",
+]
+
+#: Sections whose contents are validated by their owners, not here.
+EXTRA_SECTIONS = ("sea", "run")
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be turned into a valid device and case."""
+
+
+# --- unit conversions at the edge -------------------------------------------------------
+
+def _identity(x: float) -> float:
+    return x
+
+
+def _litre_to_m3(x: float) -> float:
+    return x / 1000.0
+
+
+def _m3_to_litre(x: float) -> float:
+    return x * 1000.0
+
+
+@dataclass(frozen=True)
+class _Key:
+    """One TOML key: the dataclass field it fills, its kind and its unit conversion."""
+
+    field: str
+    kind: str  # "real", "int" or "str"
+    to_si: object = _identity
+    from_si: object = _identity
+    unit: str = ""
+
+
+def _real_key(name, unit="", to_si=_identity, from_si=_identity):
+    return _Key(name, "real", to_si, from_si, unit)
+
+
+#: section -> (dataclass, Device attribute, {toml key: _Key})
+DEVICE_KEYS: dict[str, tuple[type, str, dict[str, _Key]]] = {
+    "water": (Water, "water", {
+        "rho_kg_m3": _real_key("rho", "kg/m3"),
+        "g_m_s2": _real_key("g", "m/s2"),
+        "depth_m": _real_key("depth", "m"),
+        "p_atm_Pa": _real_key("p_atm", "Pa"),
+        "gamma_air": _real_key("gamma_air"),
+        "rho_air_atm_kg_m3": _real_key("rho_air_atm", "kg/m3"),
+    }),
+    "float": (FloatBody, "float_body", {
+        "mass_kg": _real_key("mass", "kg"),
+        "cone_half_angle_deg": _real_key("cone_half_angle", "deg", math.radians, math.degrees),
+        "cone_height_m": _real_key("cone_height", "m"),
+        "pipe_length_m": _real_key("pipe_length", "m"),
+        "pipe_radius_m": _real_key("pipe_radius", "m"),
+        "cg_above_apex_m": _real_key("cg_above_apex", "m"),
+    }),
+    "bag": (Bag, "bag", {
+        "n_tendons": _Key("n_tendons", "int"),
+        "tendon_length_m": _real_key("tendon_length", "m"),
+        "r_top_m": _real_key("r_top", "m"),
+        "r_bottom_m": _real_key("r_bottom", "m"),
+        "n_elements": _Key("n_elements", "int"),
+    }),
+    "cylinder": (Cylinder, "cylinder", {
+        "mass_kg": _real_key("mass", "kg"),
+        "radius_m": _real_key("radius", "m"),
+        "height_m": _real_key("height", "m"),
+    }),
+    "air": (AirSystem, "air", {
+        "tank_volume_L": _real_key("tank_volume", "L", _litre_to_m3, _m3_to_litre),
+        "pipe_air_volume_L": _real_key("pipe_air_volume", "L", _litre_to_m3, _m3_to_litre),
+    }),
+    "pto": (PTO, "pto", {
+        "tube_resistance_Pa_s_m3": _real_key("tube_resistance", "Pa s/m3"),
+        "law": _Key("law", "str"),
+    }),
+}
+
+#: [case] keys -> meaning (converted by hand in `_build_case`).
+CASE_KEYS = {
+    "name": "case name (string)",
+    "bag_volume_L": "mean bag volume [L]",
+    "tanks": 'V1 + V2 tanks, a string "n1+n2"',
+    "pto_tubes": "number of open PTO tubes (integer)",
+    "pressure_table_m": "tabulated mean gauge pressure [m of water]",
+    "branch": 'section of the S trajectory: "upper", "middle" or "lower"',
+}
+
+_TANKS = re.compile(r"^\s*(\d+)\s*\+\s*(\d+)\s*$")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    """A loaded case file.
+
+    Attributes
+    ----------
+    name : str
+        The case name (``[case] name``).
+    device : Device
+        The device, with the case file's overrides applied.
+    case : Case
+        The test condition.
+    path : Path
+        The case file.
+    extras : dict
+        The raw contents of the known extra sections (``sea``, ``run``), checked by their
+        owners.
+    """
+
+    name: str
+    device: Device
+    case: Case
+    path: Path
+    extras: dict = field(default_factory=dict)
+
+
+# --- reading ----------------------------------------------------------------------------
+
+def _read_toml(path: Path) -> dict:
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+
+
+def _typed(value, kind: str, where: str, unit: str = ""):
+    """Check the TOML type of a value; ``where`` is ``"<file>: <section>.<key>"``."""
+    if kind == "real":
+        if isinstance(value, bool) or not isinstance(value, Real):
+            raise ScenarioError(f"{where} = {value!r}: must be a number"
+                                + (f" [{unit}]" if unit else ""))
+        return float(value)
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, Integral):
+            raise ScenarioError(f"{where} = {value!r}: must be an integer")
+        return int(value)
+    if not isinstance(value, str):
+        raise ScenarioError(f"{where} = {value!r}: must be a string")
+    return value
+
+
+def _unknown(where: str, key: str, allowed) -> ScenarioError:
+    return ScenarioError(f"{where}: unknown key {key!r}; allowed: {', '.join(allowed)}")
+
+
+def _device_sections(data: dict, path: Path, merged: dict) -> None:
+    """Merge the device sections of one file into ``merged[section][key] = (value, path)``."""
+    for section in DEVICE_KEYS:
+        if section not in data:
+            continue
+        table = data[section]
+        if not isinstance(table, dict):
+            raise ScenarioError(f"{path}: {section} = {table!r}: must be a table [{section}]")
+        keys = DEVICE_KEYS[section][2]
+        for key, value in table.items():
+            if key not in keys:
+                raise _unknown(f"{path}: [{section}]", key, keys)
+            merged.setdefault(section, {})[key] = (value, path)
+
+
+def _reraise(exc: FieldValueError, section: str, values: dict) -> ScenarioError:
+    """Turn a dataclass validation error into a ScenarioError naming the TOML key."""
+    for key, spec in DEVICE_KEYS[section][2].items():
+        if spec.field != exc.field:
+            continue
+        if key not in values:
+            return ScenarioError(f"{section}.{key} (default): {exc}")
+        value, path = values[key]
+        if spec.from_si is _identity:
+            return ScenarioError(f"{path}: {section}.{key} = {value!r}: must be {exc.allowed}")
+        return ScenarioError(f"{path}: {section}.{key} = {value!r}: {exc}")
+    files = sorted({str(p) for _, p in values.values()})
+    return ScenarioError(f"{', '.join(files) or 'defaults'}: [{section}]: {exc}")
+
+
+def _build_device(merged: dict, files: str) -> Device:
+    parts = {}
+    for section, (cls, attribute, keys) in DEVICE_KEYS.items():
+        values = merged.get(section, {})
+        kwargs = {}
+        for key, (value, path) in values.items():
+            spec = keys[key]
+            typed = _typed(value, spec.kind, f"{path}: {section}.{key}", spec.unit)
+            kwargs[spec.field] = spec.to_si(typed) if spec.kind == "real" else typed
+        required = {f.name for f in fields(cls)
+                    if f.default is MISSING and f.default_factory is MISSING}
+        missing = [key for key, spec in keys.items()
+                   if spec.field in required and spec.field not in kwargs]
+        if missing:
+            raise ScenarioError(f"{files}: [{section}] is missing required key(s) "
+                                f"{', '.join(missing)}")
+        try:
+            parts[attribute] = cls(**kwargs)
+        except FieldValueError as exc:
+            raise _reraise(exc, section, values) from None
+    try:
+        return Device(**parts)
+    except FieldValueError as exc:
+        raise ScenarioError(f"{files}: {exc}") from None
+
+
+def _build_case(table, path: Path, water: Water) -> Case:
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{path}: case = {table!r}: must be a table [case]")
+    for key in table:
+        if key not in CASE_KEYS:
+            raise _unknown(f"{path}: [case]", key, CASE_KEYS)
+    for key in ("name", "bag_volume_L", "tanks", "pto_tubes"):
+        if key not in table:
+            raise ScenarioError(f"{path}: [case] is missing required key {key!r} "
+                                f"({CASE_KEYS[key]})")
+    where = f"{path}: case."
+    name = _typed(table["name"], "str", where + "name")
+    bag_volume_l = _typed(table["bag_volume_L"], "real", where + "bag_volume_L", "L")
+    tanks = _typed(table["tanks"], "str", where + "tanks")
+    match = _TANKS.match(tanks)
+    if match is None:
+        raise ScenarioError(f'{where}tanks = {tanks!r}: must be "n1+n2" with integers n1, n2 >= 0')
+    pto_tubes = _typed(table["pto_tubes"], "int", where + "pto_tubes")
+    pressure_m = None
+    if "pressure_table_m" in table:
+        pressure_m = _typed(table["pressure_table_m"], "real", where + "pressure_table_m", "m")
+    branch = _typed(table["branch"], "str", where + "branch") if "branch" in table else None
+    try:
+        return Case(
+            name=name,
+            bag_volume=_litre_to_m3(bag_volume_l),
+            tanks_v1=int(match.group(1)),
+            tanks_v2=int(match.group(2)),
+            pto_tubes=pto_tubes,
+            pressure_table=None if pressure_m is None else pressure_m * water.rho_g,
+            branch=branch,
+        )
+    except FieldValueError as exc:
+        key, value = {
+            "bag_volume": ("bag_volume_L", bag_volume_l),
+            "tanks_v1": ("tanks", tanks),
+            "tanks_v2": ("tanks", tanks),
+            "pressure_table": ("pressure_table_m", pressure_m),
+        }.get(exc.field, (exc.field, exc.value))
+        if exc.field in ("bag_volume", "pressure_table"):  # file units differ from SI
+            raise ScenarioError(f"{where}{key} = {value!r}: {exc}") from None
+        raise ScenarioError(f"{where}{key} = {value!r}: must be {exc.allowed} ({exc})") from None
+
+
+def load_device(path: str | Path) -> Device:
+    """Load a device file (sections [water], [float], [bag], [cylinder], [air], [pto]).
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+
+    Returns
+    -------
+    Device
+
+    Raises
+    ------
+    ScenarioError
+        Unknown section or key, wrong type, missing required key, value out of range.
+    """
+    path = Path(path)
+    data = _read_toml(path)
+    for key, value in data.items():
+        if key not in DEVICE_KEYS:
+            raise ScenarioError(f"{path}: unknown top-level key or section {key!r} in a device "
+                                f"file; allowed: {', '.join(DEVICE_KEYS)}")
+    merged: dict = {}
+    _device_sections(data, path, merged)
+    return _build_device(merged, str(path))
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load a case file and the device file it names.
+
+    Parameters
+    ----------
+    path : str or Path
+        The case file. Its optional top-level key ``device`` names the device file (relative
+        to the case file); its own device sections override that file key by key.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        With the file, the key path (e.g. ``case.bag_volume_L``), the value and the allowed
+        range; also for unknown sections or keys and wrong types.
+    """
+    path = Path(path)
+    data = _read_toml(path)
+    allowed_top = ["device", *DEVICE_KEYS, "case", *EXTRA_SECTIONS]
+    for key in data:
+        if key not in allowed_top:
+            raise ScenarioError(f"{path}: unknown top-level key or section {key!r}; "
+                                f"allowed: {', '.join(allowed_top)}")
+    merged: dict = {}
+    files = str(path)
+    if "device" in data:
+        device_ref = _typed(data["device"], "str", f"{path}: device")
+        device_path = (path.parent / device_ref)
+        device_data = _read_toml(device_path)
+        for key in device_data:
+            if key not in DEVICE_KEYS:
+                raise ScenarioError(f"{device_path}: unknown top-level key or section {key!r} "
+                                    f"in a device file; allowed: {', '.join(DEVICE_KEYS)}")
+        _device_sections(device_data, device_path, merged)
+        files = f"{path} (device {device_path})"
+    _device_sections(data, path, merged)
+    device = _build_device(merged, files)
+    if "case" not in data:
+        raise ScenarioError(f"{path}: no [case] section (a device file is read with load_device)")
+    case = _build_case(data["case"], path, device.water)
+    extras = {}
+    for section in EXTRA_SECTIONS:
+        if section in data:
+            if not isinstance(data[section], dict):
+                raise ScenarioError(f"{path}: {section} = {data[section]!r}: must be a table")
+            extras[section] = data[section]
+    return Scenario(name=case.name, device=device, case=case, path=path, extras=extras)
+
+
+# --- writing ----------------------------------------------------------------------------
+
+def _file_value(si_value: float, spec: _Key) -> float:
+    """The shortest decimal file value that converts back to exactly ``si_value``."""
+    guess = spec.from_si(si_value)
+    if spec.to_si(guess) == si_value:
+        candidates = [guess]
+    else:
+        candidates = []
+        below = above = guess
+        for _ in range(8):
+            below, above = math.nextafter(below, -math.inf), math.nextafter(above, math.inf)
+            candidates += [c for c in (below, above) if spec.to_si(c) == si_value]
+        candidates = candidates or [guess]
+    best = candidates[0]
+    for digits in range(1, 18):
+        short = float(f"{best:.{digits}g}")
+        if spec.to_si(short) == si_value:
+            return short
+    return best
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, int):
+        return str(value)
+    return repr(float(value))
+
+
+def dump_device_toml(device: Device, header: str = "") -> str:
+    """Write a device as the text of a device file that `load_device` reads back exactly.
+
+    Parameters
+    ----------
+    device : Device
+        The device.
+    header : str, optional
+        Comment lines written at the top (``#`` added where missing).
+
+    Returns
+    -------
+    str
+        TOML text with all keys of all device sections.
+    """
+    lines = []
+    for line in header.splitlines():
+        lines.append(line if line.startswith("#") else f"# {line}".rstrip())
+    for section, (_cls, attribute, keys) in DEVICE_KEYS.items():
+        if lines:
+            lines.append("")
+        lines.append(f"[{section}]")
+        part = getattr(device, attribute)
+        for key, spec in keys.items():
+            value = getattr(part, spec.field)
+            if spec.kind == "real":
+                value = _file_value(value, spec)
+            lines.append(f"{key} = {_toml_value(value)}")
+    return "\n".join(lines) + "\n"

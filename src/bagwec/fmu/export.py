@@ -1,0 +1,440 @@
+"""FMU export of the nonlinear model: CasADi C code + the FMI wrapper of ``fmu/`` + gcc.
+
+What goes into the archive
+--------------------------
+- ``sources/bag_model.c/.h``: CasADi code generation of the model's right-hand side
+  ``bag_ode``, outputs ``bag_outputs``, validity limits ``bag_limits`` and their forward
+  directional derivatives ``bag_ode_fwd``, ``bag_out_fwd`` (SX ``jtimes``: no dense Jacobian
+  is generated, which keeps the C small; notes/nonlinear-model-spike.md).
+- ``sources/model_data.h``: sizes, default parameters, the excitation table X(w) of the
+  model's excitation components, the map of the 2N basis-mode input forces to them,
+  value references (`bagwec.fmu_xml.VR`), output selection and offsets.
+- ``sources/bagwec_fmi2.c``, ``bagwec_sea.c``, ``bagwec_solver.c`` (+ headers): the
+  hand-written wrapper from the repository's ``fmu/`` folder.
+- FMI 3.0 (``fmi_version=3``): also ``bagwec_fmi3.c``, the fmi3* adapter over the fmi2*
+  functions (hidden by a linker version script), ``sources/buildDescription.xml``, the
+  binary in ``binaries/x86_64-linux/`` and a 3.0 ``modelDescription.xml``.
+- ``binaries/linux64/<id>.so``: gcc ``-shared -fPIC -O2 -std=c99 -fvisibility=hidden -lm``
+  (needs only libc and libm), FMI headers from fmpy's installed package.
+- ``modelDescription.xml`` (`bagwec.fmu_xml`), ``documentation/README.md``.
+
+Co-Simulation integrates with ETD2RK (Cox & Matthews 2002), an exponential integrator of
+order 2 built on L, the Jacobian of the right-hand side at the static equilibrium (zero
+input) with the current PTO conductance; with phi_1(z) = (e^z - 1)/z, phi_2(z) =
+(e^z - 1 - z)/z^2 and N = f - L x:
+
+    a = x + h phi_1(hL) f(t, x),
+    x(t + h) = a + h phi_2(hL) (N(t + h, a) - N(t, x)).
+
+The stiff, lightly damped linear dynamics (bag modes up to ~830 rad/s) are integrated
+exactly; the error comes from the forcing's variation over a step and the nonlinearity.
+e^{hL}, phi_1, phi_2 are computed in C (Taylor series and doubling) once per step size and
+whenever pto_control moves the conductance by more than max(linearised, nominal) value.
+
+Model Exchange leaves the integration to the importer; the validity limits are event
+indicators there.
+
+The sea inside the FMU
+----------------------
+wave_mode 0: the regular wave enters through the model's parameters exactly as in
+`bagwec.simulate` (X(w) interpolated linearly in the table). wave_mode 1: the JONSWAP sea
+`fmu_sea` (SplitMix64 phases, the same realisation as `bagwec.waves.jonswap_wave` for the
+same seed), its excitation with exact first and second derivatives on the knots
+t_n = n wave_dt (a Bluestein transform in blocks, exact phases) and the quintic Hermite input
+in between that `bagwec.simulate.irregular_input` builds with hold * dt = wave_dt.
+wave_mode 2: only the external inputs (added to the waves in the other modes).
+
+Depends on: model, waves, simulate (excitation helpers), fmu_xml.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import shutil
+import subprocess
+import tempfile
+import time
+import uuid
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from bagwec.fmu.description import (
+    OUTPUTS,
+    REAL_PARAMETERS,
+    VR,
+    build_description_fmi3,
+    fmu_variables,
+    model_description,
+    model_description_fmi3,
+)
+from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, PARAMETER_NAMES, BagModel
+
+__all__ = ["ExportResult", "fmu_source_dir", "fmi_header_dir", "fmu_sea",
+           "synthetic_excitation", "generate_sources", "compile_binary", "export_fmu",
+           "export_scenario", "WRAPPER_FILES"]
+
+#: The hand-written C files of ``fmu/`` copied into ``sources/`` (FMI 2.0).
+WRAPPER_FILES = ("bagwec_fmi2.c", "bagwec_sea.c", "bagwec_sea.h", "bagwec_solver.c",
+                 "bagwec_solver.h")
+#: FMI 3.0 adds the adapter over the FMI 2.0 functions.
+WRAPPER_FILES_FMI3 = (*WRAPPER_FILES, "bagwec_fmi3.c")
+#: Platform folder of the binary per FMI version.
+PLATFORM_DIR = {2: "linux64", 3: "x86_64-linux"}
+_STATE_TAG = 0xBA6EC002
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """What `export_fmu` built."""
+
+    path: Path
+    guid: str
+    model_identifier: str
+    compile_time_s: float
+    generated_c_bytes: int
+    fmu_bytes: int
+    n_states: int
+
+
+def fmu_source_dir() -> Path:
+    """The folder with the C wrapper templates.
+
+    Installed wheel: ``bagwec/_fmu`` inside the package (copied there by setup.py's build);
+    source checkout (editable install): the repository's top-level ``fmu/``.
+    """
+    folder = Path(__file__).resolve().parent / "c"
+    if not (folder / "bagwec_fmi2.c").is_file():
+        raise FileNotFoundError(f"bagwec FMU wrapper sources not found in {folder}")
+    return folder
+
+
+def fmi_header_dir() -> Path:
+    """fmpy's folder holding fmi2Functions.h (the FMI headers are not copied into the repo)."""
+    import fmpy
+
+    folder = Path(fmpy.__file__).resolve().parent / "c-code"
+    if not (folder / "fmi2Functions.h").is_file():
+        raise FileNotFoundError(f"fmi2Functions.h not found in {folder} (fmpy installation)")
+    return folder
+
+
+def fmu_sea(omega_db, *, hs: float, tp: float, gamma: float, seed: int, duration: float):
+    """The JONSWAP realisation the FMU draws in wave_mode 1 (`bagwec.waves.WaveComponents`).
+
+    `bagwec.waves.jonswap_wave` with the band [max(0.5 w_p, w_0), min(5 w_p, w_end)]
+    (w_p = 2 pi / tp, w_0..w_end the excitation table), repeat period 1.05 duration, no ramp
+    (the ramp is applied to the excitation, as in `bagwec.simulate.irregular_input`).
+    """
+    from bagwec.timedomain.waves import jonswap_wave
+
+    omega_db = np.asarray(omega_db, dtype=float)
+    wp = 2 * np.pi / tp
+    return jonswap_wave(hs=hs, tp=tp, gamma=gamma, duration=duration, seed=seed,
+                        omega_min=max(0.5 * wp, omega_db[0]),
+                        omega_max=min(5.0 * wp, omega_db[-1]))
+
+
+def synthetic_excitation(model: BagModel, omegas=None, *, basis: bool = False
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """A smooth made-up X(w) for builds without BEM (tests, quick exports). Not physical.
+
+    Float heave: rho g pi R_w^2 e^{-k d/2} e^{-0.1 i w} (Froude-Krylov-like, d the draught);
+    each bag/cylinder basis mode: 0.02 rho g pi R_w^2 e^{k z_j} (z_j its node depth), k = w^2/g.
+
+    Returns
+    -------
+    omega : ndarray, shape (n_w,)
+        [rad/s], 0.3..14 (the BEM database range).
+    excitation : ndarray, complex, shape (n_w, n_exc), or (n_w, 2N) with ``basis``
+        In the model's excitation components (`BagModel.excitation_vector`) or on the
+        basis modes [N/m].
+    """
+    eq = model.equilibrium
+    water = model.device.water
+    w = np.linspace(0.3, 14.0, 138) if omegas is None else np.asarray(omegas, dtype=float)
+    k = w**2 / water.g
+    force = water.rho * water.g * math.pi * eq.waterplane_radius**2
+    n = eq.n_elements
+    x = np.zeros((w.size, 2 * n), dtype=complex)
+    x[:, 0] = force * np.exp(-k * eq.draught / 2) * np.exp(-0.1j * w)
+    depth = np.concatenate([[eq.nodes_z[-1]], eq.nodes_z[1:n], eq.nodes_z[1:n]])
+    x[:, 1:] = 0.02 * force * np.exp(k[:, None] * np.minimum(depth, 0.0)[None, :])
+    return (w, x) if basis else (w, model.excitation_vector(x))
+
+
+def _c_array(name: str, values, ctype: str = "double") -> str:
+    vals = np.asarray(values).ravel()
+    if ctype == "double":
+        body = ", ".join(repr(float(v)) for v in vals) or "0.0"
+    else:
+        body = ", ".join(str(int(v)) for v in vals) or "0"
+    return f"static const {ctype} {name}[{max(vals.size, 1)}] = {{{body}}};\n"
+
+
+def _model_functions(model: BagModel):
+    import casadi as ca
+
+    dae = model.dae
+    t, x, u, p = dae["t"], dae["x"], dae["u"], dae["p"]
+    dx, du, dp = (ca.SX.sym(n, m) for n, m in (("dx", model.n_x), ("du", model.n_u),
+                                                ("dp", model.n_p)))
+    xdot = model.ode(t, x, u, p)
+    y = model.outputs(t, x, u, p)
+    knowns, seeds = ca.vertcat(x, u, p), ca.vertcat(dx, du, dp)
+    args = [t, x, u, p, dx, du, dp]
+    names = ["t", "x", "u", "p", "dx", "du", "dp"]
+    ode_fwd = ca.Function("bag_ode_fwd", args, [ca.jtimes(xdot, knowns, seeds)], names, ["dode"])
+    out_fwd = ca.Function("bag_out_fwd", args, [ca.jtimes(y, knowns, seeds)], names, ["dy"])
+    return [model.ode, model.outputs, model.limits, ode_fwd, out_fwd]
+
+
+def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}",
+                     fmi_version: int = 2) -> dict:
+    """Write the C sources of the FMU into ``folder``.
+
+    Parameters
+    ----------
+    model : BagModel
+    excitation : (omega, X) tuple
+        Excitation table: omega (n_w,) [rad/s] increasing, X (n_w, n_exc) complex in the
+        model's excitation components [N/m] (`bagwec.simulate.excitation_from_database`).
+    folder : path
+    guid : str
+        Written into model_data.h.
+    fmi_version : int
+        2, or 3 (adds the FMI 3.0 adapter ``bagwec_fmi3.c``).
+
+    Returns
+    -------
+    dict
+        ``files`` (names in folder), ``generated_c_bytes``.
+    """
+    import casadi as ca
+
+    from bagwec.statics.chain import basis_mode_names
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    omega_db, x_model = (np.asarray(v) for v in excitation)
+    if omega_db.ndim != 1 or x_model.shape != (omega_db.size, model.n_exc):
+        raise ValueError(f"excitation: omega shape {omega_db.shape} and X shape "
+                         f"{x_model.shape}: need (n_w,) and (n_w, {model.n_exc})")
+    if np.any(np.diff(omega_db) <= 0):
+        raise ValueError("excitation: omega must be strictly increasing")
+    functions = _model_functions(model)
+    gen = ca.CodeGenerator("bag_model.c", {"with_header": True})
+    for f in functions:
+        gen.add(f)
+    gen.generate(str(folder) + "/")
+    c_bytes = (folder / "bag_model.c").stat().st_size
+    src = fmu_source_dir()
+    wrapper = WRAPPER_FILES_FMI3 if fmi_version == 3 else WRAPPER_FILES
+    for name in wrapper:
+        shutil.copyfile(src / name, folder / name)
+    basis = basis_mode_names(model.equilibrium.n_elements)
+    p_default = model.parameters()
+    fmu_out = [name for name, _, _ in OUTPUTS[1:]]
+    out_index = [OUTPUT_NAMES.index(n) for n in fmu_out]
+    mean_p = model.equilibrium.pressure
+    out_offset = [mean_p if n in ("p1", "p2") else 0.0 for n in fmu_out]
+    basis_map = np.vstack([model.basis_jacobian.T, model.tension_basis[None, :]])
+    real_defaults = [model.defaults["pto_conductance"] if d is None else d
+                     for _, _, d, _, _, _ in REAL_PARAMETERS]
+    sizes = {k: max(getattr(f, f"sz_{k}")() for f in functions) for k in ("arg", "res", "iw",
+                                                                           "w")}
+    n_p = len(PARAMETER_NAMES)
+    lines = [
+        "/* Generated by bagwec.fmu: sizes, defaults and tables of one exported model. */",
+        "#ifndef BAGWEC_MODEL_DATA_H", "#define BAGWEC_MODEL_DATA_H",
+        f'#define BW_GUID "{guid}"',
+        f"#define BW_NX {model.n_x}", f"#define BW_NU {model.n_u}", f"#define BW_NP {model.n_p}",
+        f"#define BW_NEXC {model.n_exc}", f"#define BW_NBASIS {len(basis)}",
+        f"#define BW_NY {len(OUTPUT_NAMES)}", f"#define BW_NLIM {len(LIMIT_NAMES)}",
+        f"#define BW_NW {omega_db.size}", f"#define BW_NOUT_FMU {len(OUTPUTS)}",
+        f"#define BW_SZ_ARG {sizes['arg']}", f"#define BW_SZ_RES {sizes['res']}",
+        f"#define BW_SZ_IW {max(sizes['iw'], 1)}", f"#define BW_SZ_W {max(sizes['w'], 1)}",
+        f"#define BW_IP_PTO {PARAMETER_NAMES.index('pto_conductance')}",
+        f"#define BW_IP_RAMP {PARAMETER_NAMES.index('ramp_duration')}",
+        f"#define BW_IP_OMEGA {PARAMETER_NAMES.index('wave_omega')}",
+        f"#define BW_IP_AMPLITUDE {PARAMETER_NAMES.index('wave_amplitude')}",
+        f"#define BW_IP_EXC {n_p}",
+        f"#define BW_WAVE_MODE_DEFAULT {0}", f"#define BW_SEED_DEFAULT {1}",
+        f"#define BW_STATE_TAG {_STATE_TAG}u",
+        f"#define BW_VR_TIME {VR['time']}", f"#define BW_VR_PAR0 {VR['par0']}",
+        f"#define BW_VR_WAVE_MODE {VR['wave_mode']}", f"#define BW_VR_SEED {VR['seed']}",
+        f"#define BW_VR_OUT0 {VR['out0']}", f"#define BW_VR_PTO_CONTROL {VR['pto_control']}",
+        f"#define BW_VR_EXC0 {VR['exc0']}", f"#define BW_VR_X0 {VR['x0']}",
+        f"#define BW_VR_DX0 {VR['dx0']}", "",
+        _c_array("bw_p_default", p_default), _c_array("bw_x0", model.initial_state()),
+        _c_array("bw_real_par_default", real_defaults),
+        _c_array("bw_omega_db", omega_db.astype(float)),
+        _c_array("bw_x_re", x_model.real), _c_array("bw_x_im", x_model.imag),
+        _c_array("bw_basis_map", basis_map),
+        _c_array("bw_out_index", out_index, "int"), _c_array("bw_out_offset", out_offset),
+        "static const char *bw_limit_names[BW_NLIM] = {"
+        + ", ".join(f'"{n}"' for n in LIMIT_NAMES) + "};",
+        "static const char *bw_basis_names[BW_NBASIS] = {"
+        + ", ".join(f'"excitation_{n}"' for n in basis) + "};",
+        "#endif", ""]
+    (folder / "model_data.h").write_text("\n".join(lines))
+    files = ["bag_model.c", "bag_model.h", "model_data.h", *wrapper]
+    return {"files": files, "generated_c_bytes": c_bytes}
+
+
+def compile_binary(folder, output, *, optimisation: str = "-O2", compiler: str | None = None,
+                   export_prefix: str | None = None) -> float:
+    """Compile the C sources of ``folder`` into the shared library ``output``; seconds taken.
+
+    gcc -shared -fPIC <opt> -std=c99 -fvisibility=hidden -I<fmpy headers> *.c -lm; with
+    ``export_prefix`` (e.g. "fmi3") a linker version script keeps only the symbols starting
+    with it global (the FMI 3.0 binary hides the fmi2* functions it is built on).
+    """
+    cc = compiler or shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        raise RuntimeError("no C compiler (gcc or cc) on the PATH: needed for the FMU binary")
+    folder = Path(folder)
+    output = Path(output)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    sources = sorted(str(p) for p in folder.glob("*.c"))
+    cmd = [cc, "-shared", "-fPIC", optimisation, "-std=c99", "-fvisibility=hidden",
+           f"-I{folder}", f"-I{fmi_header_dir()}", *sources, "-o", str(output), "-lm"]
+    if export_prefix is not None:
+        script = output.parent / f".{output.stem}.map"
+        script.write_text(f"{{ global: {export_prefix}*; local: *; }};\n")
+        cmd.append(f"-Wl,--version-script={script}")
+    start = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    elapsed = time.perf_counter() - start
+    if export_prefix is not None:
+        script.unlink()
+    if proc.returncode != 0:
+        raise RuntimeError(f"FMU compilation failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
+    return elapsed
+
+
+def _state_descriptions(model: BagModel) -> list[str]:
+    n_q = model.n_q
+    out = ["float draught deviation [m]"]
+    out += [f"element {i} angle deviation times element length [m]" for i in range(1, n_q)]
+    out += ["float draught rate [m/s]"]
+    out += [f"element {i} angle rate times element length [m/s]" for i in range(1, n_q)]
+    out += ["air volume moved from V2 to V1 at the mean density [L]"]
+    out += [f"scaled radiation state {i} [1]" for i in range(model.n_r)]
+    return out
+
+
+def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
+               model_identifier: str = "bagwec", optimisation: str = "-O2",
+               description: str | None = None) -> ExportResult:
+    """Export the model as one FMU with Model Exchange and Co-Simulation (FMI 2.0 or 3.0).
+
+    Parameters
+    ----------
+    model : BagModel
+    excitation : (omega, X) tuple
+        The excitation table (see `generate_sources`).
+    path : path
+        The .fmu file written.
+    fmi_version : int
+        2 or 3 (the FMI 3.0 interface is an adapter over the FMI 2.0 functions, same
+        variables and value references plus ``time``; ``binaries/x86_64-linux``).
+    model_identifier : str
+        C identifier: the binary's name.
+    optimisation : str
+        gcc optimisation flag.
+
+    Returns
+    -------
+    ExportResult
+    """
+    from bagwec import __version__
+    from bagwec.statics.chain import basis_mode_names
+
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version = {fmi_version!r}: must be 2 or 3")
+    if not model_identifier.isidentifier():
+        raise ValueError(f"model_identifier = {model_identifier!r}: must be a C identifier")
+    path = Path(path)
+    basis = basis_mode_names(model.equilibrium.n_elements)
+    variables = fmu_variables(basis, model.n_x, model.defaults["pto_conductance"],
+                              _state_descriptions(model))
+    desc = description or (f"bagwec air-bag WEC, case {model.case.name}: {model.n_x} states "
+                           f"({model.n_r} radiation), hydrodynamics: {model.hydro.source}")
+    with tempfile.TemporaryDirectory(prefix="bagwec_fmu_") as tmp:
+        tmp = Path(tmp)
+        src = tmp / "sources"
+        info = generate_sources(model, excitation, src, fmi_version=fmi_version)
+        digest = hashlib.sha256()
+        for name in info["files"]:
+            digest.update((src / name).read_bytes())
+        guid = "{" + str(uuid.UUID(digest.hexdigest()[:32])) + "}"
+        data = (src / "model_data.h").read_text().replace('"{GUID}"', f'"{guid}"')
+        (src / "model_data.h").write_text(data)
+        c_files = [f for f in info["files"] if f.endswith(".c")]
+        if fmi_version == 2:
+            xml = model_description(variables, model_identifier=model_identifier, guid=guid,
+                                    description=desc, n_event_indicators=len(LIMIT_NAMES),
+                                    source_files=c_files, version=__version__)
+        else:
+            xml = model_description_fmi3(variables, model_identifier=model_identifier,
+                                         token=guid, description=desc, version=__version__)
+            (src / "buildDescription.xml").write_text(
+                build_description_fmi3(model_identifier, c_files))
+            info["files"].append("buildDescription.xml")
+        (tmp / "modelDescription.xml").write_text(xml)
+        platform = PLATFORM_DIR[fmi_version]
+        binary = tmp / "binaries" / platform / f"{model_identifier}.so"
+        seconds = compile_binary(src, binary, optimisation=optimisation,
+                                 export_prefix="fmi3" if fmi_version == 3 else None)
+        readme = fmu_source_dir() / "README.md"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
+            zf.write(tmp / "modelDescription.xml", "modelDescription.xml")
+            zf.write(binary, f"binaries/{platform}/{model_identifier}.so")
+            for name in info["files"]:
+                zf.write(src / name, f"sources/{name}")
+            if readme.is_file():
+                zf.write(readme, "documentation/README.md")
+    return ExportResult(path=path, guid=guid, model_identifier=model_identifier,
+                        compile_time_s=seconds, generated_c_bytes=info["generated_c_bytes"],
+                        fmu_bytes=path.stat().st_size, n_states=model.n_x)
+
+
+def scenario_model(scenario_path, *, database=None, hydro: str = "bem"):
+    """(model, excitation) of a scenario file for the export: the model `bagwec simulate`
+    runs (`bagwec.runs.case_model`).
+
+    hydro "bem": the case's BEM database (cached, or the file ``database``) with its
+    radiation fit; "strip": the strip estimate without memory and a Froude-Krylov heave
+    force; "synthetic": `Hydrodynamics.synthetic` (24 memory states) and
+    `synthetic_excitation` (no BEM: tests and quick builds, not physical).
+    """
+    from bagwec.config.scenario import load_scenario
+    from bagwec.statics.chain import solve_case
+    from bagwec.timedomain.model import Hydrodynamics, build_model
+    from bagwec.workflow.simulate import case_model
+
+    sc = load_scenario(scenario_path)
+    if hydro == "synthetic":
+        eq = solve_case(sc.device, sc.case)
+        model = build_model(sc.device, sc.case, Hydrodynamics.synthetic(eq), equilibrium=eq)
+        return model, synthetic_excitation(model)
+    if hydro not in ("bem", "strip"):
+        raise ValueError(f"hydro = {hydro!r}: must be 'bem', 'strip' or 'synthetic'")
+    cm = case_model(sc, hydro=hydro, database=database)
+    return cm.model, cm.excitation
+
+
+def export_scenario(scenario_path, path, *, fmi_version: int = 2, database=None,
+                    hydro: str = "bem", optimisation: str = "-O2") -> ExportResult:
+    """`export_fmu` of a scenario file (see `scenario_model`)."""
+    if fmi_version not in (2, 3):
+        raise ValueError(f"--fmi {fmi_version}: must be 2 or 3")
+    model, excitation = scenario_model(scenario_path, database=database, hydro=hydro)
+    return export_fmu(model, excitation, path, optimisation=optimisation,
+                      model_identifier="bagwec_" + "".join(
+                          ch if ch.isalnum() else "_" for ch in model.case.name))

@@ -1,0 +1,625 @@
+"""Capytaine BEM database of the device: A(w), B(w), X(w), A_inf, netCDF cache, convention.
+
+The wetted meshes (``bagwec.mesh``) of float, bag and cylinder share one rotation symmetry and
+are joined into one hull (what ``capytaine.Multibody`` would do) carrying the 2N basis modes of
+``bagwec.modes`` as generalized dofs on the whole hull; the waterplane lid is attached to
+that single body (the workaround for the 3.0.0 Multibody-with-one-lid bug, see
+``notes/capytaine-3.0.md``). Green function: Delhommeau with the deterministic "fortran"
+Prony decomposition in finite depth (3 m).
+
+Frequencies (``default_omegas``): 47 values from 0.3 rad/s (kh = 0.17 at 3 m; the fortran
+Prony fails at omega = 0) to 14 rad/s: step 0.3 rad/s to 3 rad/s, 0.2 rad/s over the float
+heave peak of B (3.2-8 rad/s), 0.5 rad/s to 14 rad/s. The float is a surface-piercing cone
+with a flared waterline, so its heave damping does NOT decay exponentially: it falls
+algebraically, about as omega^-1.3 above 8 rad/s (41 % of its peak at 14 rad/s for case M).
+14 rad/s is the limit of the mesh (wavelength 0.31 m, 8 meridian panels per wavelength on the
+float; the energy relation for float heave holds within 2.5 % below 9 rad/s and degrades to
+2-8 % at 14 rad/s), so the tail beyond 14 rad/s must be extrapolated by the radiation fit
+(B ~ omega^-p) and A_inf is given separately. The count keeps the case M
+database (32 modes) near the 120 s target on 2 cores.
+
+Infinite frequency: A_inf is computed in DEEP water (omega = inf, depth = inf). The finite
+depth omega = inf solve only works with capytaine's "python" Prony method, which is
+randomised (3.3 % scatter of the float's A_inf between solver instances); the deep-water
+solve is deterministic, and at kh >= 5 the finite-depth and deep-water A(w) agree to about
+0.1 %: the seabed (more than 1 m below the device bottom) does not affect the high-frequency
+limit at the tolerance of the state-space fit. ``tests/test_hydro.py`` checks that the deep
+cylinder's A(14 rad/s) equals the deep-water A_inf within 1 %; the float's A(w) approaches
+its A_inf only algebraically (A33(14) is about 17 % below A_inf), like its damping.
+
+Solver: all radiation problems and the diffraction problem of one frequency share the
+influence matrices; ``_solve_same_frequency`` solves them in one batched block-circulant solve
+(equal to capytaine's per-problem ``solve`` to 3e-16, about 10 times faster for 2N = 32).
+
+Time convention: capytaine computes with e^{-i w t}; the stored netCDF files keep it
+(attribute ``time_convention``). ``to_paper_convention`` is the one function that converts to
+the paper's x(t) = Re(X e^{+i w t}) by conjugating the complex variables; ``load_database`` and
+``load_or_compute`` return the paper convention.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import hashlib
+import json
+import logging
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bagwec.hydro import mesh as bmesh
+from bagwec.hydro import modes as bmodes
+
+#: Bump when the database computation changes in a way that alters results.
+HYDRO_CODE_VERSION = "bagwec-hydro-1"
+CAPYTAINE_CONVENTION = "exp(-i omega t) (capytaine)"
+PAPER_CONVENTION = "exp(+i omega t) (paper)"
+OMEGA_MIN_SAFE = 0.15  # [rad/s] the fortran Prony kills the process at omega = 0
+
+#: long_name and units of every variable and coordinate of the database.
+VARIABLE_ATTRS = {
+    "omega": ("angular frequency", "rad/s"),
+    "period": ("wave period", "s"),
+    "freq": ("frequency", "Hz"),
+    "wavenumber": ("wave number", "rad/m"),
+    "wavelength": ("wave length", "m"),
+    "wave_direction": ("incident wave direction", "rad"),
+    "added_mass": ("added mass in the basis modes", "kg"),
+    "radiation_damping": ("radiation damping in the basis modes", "kg/s"),
+    "excitation_force": ("wave excitation force (Froude-Krylov + diffraction) per unit "
+                         "incident amplitude", "N/m"),
+    "Froude_Krylov_force": ("Froude-Krylov force per unit incident amplitude", "N/m"),
+    "diffraction_force": ("diffraction force per unit incident amplitude", "N/m"),
+    "added_mass_inf": ("added mass at infinite frequency (deep water)", "kg"),
+    "bag_node_r": ("radius of the bag nodes at the mean equilibrium", "m"),
+    "bag_node_z": ("elevation of the bag nodes at the mean equilibrium", "m"),
+}
+COMPLEX_VARIABLES = ("excitation_force", "Froude_Krylov_force", "diffraction_force")
+
+
+def default_omegas() -> np.ndarray:
+    """Default frequency list [rad/s] (47 values, see the module docstring).
+
+    0.3..3.0 step 0.3, 3.2..8.0 step 0.2, 8.5..14 step 0.5.
+    """
+    parts = [np.arange(0.3, 3.0 + 1e-9, 0.3), np.arange(3.2, 8.0 + 1e-9, 0.2),
+             np.arange(8.5, 14.0 + 1e-9, 0.5)]
+    return np.round(np.concatenate(parts), 10)
+
+
+def _check_omegas(omegas) -> np.ndarray:
+    omegas = np.asarray(omegas, dtype=float)
+    if omegas.ndim != 1 or omegas.size == 0:
+        raise ValueError(f"omegas shape {omegas.shape}: must be a non-empty 1-D array")
+    if not np.all(np.isfinite(omegas)) or omegas.min() < OMEGA_MIN_SAFE:
+        raise ValueError(f"omegas min = {omegas.min()!r} rad/s: must be finite and >= "
+                         f"{OMEGA_MIN_SAFE} rad/s (finite-depth Green function)")
+    if np.any(np.diff(omegas) <= 0):
+        raise ValueError("omegas: must be strictly increasing")
+    return omegas
+
+
+def _solver():
+    import capytaine as cpt
+
+    return cpt.BEMSolver(green_function=cpt.Delhommeau(
+        finite_depth_prony_decomposition_method="fortran"))
+
+
+def device_body(meshes: bmesh.DeviceMeshes):
+    """Capytaine body of the whole device: joined hull, 2N basis-mode dofs, waterplane lid."""
+    import capytaine as cpt
+
+    hull = meshes.hull()
+    dofs = bmodes.basis_modes(hull, meshes.nodes_r, meshes.nodes_z)
+    return cpt.FloatingBody(mesh=hull, dofs=dofs, lid_mesh=meshes.lid, name="device")
+
+
+def _flatten(prefix: str, obj, out: dict) -> None:
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        key = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(value):
+            _flatten(key + "_", value, out)
+        elif value is None:
+            out[key] = "none"
+        elif isinstance(value, bool):
+            out[key] = int(value)
+        elif isinstance(value, (int, float, str)):
+            out[key] = value
+        else:
+            out[key] = str(value)
+
+
+def _equilibrium_inputs(eq) -> dict:
+    """Device, case and equilibrium numbers that define the database (netCDF-safe attrs)."""
+    attrs: dict = {}
+    _flatten("device_", eq.device, attrs)
+    case = getattr(eq, "case", None)
+    if case is not None and dataclasses.is_dataclass(case):
+        _flatten("case_", case, attrs)
+    for name in ("draught", "bag_volume", "pressure"):
+        value = getattr(eq, name, None)
+        if value is not None:
+            attrs[f"equilibrium_{name}"] = float(value)
+    return attrs
+
+
+def _geometry_inputs(eq) -> dict:
+    """Device parameters the BEM depends on: water, float, bag, cylinder (not air, PTO)."""
+    out: dict = {}
+    for name in ("water", "float_body", "bag", "cylinder"):
+        _flatten(f"{name}_", getattr(eq.device, name), out)
+    return out
+
+
+def content_hash(eq, omegas, resolution: dict) -> str:
+    """SHA-256 of everything that defines the database [hex].
+
+    Water, float, bag and cylinder parameters, bag nodes, draught, frequency list, mesh
+    resolution, the versions of the mode definition and of this module, and the capytaine
+    version. The case (air tanks, PTO) and the air/PTO parameters do not enter: cases with
+    the same mean equilibrium share one database.
+    """
+    import capytaine as cpt
+
+    payload = {
+        "inputs": _geometry_inputs(eq),
+        "nodes_r": [float(x).hex() for x in np.asarray(eq.nodes_r, dtype=float)],
+        "nodes_z": [float(x).hex() for x in np.asarray(eq.nodes_z, dtype=float)],
+        "draught": float(eq.draught).hex(),
+        "omegas": [float(x).hex() for x in np.asarray(omegas, dtype=float)],
+        "resolution": {k: resolution[k] for k in sorted(resolution)},
+        "modes": bmodes.MODE_DEFINITION_VERSION,
+        "code": HYDRO_CODE_VERSION,
+        "capytaine": cpt.__version__,
+    }
+    text = json.dumps(payload, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _set_variable_attrs(ds):
+    for name, (long_name, units) in VARIABLE_ATTRS.items():
+        if name in ds.variables:
+            ds[name].attrs.update(long_name=long_name, units=units)
+    return ds
+
+
+def _resolution(n_sectors, panel_size, panels_per_element) -> dict:
+    return {"n_sectors": int(n_sectors), "panel_size": float(panel_size),
+            "panels_per_element": int(panels_per_element)}
+
+
+@contextlib.contextmanager
+def _quiet_capytaine(level=logging.ERROR):
+    """Raise the capytaine logger level for the duration of a sweep."""
+    logger = logging.getLogger("capytaine")
+    old = logger.level
+    logger.setLevel(level)
+    try:
+        yield
+    finally:
+        logger.setLevel(old)
+
+
+def _solve_same_frequency(solver, problems, opts):
+    """Solve problems sharing body, frequency and depth with one matrix build, all at once.
+
+    For a rotation-symmetric mesh the influence matrices S, K are block circulant; like
+    capytaine's own solver (``BlockCirculantMatrix.solve``) they are block-diagonalised by an
+    FFT over the sectors, K_hat = fft(K_blocks), and
+        sigma = ifft(K_hat^-1 fft(b)),  phi = S sigma = ifft(S_hat fft(sigma)),
+    here for all right-hand sides b (one per problem) in one batched solve instead of one
+    capytaine solve per problem (the per-problem matrix-vector products dominated the time).
+    Pressure p = i w rho phi on the hull; forces by ``body.integrate_pressure``.
+    Falls back to capytaine's ``solver.solve`` for non-circulant matrices.
+    """
+    from capytaine.tools.block_circulant_matrices import BlockCirculantMatrix
+
+    first = problems[0]
+    body = first.body
+    mesh = body.mesh_including_lid
+    with solver.timer(step="Green function"):
+        S, K = solver.engine.build_matrices(
+            mesh, mesh, free_surface=first.free_surface, water_depth=first.water_depth,
+            wavenumber=first.wavenumber, adjoint_double_layer=True,
+            diagonal_term_in_double_layer=True)
+    if not (isinstance(K, BlockCirculantMatrix) and isinstance(S, BlockCirculantMatrix)
+            and all(isinstance(b, np.ndarray) for b in K.blocks)
+            and all(isinstance(b, np.ndarray) for b in S.blocks)):
+        return [solver.solve(pb, **opts) for pb in problems]
+    from capytaine.tools.symbolic_multiplication import SymbolicMultiplication
+
+    n = K.nb_blocks
+    nb_faces = mesh.nb_faces
+    conditions = [pb.boundary_condition for pb in problems]
+    # at omega = inf capytaine keeps the factor omega of the radiation condition symbolic
+    symbols = [bc.symbol if isinstance(bc, SymbolicMultiplication) else None
+               for bc in conditions]
+    rhs = np.column_stack([bc.value if isinstance(bc, SymbolicMultiplication) else bc
+                           for bc in conditions]).astype(complex)
+    rhs_hat = np.fft.fft(rhs.reshape(n, nb_faces // n, -1), axis=0)  # (n, faces/n, m)
+    k_hat = np.fft.fft(np.asarray(K.blocks), axis=0)  # (n, faces/n, faces/n)
+    s_hat = np.fft.fft(np.asarray(S.blocks), axis=0)
+    sigma_hat = np.linalg.solve(k_hat, rhs_hat)
+    potential = np.fft.ifft(s_hat @ sigma_hat, axis=0).reshape(nb_faces, -1)
+    results = []
+    for j, pb in enumerate(problems):
+        phi = potential[:, j]
+        if symbols[j] is not None:
+            phi = SymbolicMultiplication(symbols[j], phi)
+        pressure = 1j * pb.omega * pb.rho * phi
+        forces = body.integrate_pressure(pressure[body.hull_mask])
+        results.append(pb.make_results_container(forces))
+    return results
+
+
+def solve_body(body, omegas, *, rho: float, g: float, water_depth: float,
+               progress: bool = True, with_inf: bool = True, description: str = "BEM"):
+    """Radiation and diffraction of ``body`` over ``omegas``, assembled capytaine dataset.
+
+    One loop over frequencies (tqdm progress bar); each frequency solves one radiation
+    problem per dof and one diffraction problem (wave direction 0; the device is
+    axisymmetric) on the same influence matrices. With ``with_inf`` the deep-water added
+    mass at infinite frequency is added as ``added_mass_inf``. Any failed problem raises.
+    """
+    import capytaine as cpt
+    from tqdm import tqdm
+
+    omegas = _check_omegas(omegas)
+    solver = _solver()
+    env = {"rho": rho, "g": g, "water_depth": water_depth}
+    # the wavelength checks warn for every problem (deep finite depth, panel size): the
+    # frequency range is chosen in this module, see its docstring
+    opts = {"keep_details": False, "_check_wavelength": False}
+    results = []
+    with _quiet_capytaine():
+        for omega in tqdm(omegas, desc=description, unit="omega", disable=not progress):
+            problems = [cpt.RadiationProblem(body=body, radiating_dof=dof, omega=omega, **env)
+                        for dof in body.dofs]
+            problems.append(cpt.DiffractionProblem(body=body, wave_direction=0.0,
+                                                   omega=omega, **env))
+            results.extend(_solve_same_frequency(solver, problems, opts))
+        ds = cpt.assemble_dataset(results, hydrostatics=False)
+        if with_inf:
+            inf_results = _solve_same_frequency(solver, [cpt.RadiationProblem(
+                body=body, radiating_dof=dof, omega=np.inf, rho=rho, g=g,
+                water_depth=np.inf) for dof in body.dofs], opts)
+            ds_inf = cpt.assemble_dataset(inf_results, hydrostatics=False)
+    if with_inf:
+        ds["added_mass_inf"] = ds_inf["added_mass"].squeeze("omega", drop=True).drop_vars(
+            [c for c in ("period", "freq", "wavenumber", "wavelength", "water_depth")
+             if c in ds_inf["added_mass"].coords], errors="ignore")
+    for name in ("added_mass", "radiation_damping", "excitation_force"):
+        if name in ds and not np.all(np.isfinite(ds[name].values)):
+            raise RuntimeError(f"BEM returned non-finite {name}")
+    return ds
+
+
+def compute_database(eq, *, omegas=None, n_sectors: int = bmesh.DEFAULT_N_SECTORS,
+                     panel_size: float = bmesh.DEFAULT_PANEL_SIZE,
+                     panels_per_element: int = bmesh.DEFAULT_PANELS_PER_ELEMENT,
+                     progress: bool = True):
+    """BEM database of an equilibrium, in capytaine's e^{-i w t} convention.
+
+    Parameters
+    ----------
+    eq : bagwec.statics.Equilibrium
+        Mean equilibrium (nodes_r, nodes_z, draught, device, case).
+    omegas : array_like, optional
+        Frequencies [rad/s], default ``default_omegas()``.
+    n_sectors, panel_size, panels_per_element
+        Mesh resolution (see ``bagwec.mesh.device_meshes``).
+    progress : bool
+        Show a progress bar over frequencies.
+
+    Returns
+    -------
+    xarray.Dataset
+        dims omega, radiating_dof, influenced_dof, wave_direction; variables added_mass,
+        radiation_damping, excitation_force, Froude_Krylov_force, diffraction_force,
+        added_mass_inf, bag_node_r, bag_node_z; attrs: device/case/equilibrium parameters,
+        mode definition, content hash, time convention, wall time.
+    """
+    omegas = default_omegas() if omegas is None else _check_omegas(omegas)
+    resolution = _resolution(n_sectors, panel_size, panels_per_element)
+    start = time.perf_counter()
+    meshes = bmesh.meshes_from_equilibrium(eq, **resolution)
+    body = device_body(meshes)
+    water = eq.device.water
+    ds = solve_body(body, omegas, rho=water.rho, g=water.g, water_depth=water.depth,
+                    progress=progress, description=f"hydro {getattr(eq.case, 'name', '')}")
+    ds["bag_node_r"] = ("bag_node", np.asarray(eq.nodes_r, dtype=float))
+    ds["bag_node_z"] = ("bag_node", np.asarray(eq.nodes_z, dtype=float))
+    ds = _set_variable_attrs(ds)
+    ds.attrs.update(_equilibrium_inputs(eq))
+    ds.attrs.update({f"mesh_{k}": v for k, v in resolution.items()})
+    ds.attrs.update(
+        mesh_nb_faces=int(body.mesh.nb_faces),
+        mesh_lid_nb_faces=int(meshes.lid.nb_faces),
+        mode_definition=bmodes.MODE_DEFINITION,
+        mode_definition_version=bmodes.MODE_DEFINITION_VERSION,
+        hydro_code_version=HYDRO_CODE_VERSION,
+        added_mass_inf_method="deep water, omega = inf (see bagwec.hydro docstring)",
+        green_function="Delhommeau, fortran Prony decomposition (finite depth)",
+        content_hash=content_hash(eq, omegas, resolution),
+        time_convention=CAPYTAINE_CONVENTION,
+        wall_time_s=time.perf_counter() - start,
+    )
+    return ds
+
+
+def to_paper_convention(ds):
+    """Convert a database from capytaine's e^{-i w t} to the paper's e^{+i w t}.
+
+    x(t) = Re(X_c e^{-i w t}) = Re(conj(X_c) e^{+i w t}), so the complex amplitudes
+    (excitation, Froude-Krylov, diffraction) are conjugated; A and B are real and unchanged.
+    The only place in bagwec that conjugates. Raises if ``ds`` is already converted.
+    """
+    convention = ds.attrs.get("time_convention")
+    if convention != CAPYTAINE_CONVENTION:
+        raise ValueError(f"time_convention = {convention!r}: expected {CAPYTAINE_CONVENTION!r}")
+    out = ds.copy()
+    for name in COMPLEX_VARIABLES:
+        if name in out:
+            out[name] = np.conj(out[name])
+            out[name].attrs.update(ds[name].attrs)
+    out.attrs["time_convention"] = PAPER_CONVENTION
+    return out
+
+
+def save_database(ds, path) -> Path:
+    """Write a capytaine-convention database to netCDF (complex split by capytaine)."""
+    import capytaine as cpt
+
+    if ds.attrs.get("time_convention") != CAPYTAINE_CONVENTION:
+        raise ValueError("save_database: store databases in capytaine's convention "
+                         f"(time_convention = {ds.attrs.get('time_convention')!r})")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    cpt.export_dataset(str(tmp), ds, format="netcdf")
+    os.replace(tmp, path)
+    return path
+
+
+def load_database(path, *, convention: str = "paper"):
+    """Read a database written by ``save_database``.
+
+    Parameters
+    ----------
+    path : str or Path
+        netCDF file.
+    convention : {"paper", "capytaine"}
+        Return the paper's e^{+i w t} amplitudes (default) or the stored ones.
+    """
+    import xarray as xr
+    from capytaine.io.xarray import merge_complex_values
+
+    if convention not in ("paper", "capytaine"):
+        raise ValueError(f"convention = {convention!r}: must be 'paper' or 'capytaine'")
+    with xr.open_dataset(path) as raw:
+        ds = merge_complex_values(raw.load())
+    ds = _set_variable_attrs(ds)
+    return to_paper_convention(ds) if convention == "paper" else ds
+
+
+def default_cache_dir() -> Path:
+    """``$BAGWEC_CACHE_DIR/hydro`` or ``~/.cache/bagwec/hydro``."""
+    base = os.environ.get("BAGWEC_CACHE_DIR", str(Path.home() / ".cache" / "bagwec"))
+    return Path(base) / "hydro"
+
+
+def cache_path(eq, *, cache_dir=None, omegas=None, n_sectors: int = bmesh.DEFAULT_N_SECTORS,
+               panel_size: float = bmesh.DEFAULT_PANEL_SIZE,
+               panels_per_element: int = bmesh.DEFAULT_PANELS_PER_ELEMENT) -> Path:
+    """Cache file of an equilibrium: ``<cache_dir>/hydro_<case>_<hash12>.nc``."""
+    omegas = default_omegas() if omegas is None else _check_omegas(omegas)
+    key = content_hash(eq, omegas, _resolution(n_sectors, panel_size, panels_per_element))
+    name = getattr(getattr(eq, "case", None), "name", "device")
+    cache_dir = default_cache_dir() if cache_dir is None else Path(cache_dir)
+    return cache_dir / f"hydro_{name}_{key[:12]}.nc"
+
+
+def reference_dir() -> Path:
+    """The reference BEM databases shipped in the package (``bagwec/hydro/data``)."""
+    return Path(__file__).resolve().parent / "data"
+
+
+def reference_database_dirs() -> list[Path]:
+    """Folders of committed reference databases searched before computing.
+
+    ``$BAGWEC_REFERENCE_DIR`` (if set), then the package's own `reference_dir`.
+    """
+    dirs = []
+    if os.environ.get("BAGWEC_REFERENCE_DIR"):
+        dirs.append(Path(os.environ["BAGWEC_REFERENCE_DIR"]))
+    dirs.append(reference_dir())
+    return dirs
+
+
+def find_reference_database(key: str, name: str | None = None) -> Path | None:
+    """A committed database whose content hash is ``key`` (its own case file first)."""
+    import xarray as xr
+
+    for folder in reference_database_dirs():
+        candidates = sorted(folder.glob("hydro_*.nc"))
+        if name is not None:
+            own = folder / f"hydro_{name}.nc"
+            candidates = ([own] if own.exists() else []) + [c for c in candidates if c != own]
+        for path in candidates:
+            try:
+                with xr.open_dataset(path) as ds:
+                    if ds.attrs.get("content_hash") == key:
+                        return path
+            except (OSError, ValueError):
+                continue
+    return None
+
+
+def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: bool = True,
+                    out=None, omegas=None, n_sectors: int = bmesh.DEFAULT_N_SECTORS,
+                    panel_size: float = bmesh.DEFAULT_PANEL_SIZE,
+                    panels_per_element: int = bmesh.DEFAULT_PANELS_PER_ELEMENT):
+    """Database of an equilibrium from the cache if its content hash matches, else computed.
+
+    Looked up in order: ``out`` or the cache file, the committed reference databases
+    (`reference_database_dirs`), and only then computed with the BEM (and cached).
+
+    Returns
+    -------
+    ds : xarray.Dataset
+        In the paper's e^{+i w t} convention; ``ds.attrs['database_path']`` is the file and
+        ``ds.attrs['from_cache']`` 1 if it was reused.
+    """
+    omegas = default_omegas() if omegas is None else _check_omegas(omegas)
+    res = _resolution(n_sectors, panel_size, panels_per_element)
+    key = content_hash(eq, omegas, res)
+    path = Path(out) if out is not None else cache_path(eq, cache_dir=cache_dir, omegas=omegas,
+                                                         **res)
+    if use_cache and path.exists():
+        try:
+            cached = load_database(path)
+        except (OSError, ValueError, KeyError):
+            cached = None
+        if cached is not None and cached.attrs.get("content_hash") == key:
+            cached.attrs.update(database_path=str(path), from_cache=1)
+            return cached
+    if use_cache and out is None:
+        ref = find_reference_database(key, getattr(getattr(eq, "case", None), "name", None))
+        if ref is not None:
+            ds = load_database(ref)
+            ds.attrs.update(database_path=str(ref), from_cache=1)
+            return ds
+    ds = compute_database(eq, omegas=omegas, progress=progress, **res)
+    save_database(ds, path)
+    ds = to_paper_convention(ds)
+    ds.attrs.update(database_path=str(path), from_cache=0)
+    return ds
+
+
+def rigid_heave_added_mass(ds):
+    """Added mass of the whole device in rigid heave, c^T A(w) c [kg] over omega.
+
+    c = ``bagwec.modes.rigid_heave_combination`` (float_heave = cylinder_heave = bag_z = 1).
+    """
+    names = [str(n) for n in ds["radiating_dof"].values]
+    c = bmodes.rigid_heave_combination(names)
+    a = ds["added_mass"].sel(radiating_dof=names, influenced_dof=names).transpose(
+        "omega", "influenced_dof", "radiating_dof").values  # (n_omega, n_dof, n_dof)
+    return ds["omega"].values, np.einsum("i,wij,j->w", c, a, c)
+
+
+def natural_period_from_added_mass(omegas, added_mass, mass: float, c33: float) -> float:
+    """Undamped heave natural period with frequency-dependent added mass [s].
+
+    Solves omega^2 (M + A33(omega)) = C33, i.e. T = 2 pi sqrt((M + A33(2 pi / T)) / C33),
+    with A33 interpolated by a cubic spline on the computed frequencies; raises if the
+    root is outside them.
+    """
+    from scipy.interpolate import CubicSpline
+    from scipy.optimize import brentq
+
+    if mass <= 0 or c33 <= 0:
+        raise ValueError(f"mass = {mass!r} kg, c33 = {c33!r} N/m: must be > 0")
+    omegas = np.asarray(omegas, dtype=float)
+    a33 = CubicSpline(omegas, np.asarray(added_mass, dtype=float))
+    residual = omegas**2 * (mass + a33(omegas)) - c33
+    sign = np.nonzero(np.diff(np.sign(residual)))[0]
+    if sign.size == 0:
+        raise ValueError(f"heave natural frequency outside the computed range "
+                         f"{omegas[0]:.3g}..{omegas[-1]:.3g} rad/s")
+    i = sign[0]
+    omega_n = brentq(lambda w: w**2 * (mass + a33(w)) - c33, omegas[i], omegas[i + 1])
+    return float(2.0 * np.pi / omega_n)
+
+
+def rigid_heave_natural_period(ds, mass: float, c33: float) -> float:
+    """Heave natural period of the device moving as one rigid body [s].
+
+    T = 2 pi sqrt((M + A33(w)) / C33) with A33 = c^T A(w) c (``rigid_heave_added_mass``).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Database (either convention: A is real).
+    mass : float
+        Total moving mass M [kg].
+    c33 : float
+        Heave hydrostatic stiffness C33 [N/m].
+    """
+    omegas, a33 = rigid_heave_added_mass(ds)
+    return natural_period_from_added_mass(omegas, a33, mass, c33)
+
+
+def deflated_geometry(device, draught: float | None = None):
+    """Bag nodes of the deflated bag (straight vertical tendons) and the draught [m].
+
+    From ``bagwec.statics.deflated_equilibrium`` (buoyancy balance with no air in the bag);
+    ``draught`` overrides the statics draught (the nodes follow the pipe bottom).
+    """
+    from bagwec.statics.chain import deflated_equilibrium
+
+    eq = deflated_equilibrium(device)
+    if draught is None:
+        return eq.nodes_r, eq.nodes_z, float(eq.draught)
+    shift = float(draught) - eq.draught
+    return eq.nodes_r, eq.nodes_z - shift, float(draught)
+
+
+def deflated_natural_period(device, *, draught: float | None = None,
+                            omegas=(4.8, 5.1, 5.4, 5.7, 6.0),
+                            n_sectors: int = bmesh.DEFAULT_N_SECTORS,
+                            panel_size: float = bmesh.DEFAULT_PANEL_SIZE,
+                            panels_per_element: int = bmesh.DEFAULT_PANELS_PER_ELEMENT):
+    """Heave natural period of the deflated device from a small rigid-heave BEM [s].
+
+    The device (float + thin vertical tube + cylinder) moves as one rigid body: one dof, a
+    uniform vertical translation of the whole hull (equal to c^T A c of the basis modes).
+    M = float mass + cylinder mass, C33 = rho g pi (tan(alpha) d)^2 (cone waterplane),
+    T = 2 pi sqrt((M + A33(w)) / C33) solved on the few ``omegas``.
+
+    Returns
+    -------
+    period : float
+        Natural period [s].
+    info : dict
+        ``draught`` [m], ``mass`` [kg], ``c33`` [N/m], ``omegas`` [rad/s], ``a33`` [kg].
+    """
+    import capytaine as cpt
+
+    nodes_r, nodes_z, d = deflated_geometry(device, draught)
+    meshes = bmesh.device_meshes(device, nodes_r, nodes_z, d, n_sectors=n_sectors,
+                                 panel_size=panel_size, panels_per_element=panels_per_element)
+    hull = meshes.hull()
+    heave = np.tile([0.0, 0.0, 1.0], (hull.nb_faces, 1))
+    body = cpt.FloatingBody(mesh=hull, dofs={"rigid_heave": heave}, lid_mesh=meshes.lid)
+    water = device.water
+    ds = solve_body(body, omegas, rho=water.rho, g=water.g, water_depth=water.depth,
+                    progress=False, with_inf=False)
+    a33 = ds["added_mass"].sel(radiating_dof="rigid_heave",
+                               influenced_dof="rigid_heave").values
+    mass = device.float_body.mass + device.cylinder.mass
+    c33 = water.rho * water.g * np.pi * (device.float_body.tan_alpha * d) ** 2
+    period = natural_period_from_added_mass(ds["omega"].values, a33, mass, c33)
+    return period, {"draught": d, "mass": mass, "c33": c33,
+                    "omegas": ds["omega"].values, "a33": a33}
+
+
+def rigid_device_heave_period(eq, ds) -> float | None:
+    """Heave natural period of a device that moves as one rigid body, else None [s].
+
+    Only the deflated bag (``eq.bag_volume == 0``: straight vertical tendons, no air) makes the
+    device one rigid body; then M = float mass + cylinder mass, C33 = rho g pi (tan(alpha) d)^2
+    (cone waterplane) and T solves T = 2 pi sqrt((M + A33(2 pi / T)) / C33)
+    (``rigid_heave_natural_period``).
+    """
+    if eq.bag_volume > 0:
+        return None
+    device = eq.device
+    mass = device.float_body.mass + device.cylinder.mass
+    c33 = device.water.rho_g * np.pi * (device.float_body.tan_alpha * eq.draught) ** 2
+    return rigid_heave_natural_period(ds, mass, c33)

@@ -1,0 +1,202 @@
+"""The static S trajectory, its vertical tangents and the equilibria at one pressure.
+
+Pressure is not monotone along the static trajectory (the S of the paper's figure 5), so it
+is traced by continuation in the bag volume, which is monotone; its two vertical tangents
+are the zeros of dP/dV (computed by implicit differentiation of the equilibrium equations,
+J dy/dV = -dF/dV). Between their pressures there are three equilibria at one pressure
+(`equilibria_at_pressure`); a case picks one by its mean bag volume (`solve_case`).
+
+Depends on: device, statics.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy import optimize
+
+from bagwec.config.device import Case, Device
+from bagwec.statics.chain import (
+    Equilibrium,
+    StaticsError,
+    _continue,
+    _dp_dv,
+    _equilibrium_from_state,
+    _solve_state,
+    deflated_equilibrium,
+    solve_volume,
+)
+
+__all__ = ["Trajectory", "trajectory", "turning_points", "solve_case", "equilibria_at_pressure"]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """The static S trajectory traced by continuation in bag volume.
+
+    All arrays have the same length (points along the trajectory, volume increasing).
+    """
+
+    device: Device
+    bag_volume: np.ndarray  # [m3]
+    pressure: np.ndarray  # [Pa]
+    z_top: np.ndarray  # [m]
+    z_bottom: np.ndarray  # [m]
+    draught: np.ndarray  # [m]
+    angle_top: np.ndarray  # [rad]
+    tension: np.ndarray  # [N]
+    vertical_force_per_tendon: np.ndarray  # [N]
+    dp_dv: np.ndarray  # [Pa/m3]
+    states: np.ndarray = field(repr=False)  # (n_points, N+3) unknowns y = (q, P, H)
+    turning_points: tuple = ()  # (Equilibrium, Equilibrium), lower then upper volume
+
+    def branch_of(self, bag_volume: float) -> str:
+        """Section of the S containing an equilibrium of this bag volume."""
+        if len(self.turning_points) != 2:
+            raise StaticsError(f"the trajectory has {len(self.turning_points)} vertical "
+                               "tangents, not 2: branches are undefined")
+        v_low = self.turning_points[0].bag_volume
+        v_up = self.turning_points[1].bag_volume
+        if bag_volume < v_low:
+            return "lower"
+        if bag_volume > v_up:
+            return "upper"
+        return "middle"
+
+
+
+def trajectory(device: Device, n_points: int = 200, volume_min: float | None = None,
+               pressure_max: float | None = None) -> Trajectory:
+    """Trace the whole static trajectory by continuation in bag volume.
+
+    Parameters
+    ----------
+    device : Device
+    n_points : int
+        Number of points (>= 10), equally spaced in volume.
+    volume_min : float, optional
+        Smallest bag volume [m3]; default 0.5 L (the lower section, tendons near vertical).
+    pressure_max : float, optional
+        Stop at this bag pressure on the upper section [Pa]; default 0.05 m of water
+        above the lower vertical tangent, so every pressure with three equilibria is covered.
+
+    Returns
+    -------
+    Trajectory
+        With both vertical tangents located (zeros of dP/dV, refined by root finding).
+    """
+    if n_points < 10:
+        raise ValueError(f"n_points = {n_points}: must be >= 10")
+    return _trajectory_cached(device, int(n_points), volume_min, pressure_max)
+
+
+@functools.lru_cache(maxsize=16)
+def _trajectory_cached(device, n_points, volume_min, pressure_max):
+    n = device.bag.n_elements
+    rho_g = device.water.rho_g
+    v_min = 0.5e-3 if volume_min is None else float(volume_min)
+    # Coarse march up in volume until the pressure has risen well past the upper tangent:
+    # the upper section is steep in P(V), so step in volume with an adaptive size.
+    v = v_min
+    y = _solve_state(device, v)
+    p_stop = None if pressure_max is None else float(pressure_max)
+    coarse_v, coarse_y = [v], [y]
+    dv = 0.5e-3
+    while p_stop is None or y[n + 1] < p_stop:
+        y = _continue(device, y, v, v + dv)
+        v += dv
+        coarse_v.append(v)
+        coarse_y.append(y)
+        if p_stop is None and len(coarse_y) > 2:
+            p = [c[n + 1] for c in coarse_y]
+            rising = p[-1] > p[-2]
+            had_min = any(p[i] < p[i - 1] and p[i] < p[i + 1] for i in range(1, len(p) - 1))
+            if had_min and rising:
+                p_stop = max(p) + 0.05 * rho_g
+        if len(coarse_v) > 4000:
+            raise StaticsError("trajectory continuation did not reach the upper section")
+    v_grid = np.linspace(coarse_v[0], coarse_v[-1], n_points)
+    coarse_v = np.array(coarse_v)
+    states = [coarse_y[0]]
+    for v_prev, vv in zip(v_grid[:-1], v_grid[1:]):
+        states.append(_continue(device, states[-1], v_prev, vv))
+    states = np.array(states)
+    dp = np.array([_dp_dv(device, s, vv)[0] for s, vv in zip(states, v_grid)])
+    eqs = [_equilibrium_from_state(device, s, vv) for s, vv in zip(states, v_grid)]
+    # vertical tangents: sign changes of dP/dV, refined by root finding
+    tangents = []
+    for i in np.nonzero(np.sign(dp[:-1]) != np.sign(dp[1:]))[0]:
+        def slope_at(vv, i=i):
+            return _dp_dv(device, _continue(device, states[i], v_grid[i], vv), vv)[0]
+
+        v_t = optimize.brentq(slope_at, v_grid[i], v_grid[i + 1], xtol=1e-12)
+        y_t = _continue(device, states[i], v_grid[i], v_t)
+        tangents.append(_equilibrium_from_state(device, y_t, v_t))
+    traj = Trajectory(
+        device=device, bag_volume=v_grid, pressure=states[:, n + 1],
+        z_top=np.array([e.z_top for e in eqs]), z_bottom=np.array([e.z_bottom for e in eqs]),
+        draught=states[:, 0], angle_top=states[:, 1],
+        tension=np.array([e.tension for e in eqs]),
+        vertical_force_per_tendon=np.array([e.vertical_force_per_tendon for e in eqs]),
+        dp_dv=dp, states=states, turning_points=tuple(tangents))
+    return traj
+
+
+def turning_points(device: Device) -> tuple[Equilibrium, ...]:
+    """The vertical tangents of the S trajectory (lower volume first)."""
+    return trajectory(device).turning_points
+
+
+def _label(traj: Trajectory, eq: Equilibrium) -> Equilibrium:
+    return replace(eq, branch=traj.branch_of(eq.bag_volume))
+
+
+def solve_case(device: Device, case: Case) -> Equilibrium:
+    """The mean equilibrium of an operating case, fixed by its mean bag volume.
+
+    The branch label comes from the trajectory's vertical tangents. The tabulated pressure
+    of the case (if any) is only a check: compare ``eq.pressure`` with
+    ``case.pressure_table``.
+    """
+    if case.bag_volume == 0:
+        return deflated_equilibrium(device, case)
+    traj = trajectory(device)
+    i = int(np.argmin(np.abs(traj.bag_volume - case.bag_volume)))
+    eq = solve_volume(device, case.bag_volume, guess=traj.states[i],
+                      guess_volume=traj.bag_volume[i], case=case)
+    return _label(traj, eq)
+
+
+def equilibria_at_pressure(device: Device, pressure: float) -> list[Equilibrium]:
+    """All equilibria of the device at one bag pressure (1 or 3), by increasing volume.
+
+    Parameters
+    ----------
+    pressure : float
+        Bag gauge pressure [Pa].
+    """
+    if not math.isfinite(pressure):
+        raise ValueError(f"pressure = {pressure!r}: must be finite [Pa]")
+    traj = trajectory(device)
+    dp = traj.pressure - pressure
+    out = []
+    for i in np.nonzero(np.sign(dp[:-1]) != np.sign(dp[1:]))[0]:
+        guess, v_guess = traj.states[i], traj.bag_volume[i]
+
+        def p_at(vv, guess=guess, v_guess=v_guess):
+            y = _continue(device, guess, v_guess, vv)
+            return y[device.bag.n_elements + 1] - pressure
+
+        v = optimize.brentq(p_at, traj.bag_volume[i], traj.bag_volume[i + 1], xtol=1e-13)
+        out.append(_label(traj, solve_volume(device, v, guess=guess, guess_volume=v_guess)))
+    if not out:
+        raise StaticsError(f"no equilibrium at pressure {pressure / device.water.rho_g:.4f} m "
+                           f"of water within the traced range "
+                           f"{traj.pressure.min() / device.water.rho_g:.4f}.."
+                           f"{traj.pressure.max() / device.water.rho_g:.4f} m")
+    return out
+
+

@@ -1,0 +1,612 @@
+"""Radiation impulse responses and the MIMO state-space model of the Cummins equation.
+
+Cummins' equation for generalized coordinates q (n modes):
+  (M + A_inf) q'' + int_0^t K(t - tau) q'(tau) dtau + C q = F_exc(t),
+with the retardation kernel and its transfer function (Ogilvie 1964)
+  K(t) = (2 / pi) int_0^inf B(w) cos(w t) dw,
+  K(iw) = int_0^inf K(t) e^{-iwt} dt = B(w) + i w (A(w) - A_inf),
+  A(w) - A_inf = -(1 / w) int_0^inf K(t) sin(w t) dt,   B(w) = int_0^inf K(t) cos(w t) dt.
+
+The memory integral is replaced by x' = a x + b q', mu = c x (mu ~ int K q'; the radiation
+force is -A_inf q'' - mu).  The fit (`fit_radiation`) is a common-pole MIMO rational model
+
+  K_fit(s) = V [ sum_k (Gamma_k s + beta_k M_k) / (s^2 + alpha_k s + beta_k) ] V^T,
+  alpha_k, beta_k > 0,  sum_k M_k = 0,
+
+with real symmetric r x r matrices Gamma_k, M_k and an orthonormal V (n x r).  Why this form:
+- V spans the dominant mode-space directions of the kernel over the band (a POD of the
+  weighted K(iw) matrices; r is the smallest meeting a quarter of the error target): for the
+  axisymmetric device B(w) has rank ~1 (one propagating wave mode) and K is nearly low rank,
+  so this is the MIMO state reduction (2 r states per section instead of 2 n);
+- common poles for all pairs (vector fitting, Gustavsen & Semlyen 1999, relaxed form of
+  Gustavsen 2006, QR-compressed over the leading singular responses; unstable poles are
+  reflected, real poles are paired into overdamped sections) keep K_ij = K_ji exactly
+  (symmetric Gamma_k, M_k) and the state count low;
+- alpha_k, beta_k > 0: every pole is stable; relative degree 1 per section: D = 0;
+  sum_k M_k = 0 imposed in the least squares (by elimination): K_fit(0) = 0 exactly;
+- Re K_fit(iw) = V [sum_k h_k(w) Gamma_k + g_k(w) M_k] V^T with h_k = alpha_k w^2 / |d_k|^2
+  >= 0, so passivity (Hermitian part PSD, checked on a dense grid and at w -> 0, inf) is
+  enforced by perturbing the eigenvalues of Gamma_k (eigenvectors kept, M_k untouched so
+  K(0) = 0 holds) with the smallest weighted change of K_fit: a small quadratic programme.
+  A pure s / d_k form (M_k = 0) would make passivity trivial but cannot fit the float kernel
+  (5 % error at any order, against 0.5 % with M_k).
+The fit is judged in the frequency domain: rel(w) = ||K_fit(iw) - K(iw)||_F / ||K(iw)||_F over
+the wave band (default periods 0.6-4 s), not by R^2 on K(t).
+
+A_inf: by default (``fit_added_mass_inf=True``) a correction dA to the database's A_inf is
+fitted with the poles (a term s dA), because A_inf from a different solve (deep water, or
+capytaine's randomised finite-depth Prony) adds i w dA to K and breaks strict properness.
+The state space comes with the A_inf it was fitted with (`RadiationStateSpace.added_mass_inf`):
+use that one in the mass matrix.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bagwec.timedomain import vectorfit as vf
+
+__all__ = [
+    "fourier_integral_linear", "impulse_response", "damping_from_impulse_response",
+    "added_mass_from_impulse_response", "RadiationStateSpace", "FitReport", "RadiationFit",
+    "fit_radiation", "fit_database", "relative_error", "passivity_check", "plot_fit",
+    "wave_band",
+]
+
+
+def wave_band(period_min: float = 0.6, period_max: float = 4.0) -> tuple[float, float]:
+    """Angular-frequency band [2 pi / period_max, 2 pi / period_min] [rad/s]."""
+    if not 0 < period_min < period_max:
+        raise ValueError(f"need 0 < period_min < period_max, got {period_min}, {period_max}")
+    return 2 * np.pi / period_max, 2 * np.pi / period_min
+
+
+def _q_odd(y: np.ndarray) -> np.ndarray:
+    """(sin y - y cos y) / y^2, stable near 0 (series y/3 - y^3/30)."""
+    small = np.abs(y) < 1e-2
+    ys = np.where(small, 1.0, y)
+    return np.where(small, y / 3 - y**3 / 30, (np.sin(ys) - ys * np.cos(ys)) / ys**2)
+
+
+def fourier_integral_linear(x, f, t, kind: str = "cos") -> np.ndarray:
+    """Exact integral of a piecewise-linear f against cos(t x) or sin(t x) (Filon type).
+
+    I(t) = int_{x_0}^{x_N} f(x) cos(t x) dx  (or sin), f linear between the samples. On a
+    segment of centre c and half width h, with mean f_c and slope s:
+      cos: 2 h f_c cos(ct) sinc(ht) - 2 s sin(ct) h^2 q(ht),
+      sin: 2 h f_c sin(ct) sinc(ht) + 2 s cos(ct) h^2 q(ht),  q(y) = (sin y - y cos y)/y^2,
+    exact for every t (no aliasing however coarse the grid is against 1/t).
+
+    Parameters
+    ----------
+    x : array_like, shape (n_x,)
+        Increasing abscissae [rad/s or s].
+    f : array_like, shape (n_x, ...)
+        Samples (any trailing shape).
+    t : array_like, shape (n_t,)
+        Conjugate variable [s or rad/s].
+    kind : {"cos", "sin"}
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_t, ...)
+    """
+    if kind not in ("cos", "sin"):
+        raise ValueError(f"kind must be 'cos' or 'sin', got {kind!r}")
+    x = np.asarray(x, dtype=float)
+    f = np.asarray(f, dtype=float)
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    if x.ndim != 1 or x.size < 2 or np.any(np.diff(x) <= 0):
+        raise ValueError("x must be 1-D, increasing, with at least 2 points")
+    if f.shape[0] != x.size:
+        raise ValueError(f"f has {f.shape[0]} samples along axis 0, x has {x.size}")
+    c = 0.5 * (x[1:] + x[:-1])
+    h = 0.5 * np.diff(x)
+    f2 = f.reshape(x.size, -1)
+    f_mean = 0.5 * (f2[1:] + f2[:-1])
+    slope = np.diff(f2, axis=0) / (2 * h)[:, None]
+    ht = np.outer(t, h)  # (n_t, n_seg)
+    ct = np.outer(t, c)
+    sinc = np.sinc(ht / np.pi)
+    if kind == "cos":
+        w_mean = 2 * h * np.cos(ct) * sinc
+        w_slope = -2 * h**2 * np.sin(ct) * _q_odd(ht)
+    else:
+        w_mean = 2 * h * np.sin(ct) * sinc
+        w_slope = 2 * h**2 * np.cos(ct) * _q_odd(ht)
+    out = w_mean @ f_mean + w_slope @ slope
+    return out.reshape((t.size,) + f.shape[1:])
+
+
+def _tail_coefficients(omega: np.ndarray, damping: np.ndarray, fraction: float = 0.15):
+    """c2, c4 of B(w) ~ c2 / w^2 + c4 / w^4, least squares on the last `fraction` of points."""
+    m = max(3, int(np.ceil(fraction * omega.size)))
+    w = omega[-m:]
+    design = np.column_stack([w**-2.0, w**-4.0])
+    coef = np.linalg.lstsq(design, damping[-m:].reshape(m, -1), rcond=None)[0]
+    return coef[0].reshape(damping.shape[1:]), coef[1].reshape(damping.shape[1:])
+
+
+def _tail_integral(w_end: float, power: float, t: np.ndarray) -> np.ndarray:
+    """int_W^inf w^-p cos(w t) dw for t >= 0 (QAWF Fourier quadrature; W^(1-p)/(p-1) at 0)."""
+    from scipy.integrate import quad
+
+    out = np.empty(t.size)
+    for i, ti in enumerate(np.abs(t)):
+        if ti == 0:
+            out[i] = w_end ** (1 - power) / (power - 1)
+        else:
+            out[i] = quad(lambda w: w**-power, w_end, np.inf, weight="cos", wvar=ti,
+                          limlst=200)[0]
+    return out
+
+
+def impulse_response(omega, damping, t, *, tail: str = "asymptotic"):
+    """Radiation impulse responses K(t) = (2 / pi) int_0^inf B(w) cos(w t) dw, all mode pairs.
+
+    B is linear between the database points, B(0) = 0 (radiated power vanishes as w -> 0) is
+    prepended when omega[0] > 0, and beyond the last frequency W the tail
+    B(w) = c2 / w^2 + c4 / w^4 (the asymptotic expansion of a strictly proper rational kernel,
+    Re K(iw) ~ -K'(0+) / w^2; c2, c4 fitted per mode pair to the last 15 % of the points) is
+    integrated with Fourier quadrature, so K(0+) = (2/pi) int B dw is not biased by the
+    truncation (the tail adds (2/pi) (c2 / W + c4 / (3 W^3)) at t = 0).
+
+    Parameters
+    ----------
+    omega : array_like, shape (n_w,)
+        Increasing frequencies, > 0 [rad/s].
+    damping : array_like, shape (n_w, n, n)
+        Radiation damping B(w) [kg/s or generalized].
+    t : array_like, shape (n_t,)
+        Times >= 0 [s].
+    tail : {"asymptotic", "none"}
+        High-frequency tail model.
+
+    Returns
+    -------
+    K : numpy.ndarray, shape (n_t, n, n)
+        K(t) [N/m/s = kg/s^2 or generalized].
+    tail_fraction : float
+        Share of the tail in ||K(0+)||_F [-] (0 when ``tail="none"``).
+    """
+    omega = np.asarray(omega, dtype=float)
+    damping = np.asarray(damping, dtype=float)
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    if damping.shape[0] != omega.size:
+        raise ValueError(f"damping has {damping.shape[0]} frequencies, omega has {omega.size}")
+    if np.any(omega <= 0):
+        raise ValueError(f"omega must be > 0, got min {omega.min()}")
+    if tail not in ("asymptotic", "none"):
+        raise ValueError(f"tail must be 'asymptotic' or 'none', got {tail!r}")
+    w = np.concatenate([[0.0], omega])
+    b = np.concatenate([np.zeros((1,) + damping.shape[1:]), damping])
+    k = fourier_integral_linear(w, b, t, "cos")
+    share = 0.0
+    if tail == "asymptotic":
+        c2, c4 = _tail_coefficients(omega, damping)
+        tail_k = (np.multiply.outer(_tail_integral(omega[-1], 2.0, t), c2)
+                  + np.multiply.outer(_tail_integral(omega[-1], 4.0, t), c4))
+        share = float(np.linalg.norm(tail_k[0]) / max(np.linalg.norm(k[0] + tail_k[0]), 1e-300))
+        k = k + tail_k
+    return 2.0 / np.pi * k, share
+
+
+def damping_from_impulse_response(t, kernel, omega) -> np.ndarray:
+    """Ogilvie: B(w) = int_0^inf K(t) cos(w t) dt (K linear between samples, 0 after t_end).
+
+    Parameters
+    ----------
+    t : array_like, shape (n_t,)
+        Times from 0 [s].
+    kernel : array_like, shape (n_t, ...)
+        K(t).
+    omega : array_like, shape (n_w,)
+        Frequencies [rad/s].
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_w, ...)
+    """
+    return fourier_integral_linear(t, kernel, omega, "cos")
+
+
+def added_mass_from_impulse_response(t, kernel, omega) -> np.ndarray:
+    """Ogilvie: A(w) - A_inf = -(1 / w) int_0^inf K(t) sin(w t) dt, shape (n_w, ...)."""
+    omega = np.asarray(omega, dtype=float)
+    if np.any(omega <= 0):
+        raise ValueError("omega must be > 0")
+    s = fourier_integral_linear(t, kernel, omega, "sin")
+    return -s / omega.reshape((-1,) + (1,) * (s.ndim - 1))
+
+
+@dataclass(frozen=True)
+class RadiationStateSpace:
+    """Radiation memory model x' = a x + b q', mu = c x (mu ~ int K(t - tau) q'(tau) dtau).
+
+    Per section k the states are x1, x2 (r each): x1' = x2, x2' = -beta_k x1 - alpha_k x2 +
+    V^T q', mu += V (beta_k M_k x1 + Gamma_k x2).
+
+    Attributes
+    ----------
+    a : numpy.ndarray, shape (n_x, n_x)
+        State matrix [1/s, 1/s^2].
+    b : numpy.ndarray, shape (n_x, n)
+        Input matrix (input: generalized velocities q').
+    c : numpy.ndarray, shape (n, n_x)
+        Output matrix (output: memory force mu; the radiation force is -A_inf q'' - mu).
+    added_mass_inf : numpy.ndarray, shape (n, n)
+        A_inf the kernel was fitted with [kg or generalized]: use it in the mass matrix.
+    alpha, beta : numpy.ndarray, shape (n_sections,)
+        Section denominators s^2 + alpha s + beta [rad/s, rad^2/s^2].
+    gamma, dc : numpy.ndarray, shape (n_sections, n, n)
+        V Gamma_k V^T and V M_k V^T (sum of dc = 0).
+    dofs : tuple of str
+        Mode names.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    added_mass_inf: np.ndarray
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray = field(repr=False)
+    dc: np.ndarray = field(repr=False)
+    dofs: tuple = ()
+
+    @property
+    def n_states(self) -> int:
+        """Number of states."""
+        return self.a.shape[0]
+
+    def transfer(self, omega) -> np.ndarray:
+        """K_fit(iw), shape (n_w, n, n)."""
+        return vf.transfer(np.atleast_1d(np.asarray(omega, dtype=float)), self.alpha,
+                           self.beta, self.gamma, self.dc)
+
+    def impulse_response(self, t) -> np.ndarray:
+        """K_fit(t) = c e^{a t} b, shape (n_t, n, n) (per-section closed form)."""
+        g_s, g_b = vf.section_impulse(np.asarray(t, dtype=float), self.alpha, self.beta)
+        return (np.einsum("tk,kij->tij", g_s, self.gamma)
+                + np.einsum("tk,kij->tij", g_b, self.dc))
+
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of `a` [rad/s]."""
+        return np.linalg.eigvals(self.a) if self.n_states else np.zeros(0, complex)
+
+
+@dataclass(frozen=True)
+class FitReport:
+    """Quality of a radiation fit over the wave band.
+
+    Attributes
+    ----------
+    order : int
+        Number of common second-order sections (poles = 2 * order).
+    n_states : int
+        States of the realisation (2 * subspace_rank * order).
+    max_rel_error, mean_rel_error : float
+        max / mean over the band of ||K_fit - K||_F / ||K||_F [-].
+    passivity_margin : float
+        min over a dense grid (4000 points, omega_min / 20 .. 20 omega_max, plus the w -> 0
+        and w -> inf limits) of the smallest eigenvalue of V^T Re K_fit(iw) V (the Hermitian
+        part on the fitted subspace; on its orthogonal complement Re K_fit is exactly 0),
+        divided by max_w ||B(w)||_2 [-]; >= 0 means passive (|values| < 1e-12: round-off, 0).
+    stable : bool
+        All poles in the open left half plane.
+    passivity_enforced : bool
+        Whether the eigenvalue perturbation was needed.
+    states_per_mode : float
+        n_states / n_modes: the common-pole MIMO model shares its states between all modes
+        (a per-mode count is not meaningful); see `subspace_rank`.
+    subspace_rank : int
+        r, the dimension of the mode subspace V (2 r states per section).
+    band : tuple
+        (omega_min, omega_max) of the error measure [rad/s].
+    a_inf_correction : float
+        ||A_inf_fit - A_inf_db||_F / ||A_inf_db||_F [-].
+    """
+
+    order: int
+    n_states: int
+    max_rel_error: float
+    mean_rel_error: float
+    passivity_margin: float
+    stable: bool
+    passivity_enforced: bool
+    states_per_mode: float
+    subspace_rank: int
+    band: tuple
+    a_inf_correction: float
+    dofs: tuple = ()
+
+    def as_dict(self) -> dict:
+        """Plain types for JSON."""
+        return {"order": self.order, "n_states": self.n_states,
+                "max_rel_error": self.max_rel_error, "mean_rel_error": self.mean_rel_error,
+                "passivity_margin": self.passivity_margin, "stable": self.stable,
+                "passivity_enforced": self.passivity_enforced,
+                "states_per_mode": self.states_per_mode, "subspace_rank": self.subspace_rank,
+                "band_rad_s": list(self.band), "a_inf_correction": self.a_inf_correction}
+
+
+@dataclass(frozen=True)
+class RadiationFit:
+    """A fitted state space, its report and the data it was fitted to (in its coordinates)."""
+
+    state_space: RadiationStateSpace
+    report: FitReport
+    omega: np.ndarray
+    added_mass: np.ndarray
+    damping: np.ndarray
+
+
+def relative_error(k_fit: np.ndarray, k_ref: np.ndarray) -> np.ndarray:
+    """rel(w) = ||K_fit(iw) - K(iw)||_F / ||K(iw)||_F, shape (n_w,)."""
+    num = np.linalg.norm((k_fit - k_ref).reshape(k_ref.shape[0], -1), axis=1)
+    den = np.linalg.norm(k_ref.reshape(k_ref.shape[0], -1), axis=1)
+    if np.any(den == 0):
+        raise ValueError("K(iw) is zero at some frequency of the band: relative error undefined")
+    return num / den
+
+
+def passivity_check(ss: RadiationStateSpace, omega_grid) -> tuple[float, np.ndarray]:
+    """Smallest eigenvalue of Re K_fit(iw) on a grid, and of its w -> 0, inf limits.
+
+    Returns
+    -------
+    min_eig : float
+        min over the grid of lambda_min(Re K_fit(iw)) [kg/s or generalized].
+    per_omega : numpy.ndarray, shape (n_w,)
+    """
+    re = np.real(ss.transfer(omega_grid))
+    per = np.linalg.eigvalsh(0.5 * (re + np.swapaxes(re, 1, 2)))[:, 0]
+    return float(per.min()), per
+
+
+def _check_matrices(omega, added_mass, damping, added_mass_inf):
+    omega = np.asarray(omega, dtype=float)
+    a = np.asarray(added_mass, dtype=float)
+    b = np.asarray(damping, dtype=float)
+    if omega.ndim != 1 or np.any(np.diff(omega) <= 0) or omega[0] <= 0:
+        raise ValueError("omega must be 1-D, increasing and > 0")
+    if a.ndim == 1:
+        a, b = a[:, None, None], b[:, None, None]
+    n = a.shape[1]
+    if a.shape != (omega.size, n, n) or b.shape != a.shape:
+        raise ValueError(f"added_mass and damping must have shape ({omega.size}, n, n), got "
+                         f"{a.shape}, {b.shape}")
+    for name, arr in (("added_mass", a), ("radiation_damping", b)):
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} has non-finite values")
+    if added_mass_inf is None:
+        a_inf = a[-1].copy()
+    else:
+        a_inf = np.asarray(added_mass_inf, dtype=float).reshape(n, n)
+    sym = lambda m: 0.5 * (m + np.swapaxes(m, -1, -2))  # noqa: E731
+    return omega, sym(a), sym(b), sym(a_inf)
+
+
+def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=None,
+                  dofs=None, band=None, max_rel_error: float = 0.02, max_order: int = 30,
+                  fit_added_mass_inf: bool = True) -> RadiationFit:
+    """Fit the MIMO state space of K(s) = B(w) + i w (A(w) - A_inf), order chosen automatically.
+
+    The mode subspace V is the smallest meeting max_rel_error / 4; then orders 1, 2, ...
+    sections are tried and the first whose fit, after passivity enforcement, meets
+    ``max_rel_error`` over the band is returned. If none does up to ``max_order``, the most
+    accurate one is returned (check ``report.max_rel_error``).
+
+    Parameters
+    ----------
+    omega : array_like, shape (n_w,)
+        BEM frequencies [rad/s].
+    added_mass, damping : array_like, shape (n_w, n_b, n_b)
+        A(w), B(w) on the database modes [kg, kg/s or generalized].
+    added_mass_inf : array_like, shape (n_b, n_b), optional
+        A_inf (default A at the last frequency); corrected if ``fit_added_mass_inf``.
+    transform : array_like, shape (n_b, n_q), optional
+        Jacobian T of the database modes w.r.t. the model coordinates q: the fit is done on
+        A_q = T^T A T, B_q = T^T B T.
+    dofs : sequence of str, optional
+        Names of the fitted coordinates.
+    band : (float, float), optional
+        Error band [rad/s] (default periods 0.6-4 s).
+    max_rel_error : float
+        Target of max_w rel(w) [-].
+    max_order : int
+        Largest number of sections tried.
+    fit_added_mass_inf : bool
+        Fit a correction of A_inf (term s dA) with the kernel.
+
+    Returns
+    -------
+    RadiationFit
+    """
+    omega, a, b, a_inf = _check_matrices(omega, added_mass, damping, added_mass_inf)
+    if transform is not None:
+        tr = np.asarray(transform, dtype=float)
+        if tr.ndim != 2 or tr.shape[0] != a.shape[1]:
+            raise ValueError(f"transform must have shape ({a.shape[1]}, n_q), got {tr.shape}")
+        a = np.einsum("ip,wij,jq->wpq", tr, a, tr)
+        b = np.einsum("ip,wij,jq->wpq", tr, b, tr)
+        a_inf = tr.T @ a_inf @ tr
+    n = a.shape[1]
+    dofs = tuple(dofs) if dofs is not None else tuple(f"q{i}" for i in range(n))
+    if len(dofs) != n:
+        raise ValueError(f"dofs has {len(dofs)} names for {n} coordinates")
+    band = wave_band() if band is None else (float(band[0]), float(band[1]))
+    if not (omega[0] <= band[0] < band[1] <= omega[-1] * (1 + 1e-9)):
+        raise ValueError(f"band {band} rad/s must lie inside the data [{omega[0]}, {omega[-1]}]")
+    if not 0 < max_rel_error < 1:
+        raise ValueError(f"max_rel_error must be in (0, 1), got {max_rel_error}")
+    if not 1 <= max_order <= 200:
+        raise ValueError(f"max_order must be in [1, 200], got {max_order}")
+    k_data = b + 1j * omega[:, None, None] * (a - a_inf[None])
+    v = vf.output_subspace(omega, k_data, band, 0.25 * max_rel_error)
+    k_sub = np.einsum("ia,wij,jb->wab", v, k_data, v)
+    in_band = (omega >= band[0] * (1 - 1e-9)) & (omega <= band[1] * (1 + 1e-9))
+    scale_b = float(np.max(np.linalg.norm(b, ord=2, axis=(1, 2))))
+    best = None
+    for order in range(1, max_order + 1):
+        cand = vf.fit_order(omega, k_sub, order, band=band, fit_a_inf=fit_added_mass_inf)
+        if cand is None:
+            continue
+        a_inf_fit = a_inf + v @ cand["d_a_inf"] @ v.T
+        k_ref = b + 1j * omega[:, None, None] * (a - a_inf_fit[None])
+
+        def error(c):
+            k_fit = np.einsum("ia,wab,jb->wij", v, vf.transfer(
+                omega, c["alpha"], c["beta"], c["gamma"], c["dc"]), v)
+            return vf.rel_error(k_fit[in_band], k_ref[in_band])
+
+        err = error(cand)
+        cand.update(a_inf=a_inf_fit, max_rel_error=float(err.max()),
+                    mean_rel_error=float(err.mean()), passivity_enforced=False)
+        if err.max() <= max_rel_error or order == max_order:
+            weight = vf._weights(omega, k_sub, band)[0]
+            gam, enforced, min_eig = vf.enforce_passivity(
+                cand["alpha"], cand["beta"], cand["gamma"], cand["dc"], omega, weight, scale_b)
+            cand.update(gamma=gam, passivity_enforced=enforced)
+            err = error(cand)
+            margin = min_eig / scale_b
+            cand.update(max_rel_error=float(err.max()), mean_rel_error=float(err.mean()),
+                        passivity_margin=0.0 if abs(margin) < vf.ZERO_EIG else margin)
+        if best is None or cand["max_rel_error"] < best["max_rel_error"]:
+            best = cand
+        if cand["max_rel_error"] <= max_rel_error and cand.get("passivity_margin", -1) >= 0:
+            best = cand
+            break
+    if best is None:
+        raise ValueError("fit_radiation: vector fitting failed at every order")
+    if "passivity_margin" not in best:  # the best order was not the checked one
+        weight = vf._weights(omega, k_sub, band)[0]
+        gam, enforced, min_eig = vf.enforce_passivity(
+            best["alpha"], best["beta"], best["gamma"], best["dc"], omega, weight, scale_b)
+        best.update(gamma=gam, passivity_enforced=enforced,
+                    passivity_margin=min_eig / scale_b)
+    ss = _realise(best, v, dofs)
+    report = _report(best, ss, a_inf, band, dofs, v.shape[1])
+    return RadiationFit(state_space=ss, report=report, omega=omega, added_mass=a, damping=b)
+
+
+def _realise(cand: dict, v: np.ndarray, dofs: tuple) -> RadiationStateSpace:
+    """Block-diagonal real realisation, 2 r states per section (see `RadiationStateSpace`)."""
+    n, r = v.shape
+    m = cand["alpha"].size
+    nx = 2 * r * m
+    a = np.zeros((nx, nx))
+    b = np.zeros((nx, n))
+    c = np.zeros((n, nx))
+    eye = np.eye(r)
+    for k in range(m):
+        i = 2 * r * k
+        a[i:i + r, i + r:i + 2 * r] = eye
+        a[i + r:i + 2 * r, i:i + r] = -cand["beta"][k] * eye
+        a[i + r:i + 2 * r, i + r:i + 2 * r] = -cand["alpha"][k] * eye
+        b[i + r:i + 2 * r] = v.T
+        c[:, i:i + r] = v @ (cand["beta"][k] * cand["dc"][k])
+        c[:, i + r:i + 2 * r] = v @ cand["gamma"][k]
+    full = lambda x: np.einsum("ia,kab,jb->kij", v, x, v)  # noqa: E731
+    return RadiationStateSpace(a=a, b=b, c=c, added_mass_inf=cand["a_inf"],
+                               alpha=cand["alpha"].copy(), beta=cand["beta"].copy(),
+                               gamma=full(cand["gamma"]), dc=full(cand["dc"]), dofs=dofs)
+
+
+def _report(cand, ss, a_inf_db, band, dofs, rank) -> FitReport:
+    den = np.linalg.norm(a_inf_db)
+    corr = float(np.linalg.norm(cand["a_inf"] - a_inf_db) / den) if den > 0 else 0.0
+    stable = bool(np.all(cand["alpha"] > 0) and np.all(cand["beta"] > 0)
+                  and np.all(ss.poles().real < 0))
+    return FitReport(order=int(cand["alpha"].size), n_states=ss.n_states,
+                     max_rel_error=float(cand["max_rel_error"]),
+                     mean_rel_error=float(cand["mean_rel_error"]),
+                     passivity_margin=float(cand["passivity_margin"]), stable=stable,
+                     passivity_enforced=bool(cand["passivity_enforced"]),
+                     states_per_mode=ss.n_states / max(len(dofs), 1), subspace_rank=int(rank),
+                     band=band, a_inf_correction=corr, dofs=dofs)
+
+
+def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6,
+                 **kwargs) -> RadiationFit:
+    """`fit_radiation` on an xarray database (paper convention, see `bagwec.hydro`).
+
+    Without ``transform``, modes whose added-mass diagonal max_w |A_ii| is below
+    ``drop_negligible`` times the largest diagonal are dropped (they carry no radiation).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        ``added_mass``, ``radiation_damping`` (omega, influenced_dof, radiating_dof) and
+        optionally ``added_mass_inf`` (influenced_dof, radiating_dof).
+    transform : array_like, shape (n_b, n_q), optional
+        Jacobian of the database modes w.r.t. the model coordinates.
+    dofs : sequence of str, optional
+        Names of the model coordinates (with ``transform``).
+    drop_negligible : float
+        Relative threshold for dropping modes [-].
+    **kwargs
+        Passed to `fit_radiation`.
+    """
+    a = ds["added_mass"].transpose("omega", "influenced_dof", "radiating_dof").values
+    b = ds["radiation_damping"].transpose("omega", "influenced_dof", "radiating_dof").values
+    a_inf = None
+    if "added_mass_inf" in ds:
+        a_inf = ds["added_mass_inf"].transpose("influenced_dof", "radiating_dof").values
+    names = [str(v) for v in ds["radiating_dof"].values]
+    if transform is None:
+        diag = np.max(np.abs(np.diagonal(a, axis1=1, axis2=2)), axis=0)
+        keep = np.nonzero(diag >= drop_negligible * diag.max())[0]
+        a, b = a[:, keep][:, :, keep], b[:, keep][:, :, keep]
+        a_inf = None if a_inf is None else a_inf[np.ix_(keep, keep)]
+        dofs = [names[i] for i in keep]
+    return fit_radiation(ds["omega"].values, a, b, a_inf, transform=transform, dofs=dofs,
+                         **kwargs)
+
+
+def plot_fit(fit: RadiationFit, path=None, *, n_pairs: int = 4):
+    """Plot A(w) and B(w), fitted vs BEM, for the largest mode pairs; returns the figure.
+
+    The pairs are the ``n_pairs`` largest by max_w |B_ij| (diagonal and off-diagonal).
+    A_fit(w) = A_inf + Im K_fit(iw) / w and B_fit(w) = Re K_fit(iw). Written to `path` if
+    given (PNG).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ss = fit.state_space
+    n = ss.b.shape[1]
+    w_dense = np.linspace(fit.omega[0], fit.omega[-1], 600)
+    k_fit = ss.transfer(w_dense)
+    scale = np.max(np.abs(fit.damping), axis=0)
+    iu = np.triu_indices(n)
+    order = np.argsort(scale[iu])[::-1][:n_pairs]
+    fig, axes = plt.subplots(2, len(order), figsize=(3.2 * len(order), 5.5), squeeze=False)
+    for col, idx in enumerate(order):
+        i, j = iu[0][idx], iu[1][idx]
+        label = f"{ss.dofs[i]} / {ss.dofs[j]}" if ss.dofs else f"{i}/{j}"
+        ax_a, ax_b = axes[0, col], axes[1, col]
+        ax_a.plot(fit.omega, fit.added_mass[:, i, j], "k.", ms=3, label="BEM")
+        ax_a.plot(w_dense, ss.added_mass_inf[i, j] + k_fit[:, i, j].imag / w_dense, "r-",
+                  label="fit")
+        ax_b.plot(fit.omega, fit.damping[:, i, j], "k.", ms=3)
+        ax_b.plot(w_dense, k_fit[:, i, j].real, "r-")
+        for ax in (ax_a, ax_b):
+            for edge in fit.report.band:
+                ax.axvline(edge, color="0.7", lw=0.8, ls="--")
+        ax_a.set_title(label, fontsize=8)
+        ax_b.set_xlabel("omega [rad/s]")
+    axes[0, 0].set_ylabel("A [kg]")
+    axes[1, 0].set_ylabel("B [kg/s]")
+    axes[0, 0].legend(fontsize=7)
+    r = fit.report
+    fig.suptitle(f"order {r.order}, {r.n_states} states, max rel err {r.max_rel_error:.3g}, "
+                 f"passivity margin {r.passivity_margin:.2g}", fontsize=9)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=120)
+    return fig
