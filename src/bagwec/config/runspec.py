@@ -54,7 +54,7 @@ from numbers import Integral, Real
 from bagwec.config.scenario import ScenarioError
 
 __all__ = ["SeaState", "RunSettings", "SEA_KEYS", "RUN_KEYS", "sea_states", "run_settings",
-           "DEFAULT_SEA"]
+           "SEA_DEFAULTS", "DEFAULT_SEA"]
 
 SEA_KINDS = ("jonswap", "regular", "calm")
 #: key -> (kind, lower, upper, unit, meaning); lower/upper are inclusive bounds
@@ -90,7 +90,22 @@ RUN_KEYS = {
     "tol_fmu": ("real", 1e-6, 1.0, "", "FMU vs nonlinear tolerance"),
 }
 HYDRO_KINDS = ("bem", "strip")
-DEFAULT_SEA = {"kind": "jonswap", "hs_m": 0.02, "tp_s": 1.6, "gamma": 3.3, "seed": 1}
+
+#: The one table of sea defaults, used by every command (``bagwec run`` / ``simulate``, the
+#: FMU's parameter start values): small waves of the model scale, in the linear regime.
+#: Key -> (value, unit). ``ramp_s`` of a regular wave defaults to 5 periods instead.
+SEA_DEFAULTS = {
+    "kind": ("jonswap", ""),
+    "hs_m": (0.02, "m"),
+    "tp_s": (1.6, "s"),
+    "gamma": (3.3, ""),
+    "seed": (1, ""),
+    "amplitude_m": (0.005, "m"),
+    "period_s": (1.4, "s"),
+    "ramp_s": (10.0, "s"),
+}
+#: The sea of a scenario without ``[sea]``.
+DEFAULT_SEA = {key: SEA_DEFAULTS[key][0] for key in ("kind", "hs_m", "tp_s", "gamma", "seed")}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -113,12 +128,12 @@ class SeaState:
 
     kind: str
     hs: float = 0.0
-    tp: float = 1.6
-    gamma: float = 3.3
-    seed: int = 1
+    tp: float = SEA_DEFAULTS["tp_s"][0]
+    gamma: float = SEA_DEFAULTS["gamma"][0]
+    seed: int = SEA_DEFAULTS["seed"][0]
     amplitude: float = 0.0
-    period: float = 1.4
-    ramp: float = 10.0
+    period: float = SEA_DEFAULTS["period_s"][0]
+    ramp: float = SEA_DEFAULTS["ramp_s"][0]
 
     @property
     def label(self) -> str:
@@ -236,9 +251,9 @@ def sea_states(scenario) -> list[SeaState]:
             continue
         base[names[key]] = _check(where, key, value, SEA_KEYS[key])
     if kind == "regular":
-        base.setdefault("amplitude", 0.005)
+        base.setdefault("amplitude", SEA_DEFAULTS["amplitude_m"][0])
     if kind == "jonswap":
-        base.setdefault("hs", DEFAULT_SEA["hs_m"])
+        base.setdefault("hs", SEA_DEFAULTS["hs_m"][0])
     out = []
     for i, value in enumerate(values):
         fields = dict(base)
