@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 from fmpy import simulate_fmu
 
-from bagwec.fmu.export import export_fmu, scenario_model
+from bagwec.fmu.export import export_fmu
+from bagwec.workflow.case import assemble
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -31,15 +32,15 @@ def main() -> None:
     args = parser.parse_args()
     database = REPO / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc"
     t0 = time.perf_counter()
-    model, excitation = scenario_model(
-        REPO / "scenarios" / "case_M.toml", hydro=args.hydro,
-        database=database if args.hydro == "bem" and database.exists() else None)
+    model = assemble(REPO / "scenarios" / "case_M.toml", hydro=args.hydro,
+                     database=database if args.hydro == "bem" and database.exists() else None
+                     ).nonlinear
     print(f"model build ({args.hydro} hydrodynamics): {time.perf_counter() - t0:.1f} s, "
           f"{model.n_x} states ({model.n_r} radiation)")
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "case_M.fmu"
         t0 = time.perf_counter()
-        res = export_fmu(model, excitation, path, model_identifier="bagwec_M")
+        res = export_fmu(model, path, model_identifier="bagwec_M")
         print(f"export: {time.perf_counter() - t0:.1f} s in all; generated C "
               f"{res.generated_c_bytes / 1e6:.2f} MB; gcc -O2 compile time "
               f"{res.compile_time_s:.1f} s; FMU size {res.fmu_bytes / 1e6:.2f} MB")

@@ -18,33 +18,32 @@ from pathlib import Path
 
 import numpy as np
 
-from bagwec.config.scenario import load_scenario
+from bagwec.config.runspec import SeaState
 from bagwec.timedomain.integrate import simulate
-from bagwec.workflow.simulate import case_model, run_scenario, sea
+from bagwec.timedomain.waves import REPEAT_FACTOR
+from bagwec.workflow.case import assemble
+from bagwec.workflow.simulate import sea_wave, simulate_case
 
 ROOT = Path(__file__).resolve().parents[1]
 DURATION = 10800.0
-SEA = dict(wave="jonswap", hs=0.04, tp=1.6, gamma=3.3, seed=1)
+SEA = SeaState(kind="jonswap", hs=0.04, tp=1.6, gamma=3.3, seed=1)
 RUN = dict(dt=0.1, rtol=1e-3, atol=1e-6)  # output at 10 Hz (16 samples per Tp)
 
 
 def main() -> None:
-    scenario = load_scenario(ROOT / "scenarios" / "case_M.toml")
-    database = sys.argv[1] if len(sys.argv) > 1 else None
-    if database is None and (ROOT / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc").exists():
-        database = ROOT / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc"
+    database = sys.argv[1] if len(sys.argv) > 1 else None  # default: the case's own
     start = time.perf_counter()
-    cm = case_model(scenario, database=database)
-    model = cm.model
+    cm = assemble(ROOT / "scenarios" / "case_M.toml", database=database)
+    model = cm.nonlinear
     print(f"model: case M, N = {model.equilibrium.n_elements} elements, {model.n_x} states "
           f"({2 * model.n_q} mechanical, 1 air, {model.n_r} radiation); "
           f"build + fit {time.perf_counter() - start:.1f} s; database {model.hydro.source}")
     start = time.perf_counter()
-    run_scenario(scenario, case=cm, duration=5.0, compiled=True, **SEA, **RUN)
-    print(f"C code of the RHS + Jacobian (gcc -O1, cached in bagwec.model_codegen) + 5 s "
+    simulate_case(cm, SEA, duration=5.0, compiled=True, **RUN)
+    print(f"C code of the RHS + Jacobian (gcc -O1, cached by bagwec.timedomain.codegen) + 5 s "
           f"warm-up: {time.perf_counter() - start:.1f} s")
 
-    result = run_scenario(scenario, case=cm, duration=DURATION, compiled=True, **SEA, **RUN)
+    result = simulate_case(cm, SEA, duration=DURATION, compiled=True, **RUN)
     ds = result.dataset
     wall = result.wall_time_s
     n_rhs, rhs_wall = ds.attrs["n_rhs_calls"], ds.attrs["rhs_wall_time_s"]
@@ -64,11 +63,10 @@ def main() -> None:
           f"mean air volume transfer {1e3 * float(ds.air_volume_transfer.mean()):.4f} L")
 
     ref_duration = 300.0
-    omega_db = cm.excitation[0]
-    waves = sea("jonswap", duration=DURATION, hs=SEA["hs"], tp=SEA["tp"], gamma=SEA["gamma"],
-                seed=SEA["seed"], omega_range=(omega_db[0], omega_db[-1]))  # the same sea
-    ref = simulate(model, duration=ref_duration, dt=RUN["dt"], wave=waves,
-                   excitation=cm.excitation, rtol=1e-6, atol=1e-9).dataset
+    waves = sea_wave(SEA, repeat_period=REPEAT_FACTOR * DURATION,  # the same sea
+                     omega_range=model.excitation.omega_range)
+    ref = simulate(model, duration=ref_duration, dt=RUN["dt"], wave=waves, rtol=1e-6,
+                   atol=1e-9, ramp_duration=SEA.ramp).dataset
     part = ds.sel(time=slice(0, ref_duration))
     rel_power = float(part.pto_power.mean()) / float(ref.pto_power.mean()) - 1
     rel_z = float(np.abs(part.z_float.values - ref.z_float.values).max()

@@ -24,7 +24,7 @@ from bagwec.frequency import linear as frequency
 from bagwec.hydro import bem as hydro
 from bagwec.timedomain.integrate import simulate
 from bagwec.timedomain.waves import RegularWave
-from bagwec.workflow.simulate import case_model
+from bagwec.workflow.case import assemble
 
 ROOT = Path(__file__).resolve().parents[1]
 AMPLITUDES = (0.001, 0.002, 0.005, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.1, 0.12, 0.15)
@@ -39,9 +39,9 @@ def _database(name):
 def peak_period(cm, scenario, database):
     """Period of the largest linear PTO power in 0.8-2.5 s and the linear responses there."""
     ds = hydro.load_database(database) if database else hydro.load_or_compute(
-        cm.model.equilibrium, progress=False)
-    lin = frequency.linear_model(cm.model.equilibrium, scenario.case)
-    coeffs = frequency.hydro_coefficients(ds, lin.mode_names, cm.model.equilibrium)
+        cm.nonlinear.equilibrium, progress=False)
+    lin = frequency.linear_model(cm.nonlinear.equilibrium, scenario.case)
+    coeffs = frequency.hydro_coefficients(ds, lin.mode_names, cm.nonlinear.equilibrium)
     omegas = np.linspace(2 * math.pi / 2.5, 2 * math.pi / 0.8, 200)
     sol = frequency.solve(lin, coeffs, omegas)
     k = int(np.argmax(sol["power"]))
@@ -54,8 +54,8 @@ def run(cm, amplitude, period):
     """One regular-wave run: (normalised responses or None, status, limit, limit time)."""
     omega = 2 * math.pi / period
     wave = RegularWave(amplitude=amplitude, period=period, ramp_duration=5 * period)
-    res = simulate(cm.model, duration=N_PERIODS * period, dt=period / 40, wave=wave,
-                   excitation=cm.excitation, rtol=1e-6, atol=1e-9)
+    res = simulate(cm.nonlinear, duration=N_PERIODS * period, dt=period / 40, wave=wave,
+                   rtol=1e-6, atol=1e-9)
     if res.status != "ok":
         return None, res.status, res.limit, res.limit_time
     ds = res.dataset
@@ -71,7 +71,7 @@ def run(cm, amplitude, period):
 def sweep(name):
     scenario = load_scenario(ROOT / "scenarios" / f"case_{name}.toml")
     database = _database(name)
-    cm = case_model(scenario, database=database)
+    cm = assemble(scenario, database=database)
     period, linear = peak_period(cm, scenario, database)
     rows, stop = [], None
     for amplitude in AMPLITUDES:

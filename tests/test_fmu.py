@@ -30,14 +30,17 @@ DATABASE_M = REPO / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc"
 
 @pytest.fixture(scope="session")
 def built(tmp_path_factory):
-    from bagwec.fmu.export import export_fmu, scenario_model
+    from bagwec.fmu.export import export_fmu
+    from bagwec.workflow.case import assemble
 
     if not DATABASE_M.exists():
         pytest.fail(f"no committed BEM database {DATABASE_M}")
-    model, excitation = scenario_model(REPO / "scenarios" / "case_M.toml", hydro="bem",
-                                       database=DATABASE_M)
+    model = assemble(REPO / "scenarios" / "case_M.toml", hydro="bem",
+                     database=DATABASE_M).nonlinear
     path = tmp_path_factory.mktemp("fmu") / "case_M.fmu"
-    result = export_fmu(model, excitation, path, model_identifier="bagwec_M")
+    result = export_fmu(model, path, model_identifier="bagwec_M")
+    # (omega, X) arrays of the model's own table, for the reference computations below
+    excitation = (model.excitation.omega, model.excitation.force)
     return {"model": model, "excitation": excitation, "path": str(path), "result": result}
 
 
@@ -161,7 +164,7 @@ def test_sea_grid_matches_python(sea_lib, built):
     model = built["model"]
     omega_db, x_model = built["excitation"]
     hs, tp, gamma, seed, duration, knot, ramp = 0.05, 1.3, 3.3, 7, 600.0, 0.25, 10.0
-    sea = fmu_sea(omega_db, hs=hs, tp=tp, gamma=gamma, seed=seed, duration=duration)
+    sea = fmu_sea(model.excitation, hs=hs, tp=tp, gamma=gamma, seed=seed, duration=duration)
     buf = ctypes.create_string_buffer(sea_lib.bagwec_sea_struct_size())
     libc = ctypes.CDLL(None)
     dp = ctypes.POINTER(ctypes.c_double)
@@ -229,10 +232,10 @@ def test_cs_equals_same_integrator_jonswap(built):
 
     model, exc = built["model"], built["excitation"]
     hs, tp, seed, duration, ramp, stop = 0.04, 1.4, 3, 1000.0, 5.0, 15.0
-    sea = fmu_sea(exc[0], hs=hs, tp=tp, gamma=3.3, seed=seed, duration=duration)
+    sea = fmu_sea(model.excitation, hs=hs, tp=tp, gamma=3.3, seed=seed, duration=duration)
     res = _run(built, stop=stop, wave_mode=1, hs=hs, tp=tp, seed=seed, wave_duration=duration,
                ramp_time=ramp, wave_dt=0.25, step_size=0.025)
-    _, _, u = irregular_input(model, sea, exc[0], exc[1], 0.05, int(stop / 0.05) + 21, ramp,
+    _, _, u = irregular_input(model, sea, 0.05, int(stop / 0.05) + 21, ramp,
                               hold=5)
 
     def u_of_t(t):
@@ -280,7 +283,7 @@ def test_pto_control_step_relinearises(built):
 def _simulate_reference(model, exc, wave, stop, ramp=None):
     from bagwec.timedomain.integrate import simulate
 
-    r = simulate(model, duration=stop, dt=0.05, wave=wave, excitation=exc, rtol=1e-8,
+    r = simulate(model, duration=stop, dt=0.05, wave=wave, rtol=1e-8,
                  atol=1e-10, ramp_duration=ramp)
     assert r.status == "ok"
     return r.dataset
@@ -312,7 +315,7 @@ def test_jonswap_equals_simulate(built):
     from bagwec.fmu.export import fmu_sea
 
     hs, tp, seed, duration, ramp = 0.04, 1.4, 5, 1000.0, 5.0
-    sea = fmu_sea(built["excitation"][0], hs=hs, tp=tp, gamma=3.3, seed=seed,
+    sea = fmu_sea(built["model"].excitation, hs=hs, tp=tp, gamma=3.3, seed=seed,
                   duration=duration)
     ds = _simulate_reference(built["model"], built["excitation"], sea, 20.0, ramp=ramp)
     res = _run(built, wave_mode=1, hs=hs, tp=tp, seed=seed, wave_duration=duration,
@@ -574,9 +577,11 @@ def test_cli_export_and_wheel(tmp_path):
 
 
 def _raise_fmi4(out):
-    from bagwec.fmu.export import export_scenario
+    from bagwec.workflow.case import assemble
+    from bagwec.workflow.export import export_case
 
-    export_scenario(REPO / "scenarios" / "case_M.toml", out, fmi_version=4, hydro="strip")
+    export_case(assemble(REPO / "scenarios" / "case_M.toml", hydro="strip"), out,
+                fmi_version=4)
 
 
 @pytest.mark.slow
@@ -590,7 +595,7 @@ def test_fmi3_equals_fmi2(built, tmp_path):
     from bagwec.fmu.export import export_fmu
 
     path = tmp_path / "case_M_fmi3.fmu"
-    res = export_fmu(built["model"], built["excitation"], path, fmi_version=3,
+    res = export_fmu(built["model"], path, fmi_version=3,
                      model_identifier="bagwec_M", optimisation="-O1")
     assert res.compile_time_s < 60
     assert validate_fmu(str(path)) == []

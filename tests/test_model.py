@@ -147,14 +147,14 @@ def test_linearisation_with_fitted_memory_within_fit_error(name, scenario_dir):
     from bagwec.frequency import linear as frequency
     from bagwec.hydro import bem as hydro
     from bagwec.timedomain.linearise import frequency_response
-    from bagwec.workflow.simulate import case_model
+    from bagwec.workflow.case import assemble
 
     database = __import__("bagwec.hydro.bem").hydro.bem.reference_dir() / f"hydro_{name}.nc"
     if not database.exists():
         pytest.fail(f"no committed database {database.name}")
     sc = load_scenario(scenario_dir / f"case_{name}.toml")
-    cm = case_model(sc, database=database)
-    model = cm.model
+    case = assemble(sc, database=database)
+    model = case.nonlinear
     ds = hydro.load_database(database)
     lin = frequency.linear_model(model.equilibrium, sc.case)
     coeffs = frequency.hydro_coefficients(ds, lin.mode_names, model.equilibrium)
@@ -163,7 +163,7 @@ def test_linearisation_with_fitted_memory_within_fit_error(name, scenario_dir):
     a, b = model.hydro.frequency_coefficients(omegas)
     x = coeffs.at(omegas)[2]
     mine = frequency_response(model, omegas, a, b, x, model.parameters(fabric_damping=0.0))
-    bound = 2 * cm.fit_report["max_rel_error"]
+    bound = 2 * case.radiation_fit.report.max_rel_error
     for key in ("p1", "p2", "power"):
         assert np.max(np.abs(mine[key] - ref[key])) < bound * np.max(np.abs(ref[key])), key
     err = np.max(np.abs(mine["xi"] - ref["xi"]), axis=0) / np.max(np.abs(ref["xi"]), axis=0)

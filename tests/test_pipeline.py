@@ -18,7 +18,7 @@ import xarray as xr
 from bagwec.config.runspec import run_settings, sea_states
 from bagwec.config.scenario import ScenarioError, load_scenario
 from bagwec.validation.analysis import component_amplitudes, harmonic_fit
-from bagwec.workflow.run import reference_database, run
+from bagwec.workflow.run import run
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted(p for p in (REPO_ROOT / "scenarios").glob("*.toml") if p.name != "device.toml")
@@ -26,11 +26,12 @@ SCENARIOS = sorted(p for p in (REPO_ROOT / "scenarios").glob("*.toml") if p.name
 
 def _has_reference(path: Path) -> bool:
     """A database the run can use without BEM: [run] database or a current reference one."""
+    from bagwec.hydro.bem import reference_database_for
     from bagwec.statics.chain import solve_case
 
     sc = load_scenario(path)
     return ("database" in sc.extras.get("run", {})
-            or reference_database(sc.case.name, solve_case(sc.device, sc.case)) is not None)
+            or reference_database_for(solve_case(sc.device, sc.case)) is not None)
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
@@ -83,7 +84,7 @@ def test_strip_hydrodynamics_runs_without_linear_model(tmp_path):
     path = _scenario(tmp_path, "kind = 'regular'\namplitude_m = 0.002\nperiod_s = 1.4\n",
                      "hydro = 'strip'\nwindow_s = 14.0\ntransient_s = 7.0\nfmu = false\n")
     outcome = run(path, tmp_path / "out", stream=None, plots=False)
-    assert outcome.database is None and outcome.linear is None
+    assert outcome.case.database is None and outcome.linear is None
     s = outcome.seas[0]
     assert s.status == "ok" and s.analysis["rows"] == [] and s.passed is None
     assert s.analysis["mean_power"]["nonlinear"] > 0

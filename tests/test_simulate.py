@@ -6,12 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from bagwec.timedomain.integrate import (
-    excitation_from_database,
-    irregular_input,
-    save_run,
-    simulate,
-)
+from bagwec.timedomain.integrate import irregular_input, save_run, simulate
 from bagwec.timedomain.model import Hydrodynamics, build_model
 from bagwec.timedomain.waves import RegularWave
 
@@ -35,9 +30,9 @@ def _database(name):
 
 @pytest.fixture(scope="module")
 def case_m(scenario_dir):
-    from bagwec.workflow.simulate import case_model
+    from bagwec.workflow.case import assemble
 
-    return case_model(_scenario(scenario_dir, "M"), database=_database("M"))
+    return assemble(_scenario(scenario_dir, "M"), database=_database("M"))
 
 
 def _harmonic(ds, omega, n_periods=10):
@@ -64,15 +59,15 @@ def _frequency_reference(model, scenario, database, omegas):
             "p1": ref["p1"][back], "p2": ref["p2"][back], "power": ref["power"][back]}
 
 
-def _check_regular(model, excitation, ref, k, period):
+def _check_regular(model, ref, k, period):
     """A 1 mm regular wave: harmonics and mean power within 2 % / 0.05 rad of the linear
     model, and the energy balance (excitation - radiation - fabric damping = PTO) to 1 %."""
     omega = 2 * math.pi / period
     wave = RegularWave(amplitude=AMPLITUDE, period=period, ramp_duration=5 * period)
     # at least 45 s: the slowest free transients (lightly damped bag modes) must have died out
     duration = period * math.ceil(max(30 * period, 45.0) / period)
-    res = simulate(model, duration=duration, dt=period / 40, wave=wave,
-                   excitation=excitation, rtol=1e-7, atol=1e-10)
+    res = simulate(model, duration=duration, dt=period / 40, wave=wave, rtol=1e-7,
+                   atol=1e-10)
     assert res.status == "ok"
     harm, sel = _harmonic(res.dataset, omega)
     for name, z in harm.items():
@@ -88,7 +83,7 @@ def _check_regular(model, excitation, ref, k, period):
 
 
 def test_calm_water_stays_at_rest(case_m):
-    res = simulate(case_m.model, duration=10.0, dt=0.1, rtol=1e-6, atol=1e-9)
+    res = simulate(case_m.nonlinear, duration=10.0, dt=0.1, rtol=1e-6, atol=1e-9)
     ds = res.dataset
     assert res.status == "ok" and ds.sizes["time"] == 101
     for name in ("z_float", "z_cylinder", "z_top", "z_bottom"):
@@ -102,48 +97,52 @@ def test_calm_water_stays_at_rest(case_m):
 def test_regular_wave_case_m_matches_frequency_model(case_m, scenario_dir):
     """Default-tier version of the slow sweep: case M at one period."""
     period = 1.4
-    ref = _frequency_reference(case_m.model, _scenario(scenario_dir, "M"), _database("M"),
+    ref = _frequency_reference(case_m.nonlinear, _scenario(scenario_dir, "M"), _database("M"),
                                [2 * math.pi / period])
-    _check_regular(case_m.model, case_m.excitation, ref, 0, period)
+    _check_regular(case_m.nonlinear, ref, 0, period)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["U", "M", "L"])
 def test_regular_waves_match_frequency_model(name, scenario_dir):
     """1 mm regular waves at 6 periods in 0.8-2.5 s, cases U, M, L (fitted radiation)."""
-    from bagwec.workflow.simulate import case_model
+    from bagwec.workflow.case import assemble
 
     scenario = _scenario(scenario_dir, name)
     database = _database(name)
-    cm = case_model(scenario, database=database)
+    model = assemble(scenario, database=database).nonlinear
     periods = np.linspace(0.8, 2.5, 6)
-    ref = _frequency_reference(cm.model, scenario, database, 2 * np.pi / periods)
+    ref = _frequency_reference(model, scenario, database, 2 * np.pi / periods)
     for k, period in enumerate(periods):
-        _check_regular(cm.model, cm.excitation, ref, k, period)
+        _check_regular(model, ref, k, period)
 
 
 def test_exact_memory_model_matches_its_linearisation(scenario_dir):
     """With a synthetic memory model whose A(w), B(w) are exact (no fit error), the 1 mm run
     reproduces the model's own linear response to 0.5 % (time integration check)."""
-    from bagwec.statics.chain import solve_case
+    from dataclasses import replace
+
+    from bagwec.statics.chain import basis_mode_names, solve_case
+    from bagwec.timedomain.excitation import ExcitationTable
     from bagwec.timedomain.linearise import frequency_response
 
     sc = _scenario(scenario_dir, "U")
     eq = solve_case(sc.device, sc.case)
-    hyd = Hydrodynamics.synthetic(eq, seed=2)
-    model = build_model(sc.device, sc.case, hyd, equilibrium=eq)
     period = 1.2
     omega = 2 * math.pi / period
     omegas = np.linspace(0.3, 14.0, 100)
     x_basis = np.zeros((omegas.size, 2 * eq.n_elements), dtype=complex)
     x_basis[:, 0] = sc.device.water.rho_g * math.pi * eq.waterplane_radius**2
     x_basis[:, 1] = -0.2j * x_basis[:, 0]
-    excitation = (omegas, model.excitation_vector(x_basis))
+    table = ExcitationTable(omega=omegas, force=x_basis,
+                            components=tuple(basis_mode_names(eq.n_elements)))
+    hyd = replace(Hydrodynamics.synthetic(eq, seed=2), excitation=table)
+    model = build_model(sc.device, sc.case, hyd, equilibrium=eq)
     a, b = hyd.frequency_coefficients([omega])
     lin = frequency_response(model, [omega], a, b, x_basis[:1])
     wave = RegularWave(amplitude=AMPLITUDE, period=period, ramp_duration=5 * period)
-    res = simulate(model, duration=30 * period, dt=period / 40, wave=wave,
-                   excitation=excitation, rtol=1e-7, atol=1e-10)
+    res = simulate(model, duration=30 * period, dt=period / 40, wave=wave, rtol=1e-7,
+                   atol=1e-10)
     harm, _ = _harmonic(res.dataset, omega)
     for name, ref in (("z_top", lin["xi"][0, 0]), ("z_bottom", lin["xi"][0, 1]),
                       ("p1", lin["p1"][0]), ("p2", lin["p2"][0])):
@@ -155,8 +154,7 @@ def test_large_wave_stops_at_a_limit_and_saves(case_m, tmp_path):
     import xarray as xr
 
     wave = RegularWave(amplitude=0.15, period=1.6, ramp_duration=3.0)
-    res = simulate(case_m.model, duration=30.0, wave=wave, excitation=case_m.excitation,
-                   rtol=1e-5, atol=1e-8)
+    res = simulate(case_m.nonlinear, duration=30.0, wave=wave, rtol=1e-5, atol=1e-8)
     assert res.status in ("limit", "integration_failure")
     assert res.limit is not None and 0 < res.limit_time < 30.0
     ds = res.dataset
@@ -170,8 +168,7 @@ def test_large_wave_stops_at_a_limit_and_saves(case_m, tmp_path):
 
 def test_integration_failure_is_reported(case_m):
     wave = RegularWave(amplitude=0.01, period=1.4, ramp_duration=2.0)
-    res = simulate(case_m.model, duration=5.0, wave=wave, excitation=case_m.excitation,
-                   max_steps=3)
+    res = simulate(case_m.nonlinear, duration=5.0, wave=wave, max_steps=3)
     assert res.status == "integration_failure" and res.limit == "integration_failure"
     assert res.dataset.sizes["time"] >= 1
     assert all(np.all(np.isfinite(res.dataset[v].values)) for v in res.dataset.data_vars)
@@ -179,13 +176,13 @@ def test_integration_failure_is_reported(case_m):
 
 def test_irregular_input_reproduces_the_excitation(case_m):
     """The quintic input polynomials follow the exact excitation between the knots."""
-    from bagwec.timedomain.waves import WaveComponents
-    from bagwec.workflow.simulate import sea
+    from bagwec.timedomain.waves import WaveComponents, jonswap_wave
 
-    model = case_m.model
-    omega_db, x_model = case_m.excitation
-    waves = sea("jonswap", duration=120.0, omega_range=(omega_db[0], omega_db[-1]))
-    t, eta, u = irregular_input(model, waves, omega_db, x_model, 0.05, 2401)
+    model = case_m.nonlinear
+    omega_db, x_model = model.excitation.omega, model.excitation.force
+    waves = jonswap_wave(hs=0.04, tp=1.6, seed=1, duration=120.0,
+                         omega_range=model.excitation.omega_range)
+    t, eta, u = irregular_input(model, waves, 0.05, 2401)
     mid = t[:-1] + 0.025
     coef = u[:-1].reshape(6, model.n_exc, -1)
     tau = mid - u[-1]
@@ -212,14 +209,19 @@ def test_jonswap_run_and_json_cli(scenario_dir, tmp_path, capsys):
 
 
 def test_excitation_vector_maps_the_database(case_m):
+    """The model's own excitation table is the database's X(w) through T (and w_1 for the
+    top tension), on the database's frequencies."""
     from bagwec.hydro import bem as hydro
 
     ds = hydro.load_database(_database("M"))
-    omega, x = excitation_from_database(case_m.model, ds)
-    assert x.shape == (omega.size, case_m.model.n_exc)
-    t0 = case_m.model.basis_jacobian
+    model = case_m.nonlinear
+    table = model.excitation
+    assert table.force.shape == (ds.sizes["omega"], model.n_exc)
+    assert np.array_equal(table.omega, ds["omega"].values)
     raw = ds["excitation_force"].isel(wave_direction=0).transpose("omega", "influenced_dof")
-    assert np.allclose(x[:, :-1], raw.values @ t0)
+    assert np.allclose(table.force[:, :-1], raw.values @ model.basis_jacobian)
+    assert np.allclose(table.force[:, -1], raw.values @ model.tension_basis)
+    assert np.allclose(table.force, model.excitation_vector(raw.values))
 
 
 @pytest.mark.slow
@@ -227,13 +229,14 @@ def test_compiled_run_matches_interpreted(case_m, tmp_path, monkeypatch):
     """The C build of the right-hand side gives the interpreted run's states; the library is
     cached (a second build of the same model is a file lookup)."""
     from bagwec.timedomain.codegen import codegen_cache_dir
-    from bagwec.workflow.simulate import sea
+    from bagwec.timedomain.waves import jonswap_wave
 
     monkeypatch.setenv("BAGWEC_CACHE_DIR", str(tmp_path))
-    omega_db = case_m.excitation[0]
-    waves = sea("jonswap", duration=20.0, omega_range=(omega_db[0], omega_db[-1]))
-    runs = [simulate(case_m.model, duration=20.0, wave=waves, excitation=case_m.excitation,
-                     rtol=1e-8, atol=1e-11, compiled=flag).dataset for flag in (False, True)]
+    model = case_m.nonlinear
+    waves = jonswap_wave(hs=0.04, tp=1.6, seed=1, duration=20.0,
+                         omega_range=model.excitation.omega_range)
+    runs = [simulate(model, duration=20.0, wave=waves, rtol=1e-8, atol=1e-11,
+                     compiled=flag).dataset for flag in (False, True)]
     z = [r["z_float"].values for r in runs]
     assert np.max(np.abs(z[1] - z[0])) < 1e-5 * np.max(np.abs(z[0]))
     assert len(list(codegen_cache_dir().glob("bag_dae_*.so"))) == 1

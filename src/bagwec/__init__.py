@@ -55,9 +55,12 @@ _LAZY = {
     "RegularWave": "timedomain.waves", "jonswap_wave": "timedomain.waves",
     "irregular_wave": "timedomain.waves",
     # nonlinear model and runs
-    "build_model": "timedomain.model", "run_scenario": "workflow.simulate",
+    "build_model": "timedomain.model", "ExcitationTable": "timedomain.excitation",
+    # one assembly of a case, and the commands' library calls
+    "assemble": "workflow.case", "CaseAssembly": "workflow.case",
+    "simulate_case": "workflow.simulate", "export_case": "workflow.export",
     # FMU, main job
-    "export_fmu": "fmu.export", "export_scenario": "fmu.export", "run": "workflow.run",
+    "export_fmu": "fmu.export", "run": "workflow.run",
     "run_batch": "workflow.batch",
 }
 

@@ -30,31 +30,30 @@ def fit_summary(fit) -> dict:
 
 
 def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error: float = 0.02):
-    """Load the case's database and fit it; returns a `bagwec.radiation.RadiationFit`.
+    """The radiation fit of a case's database (`bagwec.timedomain.radiation.RadiationFit`).
 
     Parameters
     ----------
     scenario_path : str or Path
-        Case TOML file.
+        Case TOML file (`bagwec.workflow.case.assemble` finds its database).
     database : str or Path, optional
-        BEM database file to use instead of the cached one.
+        BEM database file to use instead of the case's own.
     transform : array_like, optional
-        Jacobian (n_basis, n_q) of the basis modes w.r.t. the model coordinates.
+        Jacobian (n_basis, n_q) of the basis modes w.r.t. the model coordinates (then the fit
+        is made here in those coordinates, not the case's basis-mode fit).
     max_rel_error : float
         Error target over periods 0.6-4 s [-].
     """
-    from bagwec.hydro import bem as hydro
+    from bagwec.workflow.case import assemble
+
+    case = assemble(scenario_path, hydro="bem", database=database,
+                    max_rel_error=max_rel_error)
+    if transform is None:
+        return case.radiation_fit
     from bagwec.timedomain.radiation import fit_database
 
-    if database is not None:
-        ds = hydro.load_database(database)
-    else:
-        from bagwec.config.scenario import load_scenario
-        from bagwec.statics.chain import solve_case
-
-        scenario = load_scenario(scenario_path)
-        ds = hydro.load_or_compute(solve_case(scenario.device, scenario.case))
-    return fit_database(ds, transform=transform, max_rel_error=max_rel_error)
+    return fit_database(case.database.dataset, transform=transform,
+                        max_rel_error=max_rel_error)
 
 
 def _run(args) -> int:

@@ -18,15 +18,17 @@ JSON_KEYS = ("database", "n_modes", "n_omega", "wall_time_s", "heave_natural_per
 
 
 def _run(args) -> int:
-    from bagwec.config.scenario import load_scenario
     from bagwec.hydro import bem as hydro
-    from bagwec.statics.chain import solve_case
+    from bagwec.workflow.case import assemble
 
     start = time.perf_counter()
-    scenario = load_scenario(args.scenario)
-    eq = solve_case(scenario.device, scenario.case)
-    ds = hydro.load_or_compute(eq, out=args.out, use_cache=not args.no_cache,
-                               progress=True)
+    case = assemble(args.scenario, hydro="bem", progress=True)
+    eq = case.equilibrium
+    if args.out is None and not args.no_cache:
+        ds = case.database.dataset
+    else:  # the database at another path, or recomputed: this command's own options
+        ds = hydro.load_or_compute(eq, out=args.out, use_cache=not args.no_cache,
+                                   progress=True)
     period = hydro.rigid_device_heave_period(eq, ds)
     wall = time.perf_counter() - start
     summary = {
@@ -39,7 +41,8 @@ def _run(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    source = "reused from the cache" if ds.attrs.get("from_cache") else "computed"
+    source = {"cache": "reused from the cache", "reference": "shipped reference database",
+              "computed": "computed"}.get(ds.attrs.get("database_origin"), "given file")
     print(f"database {summary['database']} ({source}): {summary['n_modes']} modes, "
           f"{summary['n_omega']} frequencies + infinity, {wall:.1f} s")
     if period is not None:

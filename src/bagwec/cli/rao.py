@@ -129,19 +129,13 @@ def plot_figure10(datasets, path) -> Path:
 
 
 def _response_of(path, args, periods):
-    from bagwec.config.scenario import load_scenario
     from bagwec.frequency.response import scenario_response
-    from bagwec.hydro import bem as hydro
-    from bagwec.statics.chain import solve_case
+    from bagwec.workflow.case import assemble
 
-    scenario = load_scenario(path)
-    if args.database is not None:
-        database = hydro.load_database(args.database)
-    else:
-        database = hydro.load_or_compute(solve_case(scenario.device, scenario.case))
+    case = assemble(path, hydro="bem", database=args.database)
     omegas = None if periods is None else 2 * math.pi / periods
-    return scenario_response(scenario, database, omegas, tanks=args.tanks, tubes=args.tubes,
-                             optimal_pto=args.optimal_pto)
+    return scenario_response(case.scenario, case.database.dataset, omegas, tanks=args.tanks,
+                             tubes=args.tubes, optimal_pto=args.optimal_pto)
 
 
 def _run(args) -> int:

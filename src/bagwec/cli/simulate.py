@@ -1,8 +1,9 @@
 """``bagwec simulate SCENARIO``: a time-domain run of the nonlinear model.
 
-Regular: ``--wave regular --amplitude 0.001 --period 1.4 --duration 60 --out run.nc``;
-irregular: ``--wave jonswap --hs 0.04 --tp 1.6 --gamma 3.3 --seed 1 --duration 10800``.
-One call of `bagwec.runs.run_scenario`.
+Regular: ``--wave regular --amplitude 0.005 --period 1.4 --duration 60 --out run.nc``;
+irregular: ``--wave jonswap --hs 0.02 --tp 1.6 --gamma 3.3 --seed 1 --duration 10800``.
+Defaults of the sea from `bagwec.config.runspec.SEA_DEFAULTS` (shown in ``--help``).
+One call of `bagwec.workflow.simulate.simulate_case` on `bagwec.workflow.case.assemble`.
 """
 
 from __future__ import annotations
@@ -10,23 +11,39 @@ from __future__ import annotations
 from pathlib import Path
 
 from bagwec.cli.common import add_scenario_argument, print_json
+from bagwec.config.runspec import SEA_DEFAULTS
 
 __all__ = ["register"]
 
 
-def _run(args) -> int:
-    from bagwec.config.scenario import load_scenario
-    from bagwec.workflow.simulate import run_scenario
+def sea_of(args):
+    """The `SeaState` of the command line: ``--wave`` and its keys, defaults `SEA_DEFAULTS`.
 
-    scenario = load_scenario(args.scenario)
-    result = run_scenario(
-        scenario, wave=args.wave, duration=args.duration, dt=args.dt,
-        amplitude=args.amplitude, period=args.period, hs=args.hs, tp=args.tp,
-        gamma=args.gamma, seed=args.seed, ramp_duration=args.ramp, hydro=args.hydro,
-        database=args.database, rtol=args.rtol, atol=args.atol,
-        compiled=args.compiled, progress=not args.json and not args.quiet, out=args.out,
-        pto_law=args.pto_law, pto_quadratic=args.pto_quadratic)
-    summary = result.summary()
+    The ramp defaults to 5 periods (regular) or ``ramp_s`` (JONSWAP).
+    """
+    from bagwec.config.runspec import SeaState
+
+    if args.wave == "calm":
+        return SeaState(kind="calm")
+    if args.wave == "regular":
+        ramp = 5 * args.period if args.ramp is None else args.ramp
+        return SeaState(kind="regular", amplitude=args.amplitude, period=args.period,
+                        ramp=ramp)
+    return SeaState(kind="jonswap", hs=args.hs, tp=args.tp, gamma=args.gamma, seed=args.seed,
+                    ramp=SEA_DEFAULTS["ramp_s"][0] if args.ramp is None else args.ramp)
+
+
+def _run(args) -> int:
+    from bagwec.workflow.case import assemble
+    from bagwec.workflow.simulate import simulate_case
+
+    sea = sea_of(args)
+    case = assemble(args.scenario, hydro=args.hydro, database=args.database,
+                    pto_law=args.pto_law, pto_quadratic=args.pto_quadratic)
+    result = simulate_case(case, sea, duration=args.duration, dt=args.dt, rtol=args.rtol,
+                           atol=args.atol, compiled=args.compiled,
+                           progress=not args.json and not args.quiet, out=args.out)
+    summary = {"sea": sea.label, **result.summary()}
     if args.out is not None:
         summary["out"] = str(args.out)
     if args.json:
@@ -45,20 +62,23 @@ def register(subparsers) -> None:
         "validity limit or an integration failure (what was computed is still written).")
     add_scenario_argument(p)
     p.add_argument("--wave", choices=("regular", "jonswap", "calm"), default="regular")
-    p.add_argument("--amplitude", type=float, default=0.001, help="regular: amplitude [m]")
-    p.add_argument("--period", type=float, default=1.4, help="regular: period [s]")
-    p.add_argument("--hs", type=float, default=0.04, help="jonswap: Hs [m]")
-    p.add_argument("--tp", type=float, default=1.6, help="jonswap: peak period [s]")
-    p.add_argument("--gamma", type=float, default=3.3, help="jonswap: peak enhancement [-]")
-    p.add_argument("--seed", type=int, default=1, help="jonswap: random phase seed")
+    for flag, key, kind, what in (("--amplitude", "amplitude_m", float, "regular: amplitude"),
+                                  ("--period", "period_s", float, "regular: period"),
+                                  ("--hs", "hs_m", float, "jonswap: significant height"),
+                                  ("--tp", "tp_s", float, "jonswap: peak period"),
+                                  ("--gamma", "gamma", float, "jonswap: peak enhancement"),
+                                  ("--seed", "seed", int, "jonswap: random phase seed")):
+        value, unit = SEA_DEFAULTS[key]
+        p.add_argument(flag, type=kind, default=value,
+                       help=f"{what}{f' [{unit}]' if unit else ''} (default {value})")
     p.add_argument("--ramp", type=float, default=None,
                    help="start-up ramp [s] (default 5 periods regular, 10 s jonswap)")
     p.add_argument("--duration", type=float, default=60.0, help="simulated time [s]")
     p.add_argument("--dt", type=float, default=0.05, help="output interval [s]")
     p.add_argument("--out", type=Path, default=None, help="netCDF file of the time series")
-    p.add_argument("--hydro", choices=("bem", "strip"), default="bem",
-                   help="BEM database + fitted radiation (default) or a crude strip "
-                   "estimate without BEM (development only)")
+    p.add_argument("--hydro", choices=("bem", "strip"), default=None,
+                   help="BEM database + fitted radiation (default: the scenario's [run] "
+                   "hydro, else bem) or a crude strip estimate without BEM (development)")
     p.add_argument("--database", type=Path, default=None,
                    help="BEM database file (default: the cache, computed if missing)")
     p.add_argument("--rtol", type=float, default=1e-4, help="CVODES relative tolerance")

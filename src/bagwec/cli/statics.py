@@ -40,11 +40,9 @@ def equilibrium_summary(eq) -> dict:
 
 
 def _run(args) -> int:
-    from bagwec.config.scenario import load_scenario
-    from bagwec.statics.chain import solve_case
+    from bagwec.workflow.case import assemble
 
-    scenario = load_scenario(args.scenario)
-    eq = solve_case(scenario.device, scenario.case)
+    eq = assemble(args.scenario).equilibrium
     summary = equilibrium_summary(eq)
     if args.json:
         print_json(summary)

@@ -135,6 +135,17 @@ class SeaState:
     period: float = SEA_DEFAULTS["period_s"][0]
     ramp: float = SEA_DEFAULTS["ramp_s"][0]
 
+    def __post_init__(self):
+        if self.kind not in SEA_KINDS:
+            raise ScenarioError(f"sea kind = {self.kind!r}: must be one of "
+                                f"{', '.join(SEA_KINDS)}")
+        fields = {"hs_m": "hs", "tp_s": "tp", "gamma": "gamma", "seed": "seed",
+                  "amplitude_m": "amplitude", "period_s": "period"}
+        for key in (*KIND_KEYS[self.kind], "ramp_s"):
+            name = fields.get(key, "ramp")
+            value = _check("sea", key, getattr(self, name), SEA_KEYS[key])
+            object.__setattr__(self, name, value)
+
     @property
     def label(self) -> str:
         """Short description, e.g. ``JONSWAP Hs 0.02 m Tp 1.6 s seed 1``."""

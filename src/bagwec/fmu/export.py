@@ -50,7 +50,6 @@ Depends on: model, waves, simulate (excitation helpers), fmu_xml.
 from __future__ import annotations
 
 import hashlib
-import math
 import shutil
 import subprocess
 import tempfile
@@ -74,8 +73,8 @@ from bagwec.fmu.description import (
 from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, PARAMETER_NAMES, BagModel
 
 __all__ = ["ExportResult", "fmu_source_dir", "fmi_header_dir", "fmu_sea",
-           "synthetic_excitation", "generate_sources", "compile_binary", "export_fmu",
-           "export_scenario", "WRAPPER_FILES"]
+           "generate_sources", "compile_binary", "export_fmu",
+           "WRAPPER_FILES"]
 
 #: The hand-written C files of ``fmu/`` copied into ``sources/`` (FMI 2.0).
 WRAPPER_FILES = ("bagwec_fmi2.c", "bagwec_sea.c", "bagwec_sea.h", "bagwec_solver.c",
@@ -122,48 +121,17 @@ def fmi_header_dir() -> Path:
     return folder
 
 
-def fmu_sea(omega_db, *, hs: float, tp: float, gamma: float, seed: int, duration: float):
-    """The JONSWAP realisation the FMU draws in wave_mode 1 (`bagwec.waves.WaveComponents`).
+def fmu_sea(table, *, hs: float, tp: float, gamma: float, seed: int, duration: float):
+    """The JONSWAP realisation the FMU draws in wave_mode 1 (`bagwec.timedomain.waves`).
 
-    `bagwec.waves.jonswap_wave` with the band [max(0.5 w_p, w_0), min(5 w_p, w_end)]
-    (w_p = 2 pi / tp, w_0..w_end the excitation table), repeat period 1.05 duration, no ramp
-    (the ramp is applied to the excitation, as in `bagwec.simulate.irregular_input`).
+    `jonswap_wave` with its band clipped to the excitation table ``table`` (an
+    `ExcitationTable`: the FMU's table), repeat period `REPEAT_FACTOR` duration, no ramp (the
+    ramp is applied to the excitation, as in `bagwec.timedomain.integrate.irregular_input`).
     """
     from bagwec.timedomain.waves import jonswap_wave
 
-    omega_db = np.asarray(omega_db, dtype=float)
-    wp = 2 * np.pi / tp
     return jonswap_wave(hs=hs, tp=tp, gamma=gamma, duration=duration, seed=seed,
-                        omega_min=max(0.5 * wp, omega_db[0]),
-                        omega_max=min(5.0 * wp, omega_db[-1]))
-
-
-def synthetic_excitation(model: BagModel, omegas=None, *, basis: bool = False
-                         ) -> tuple[np.ndarray, np.ndarray]:
-    """A smooth made-up X(w) for builds without BEM (tests, quick exports). Not physical.
-
-    Float heave: rho g pi R_w^2 e^{-k d/2} e^{-0.1 i w} (Froude-Krylov-like, d the draught);
-    each bag/cylinder basis mode: 0.02 rho g pi R_w^2 e^{k z_j} (z_j its node depth), k = w^2/g.
-
-    Returns
-    -------
-    omega : ndarray, shape (n_w,)
-        [rad/s], 0.3..14 (the BEM database range).
-    excitation : ndarray, complex, shape (n_w, n_exc), or (n_w, 2N) with ``basis``
-        In the model's excitation components (`BagModel.excitation_vector`) or on the
-        basis modes [N/m].
-    """
-    eq = model.equilibrium
-    water = model.device.water
-    w = np.linspace(0.3, 14.0, 138) if omegas is None else np.asarray(omegas, dtype=float)
-    k = w**2 / water.g
-    force = water.rho * water.g * math.pi * eq.waterplane_radius**2
-    n = eq.n_elements
-    x = np.zeros((w.size, 2 * n), dtype=complex)
-    x[:, 0] = force * np.exp(-k * eq.draught / 2) * np.exp(-0.1j * w)
-    depth = np.concatenate([[eq.nodes_z[-1]], eq.nodes_z[1:n], eq.nodes_z[1:n]])
-    x[:, 1:] = 0.02 * force * np.exp(k[:, None] * np.minimum(depth, 0.0)[None, :])
-    return (w, x) if basis else (w, model.excitation_vector(x))
+                        omega_range=table.omega_range)
 
 
 def _c_array(name: str, values, ctype: str = "double") -> str:
@@ -192,16 +160,15 @@ def _model_functions(model: BagModel):
     return [model.ode, model.outputs, model.limits, ode_fwd, out_fwd]
 
 
-def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}",
+def generate_sources(model: BagModel, folder, *, guid: str = "{GUID}",
                      fmi_version: int = 2) -> dict:
     """Write the C sources of the FMU into ``folder``.
 
     Parameters
     ----------
     model : BagModel
-    excitation : (omega, X) tuple
-        Excitation table: omega (n_w,) [rad/s] increasing, X (n_w, n_exc) complex in the
-        model's excitation components [N/m] (`bagwec.simulate.excitation_from_database`).
+        With its excitation table (`BagModel.excitation`: omega (n_w,) [rad/s], X (n_w,
+        n_exc) in the model's excitation components [N/m]), written into model_data.h.
     folder : path
     guid : str
         Written into model_data.h.
@@ -219,12 +186,13 @@ def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    omega_db, x_model = (np.asarray(v) for v in excitation)
-    if omega_db.ndim != 1 or x_model.shape != (omega_db.size, model.n_exc):
-        raise ValueError(f"excitation: omega shape {omega_db.shape} and X shape "
-                         f"{x_model.shape}: need (n_w,) and (n_w, {model.n_exc})")
-    if np.any(np.diff(omega_db) <= 0):
-        raise ValueError("excitation: omega must be strictly increasing")
+    if model.excitation is None:
+        raise ValueError(f"model of case {model.case.name}: no excitation table (its "
+                         "hydrodynamics carry none): the FMU needs one")
+    omega_db, x_model = model.excitation.omega, model.excitation.force
+    if x_model.shape != (omega_db.size, model.n_exc):
+        raise ValueError(f"excitation table shape {x_model.shape}: need (n_w, "
+                         f"{model.n_exc}) in the model's components")
     functions = _model_functions(model)
     gen = ca.CodeGenerator("bag_model.c", {"with_header": True})
     for f in functions:
@@ -327,7 +295,7 @@ def _state_descriptions(model: BagModel) -> list[str]:
     return out
 
 
-def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
+def export_fmu(model: BagModel, path, *, fmi_version: int = 2,
                model_identifier: str = "bagwec", optimisation: str = "-O2",
                description: str | None = None) -> ExportResult:
     """Export the model as one FMU with Model Exchange and Co-Simulation (FMI 2.0 or 3.0).
@@ -335,8 +303,7 @@ def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
     Parameters
     ----------
     model : BagModel
-    excitation : (omega, X) tuple
-        The excitation table (see `generate_sources`).
+        With its excitation table (see `generate_sources`).
     path : path
         The .fmu file written.
     fmi_version : int
@@ -367,7 +334,7 @@ def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
     with tempfile.TemporaryDirectory(prefix="bagwec_fmu_") as tmp:
         tmp = Path(tmp)
         src = tmp / "sources"
-        info = generate_sources(model, excitation, src, fmi_version=fmi_version)
+        info = generate_sources(model, src, fmi_version=fmi_version)
         digest = hashlib.sha256()
         for name in info["files"]:
             digest.update((src / name).read_bytes())
@@ -402,39 +369,3 @@ def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
     return ExportResult(path=path, guid=guid, model_identifier=model_identifier,
                         compile_time_s=seconds, generated_c_bytes=info["generated_c_bytes"],
                         fmu_bytes=path.stat().st_size, n_states=model.n_x)
-
-
-def scenario_model(scenario_path, *, database=None, hydro: str = "bem"):
-    """(model, excitation) of a scenario file for the export: the model `bagwec simulate`
-    runs (`bagwec.runs.case_model`).
-
-    hydro "bem": the case's BEM database (cached, or the file ``database``) with its
-    radiation fit; "strip": the strip estimate without memory and a Froude-Krylov heave
-    force; "synthetic": `Hydrodynamics.synthetic` (24 memory states) and
-    `synthetic_excitation` (no BEM: tests and quick builds, not physical).
-    """
-    from bagwec.config.scenario import load_scenario
-    from bagwec.statics.chain import solve_case
-    from bagwec.timedomain.model import Hydrodynamics, build_model
-    from bagwec.workflow.simulate import case_model
-
-    sc = load_scenario(scenario_path)
-    if hydro == "synthetic":
-        eq = solve_case(sc.device, sc.case)
-        model = build_model(sc.device, sc.case, Hydrodynamics.synthetic(eq), equilibrium=eq)
-        return model, synthetic_excitation(model)
-    if hydro not in ("bem", "strip"):
-        raise ValueError(f"hydro = {hydro!r}: must be 'bem', 'strip' or 'synthetic'")
-    cm = case_model(sc, hydro=hydro, database=database)
-    return cm.model, cm.excitation
-
-
-def export_scenario(scenario_path, path, *, fmi_version: int = 2, database=None,
-                    hydro: str = "bem", optimisation: str = "-O2") -> ExportResult:
-    """`export_fmu` of a scenario file (see `scenario_model`)."""
-    if fmi_version not in (2, 3):
-        raise ValueError(f"--fmi {fmi_version}: must be 2 or 3")
-    model, excitation = scenario_model(scenario_path, database=database, hydro=hydro)
-    return export_fmu(model, excitation, path, optimisation=optimisation,
-                      model_identifier="bagwec_" + "".join(
-                          ch if ch.isalnum() else "_" for ch in model.case.name))

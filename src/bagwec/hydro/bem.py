@@ -460,6 +460,16 @@ def find_reference_database(key: str, name: str | None = None) -> Path | None:
     return None
 
 
+def reference_database_for(eq, *, omegas=None, n_sectors: int = bmesh.DEFAULT_N_SECTORS,
+                           panel_size: float = bmesh.DEFAULT_PANEL_SIZE,
+                           panels_per_element: int = bmesh.DEFAULT_PANELS_PER_ELEMENT
+                           ) -> Path | None:
+    """The shipped reference database of an equilibrium (same content hash), else None."""
+    omegas = default_omegas() if omegas is None else _check_omegas(omegas)
+    key = content_hash(eq, omegas, _resolution(n_sectors, panel_size, panels_per_element))
+    return find_reference_database(key, getattr(getattr(eq, "case", None), "name", None))
+
+
 def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: bool = True,
                     out=None, omegas=None, n_sectors: int = bmesh.DEFAULT_N_SECTORS,
                     panel_size: float = bmesh.DEFAULT_PANEL_SIZE,
@@ -472,8 +482,9 @@ def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: boo
     Returns
     -------
     ds : xarray.Dataset
-        In the paper's e^{+i w t} convention; ``ds.attrs['database_path']`` is the file and
-        ``ds.attrs['from_cache']`` 1 if it was reused.
+        In the paper's e^{+i w t} convention; ``ds.attrs['database_path']`` is the file,
+        ``ds.attrs['from_cache']`` 1 if it was reused and ``ds.attrs['database_origin']``
+        "cache", "reference" (a database shipped in the package) or "computed".
     """
     omegas = default_omegas() if omegas is None else _check_omegas(omegas)
     res = _resolution(n_sectors, panel_size, panels_per_element)
@@ -486,18 +497,18 @@ def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: boo
         except (OSError, ValueError, KeyError):
             cached = None
         if cached is not None and cached.attrs.get("content_hash") == key:
-            cached.attrs.update(database_path=str(path), from_cache=1)
+            cached.attrs.update(database_path=str(path), from_cache=1, database_origin="cache")
             return cached
     if use_cache and out is None:
         ref = find_reference_database(key, getattr(getattr(eq, "case", None), "name", None))
         if ref is not None:
             ds = load_database(ref)
-            ds.attrs.update(database_path=str(ref), from_cache=1)
+            ds.attrs.update(database_path=str(ref), from_cache=1, database_origin="reference")
             return ds
     ds = compute_database(eq, omegas=omegas, progress=progress, **res)
     save_database(ds, path)
     ds = to_paper_convention(ds)
-    ds.attrs.update(database_path=str(path), from_cache=0)
+    ds.attrs.update(database_path=str(path), from_cache=0, database_origin="computed")
     return ds
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bagwec.statics.chain import Equilibrium, basis_mode_names
+from bagwec.timedomain.excitation import ExcitationTable, strip_excitation, synthetic_excitation
 
 __all__ = ["StateSpace", "Hydrodynamics", "radiation_matrices"]
 
@@ -52,12 +53,15 @@ class Hydrodynamics:
         Basis-mode names of the state space inputs/outputs.
     source : str
         Where the coefficients come from (for the run's metadata).
+    excitation : ExcitationTable or None
+        X(w) on the basis modes (`bagwec.timedomain.excitation`); None: no wave forcing.
     """
 
     added_mass_inf: np.ndarray
     radiation: object = None
     radiation_dofs: tuple = ()
     source: str = ""
+    excitation: ExcitationTable | None = None
 
     @classmethod
     def from_database(cls, ds, fit=None, **fit_kwargs) -> Hydrodynamics:
@@ -75,7 +79,8 @@ class Hydrodynamics:
         a_inf[np.ix_(idx, idx)] = ss.added_mass_inf  # the A_inf the kernel was fitted with
         a_inf = 0.5 * (a_inf + a_inf.T)
         return cls(added_mass_inf=a_inf, radiation=ss, radiation_dofs=dofs,
-                   source=str(ds.attrs.get("database_path", "database")))
+                   source=str(ds.attrs.get("database_path", "database")),
+                   excitation=ExcitationTable.from_database(ds))
 
     @classmethod
     def strip_estimate(cls, eq: Equilibrium) -> Hydrodynamics:
@@ -95,7 +100,8 @@ class Hydrodynamics:
         node_mass = rho * 2 * math.pi * np.asarray(eq.nodes_r[1:n]) * h * h / 2
         diag[2:n + 1] = node_mass
         diag[n + 1:] = node_mass
-        return cls(added_mass_inf=np.diag(diag), source="strip estimate (no BEM)")
+        return cls(added_mass_inf=np.diag(diag), source="strip estimate (no BEM)",
+                   excitation=strip_excitation(eq))
 
     @classmethod
     def synthetic(cls, eq: Equilibrium, *, seed: int = 0, n_components: int = 4,
@@ -134,7 +140,8 @@ class Hydrodynamics:
         names = tuple(basis_mode_names(eq.n_elements))
         ss = StateSpace(a=a, b=b, c=c, added_mass_inf=a_inf, dofs=names)
         return cls(added_mass_inf=a_inf, radiation=ss, radiation_dofs=names,
-                   source=f"synthetic (strip A_inf, {n_x} memory states, seed {seed})")
+                   source=f"synthetic (strip A_inf, {n_x} memory states, seed {seed})",
+                   excitation=synthetic_excitation(eq))
 
     def frequency_coefficients(self, omegas) -> tuple[np.ndarray, np.ndarray]:
         """A(w), B(w) on the basis modes implied by A_inf and the memory model.

@@ -35,7 +35,7 @@ import numpy as np
 
 from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS, BagModel
 
-__all__ = ["SimulationResult", "excitation_from_database", "regular_wave_parameters",
+__all__ = ["SimulationResult", "regular_wave_parameters",
            "irregular_input", "simulate", "save_run", "limit_functions", "OUTPUT_LONG_NAMES"]
 
 OUTPUT_LONG_NAMES = {
@@ -64,7 +64,25 @@ _DYNAMIC = ("p1", "p2")  # reported as deviations from the mean
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """A run: the dataset and its summary."""
+    """A run: the dataset, how it ended, and the wave it ran in.
+
+    Attributes
+    ----------
+    dataset : xarray.Dataset
+        Time series on the output grid (ends at the last valid sample).
+    status : str
+        "ok", "limit" or "integration_failure".
+    limit : str or None
+        The validity limit (or "integration_failure") that stopped the run.
+    limit_time : float or None
+        When it stopped [s].
+    wall_time_s : float
+        Wall time of the integration [s].
+    n_steps : int
+        CVODES steps.
+    wave : RegularWave, WaveComponents or None
+        The sea the run was forced with (None: calm water).
+    """
 
     dataset: object
     status: str
@@ -72,6 +90,7 @@ class SimulationResult:
     limit_time: float | None
     wall_time_s: float
     n_steps: int
+    wave: object = None
 
     def summary(self) -> dict:
         """mean_power_W, duration_s, wall_time_s, n_steps, status (+ limit, limit_time_s)."""
@@ -88,37 +107,25 @@ class SimulationResult:
         return out
 
 
-def excitation_from_database(model: BagModel, ds) -> tuple[np.ndarray, np.ndarray]:
-    """X(w) of a database (paper convention) mapped to the model's excitation components.
+def regular_wave_parameters(model: BagModel, wave) -> dict:
+    """Keyword arguments of `BagModel.parameters` for a `bagwec.timedomain.waves.RegularWave`.
 
-    Returns
-    -------
-    omega : ndarray, shape (n_w,)
-        [rad/s]
-    excitation : ndarray, complex, shape (n_w, n_exc)
-        Generalized forces per unit amplitude on q, then w_1^T X (top tension) [N/m].
+    X at the wave's frequency from the model's excitation table (`ExcitationTable.at`).
     """
-    from bagwec.statics.chain import basis_mode_names
-
-    names = basis_mode_names(model.equilibrium.n_elements)
-    x = ds["excitation_force"]
-    if "wave_direction" in x.dims:
-        x = x.isel(wave_direction=0)
-    x = x.sel(influenced_dof=names).transpose("omega", "influenced_dof").values
-    return ds["omega"].values, model.excitation_vector(x)
-
-
-def regular_wave_parameters(model: BagModel, wave, omega_db, excitation) -> dict:
-    """Keyword arguments of `BagModel.parameters` for a `bagwec.waves.RegularWave`."""
-    from bagwec.timedomain.waves import interpolate_excitation
-
-    x = interpolate_excitation(omega_db, excitation, [wave.omega])[0]
+    x = _excitation_table(model).at([wave.omega])[0]
     return dict(excitation=x, wave_amplitude=wave.amplitude, wave_omega=wave.omega,
                 wave_phase=wave.phase, ramp_duration=wave.ramp_duration)
 
 
-def irregular_input(model: BagModel, components, omega_db, excitation, dt: float,
-                    n_samples: int, ramp_duration: float = 0.0, hold: int = 5):
+def _excitation_table(model: BagModel):
+    if model.excitation is None:
+        raise ValueError(f"model of case {model.case.name}: no excitation table (its "
+                         "hydrodynamics carry none), so it cannot be run in waves")
+    return model.excitation
+
+
+def irregular_input(model: BagModel, components, dt: float, n_samples: int,
+                    ramp_duration: float = 0.0, hold: int = 5):
     """Quintic Hermite input columns of an irregular sea, one polynomial per ``hold`` samples.
 
     F(t) = r(t) sum_k Re(a_k X(w_k) e^{i(w_k t + phi_k)}) and its exact first and second
@@ -146,6 +153,7 @@ def irregular_input(model: BagModel, components, omega_db, excitation, dt: float
     """
     from bagwec.timedomain.waves import WaveComponents
 
+    table = _excitation_table(model)
     if not (isinstance(hold, int) and hold >= 1):
         raise ValueError(f"hold = {hold!r}: must be an integer >= 1")
     big = dt * hold
@@ -157,7 +165,7 @@ def irregular_input(model: BagModel, components, omega_db, excitation, dt: float
                               amplitude=components.amplitude * components.omega**order,
                               phase=components.phase + 0.5 * math.pi * order,
                               repeat_period=components.repeat_period)
-        series.append(comp.excitation_series(dt, n_fine, omega_db, excitation)[1][::hold])
+        series.append(comp.excitation_series(dt, n_fine, table.omega, table.force)[1][::hold])
     f, df, ddf = series
     tk = big * np.arange(n_knots)
     base = WaveComponents(omega=components.omega, amplitude=components.amplitude,
@@ -228,7 +236,7 @@ def _integrator(model: BagModel, dt: float, n_intervals: int, rtol: float, atol:
 
 
 def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
-             excitation=None, seed: int | None = None, parameters: dict | None = None,
+             parameters: dict | None = None,
              rtol: float = 1e-6, atol: float = 1e-9, chunk_duration: float = 5.0,
              max_steps: int = 20000, compiled: bool = False, progress: bool = False,
              ramp_duration: float | None = None,
@@ -243,9 +251,8 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
     dt : float
         Output interval [s].
     wave : RegularWave or WaveComponents, optional
-        The sea (None: calm water, the equilibrium should stay put).
-    excitation : (omega, X) tuple
-        From `excitation_from_database` (needed with a wave).
+        The sea (None: calm water, the equilibrium should stay put); forced through the
+        model's own excitation table (`BagModel.excitation`).
     parameters : dict, optional
         Overrides of `BagModel.parameters` (PTO conductance, tanks, ...).
     rtol, atol : float
@@ -278,17 +285,12 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
     params = dict(parameters or {})
     irregular = None
     if wave is not None:
-        if excitation is None:
-            raise ValueError("excitation: (omega, X) needed with a wave "
-                             "(see excitation_from_database)")
-        omega_db, x_model = excitation
         if isinstance(wave, RegularWave):
-            params.update(regular_wave_parameters(model, wave, omega_db, x_model))
+            params.update(regular_wave_parameters(model, wave))
         elif isinstance(wave, WaveComponents):
             ramp = 10.0 if ramp_duration is None else float(ramp_duration)
             hold = max(1, int(round(input_interval / dt)))
-            irregular = irregular_input(model, wave, omega_db, x_model, dt, n_total + 1, ramp,
-                                        hold=hold)
+            irregular = irregular_input(model, wave, dt, n_total + 1, ramp, hold=hold)
         else:
             raise ValueError(f"wave: {type(wave).__name__}: must be RegularWave or "
                              "WaveComponents")
@@ -361,7 +363,7 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
     if limit_time is None:
         del ds.attrs["limit_time_s"]
     return SimulationResult(dataset=ds, status=status, limit=limit, limit_time=limit_time,
-                            wall_time_s=wall, n_steps=n_steps)
+                            wall_time_s=wall, n_steps=n_steps, wave=wave)
 
 
 _RHS_STATS = [0, 0.0]  # right-hand side calls and their wall time in the last `simulate`

@@ -116,6 +116,7 @@ import numpy as np
 
 from bagwec.config.device import Case, Device
 from bagwec.statics.chain import Equilibrium, basis_mode_names, chain_equations
+from bagwec.timedomain.excitation import ExcitationTable
 from bagwec.timedomain.hydrodynamics import Hydrodynamics, StateSpace, radiation_matrices
 
 __all__ = ["Hydrodynamics", "StateSpace", "BagModel", "build_model", "PARAMETER_NAMES",
@@ -200,6 +201,7 @@ class BagModel:
     pto_law: str = "linear"
     air_density: float = 0.0
     stretch_tolerance: float = 1e-3
+    excitation: ExcitationTable | None = field(default=None, repr=False)
 
     @property
     def n_p(self) -> int:
@@ -500,10 +502,27 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
                          tension_of(qdd_free, lam_free, fb1_free), g_c],
                         ["x", "qdd", "lam", "fb1", "p"],
                         ["force", "flow", "p1", "p2", "tension", "g"])
-    return BagModel(device=device, case=case, equilibrium=eq, hydro=hydro, n_q=n_q, n_r=n_r,
+    model = BagModel(device=device, case=case, equilibrium=eq, hydro=hydro, n_q=n_q, n_r=n_r,
                     n_x=2 * n_q + 1 + n_r, n_exc=n_exc, n_u=6 * n_exc + 1, ode=ode,
                     outputs=outputs, limits=limits, mechanics=mech, parts=parts,
                     dae=dict(t=t, x=x, u=u, p=p, ode=xdot), basis_jacobian=t0,
                     tension_basis=w1, defaults=defaults, fabric_damping_matrix=c_fabric,
                     mode_omegas=mode_omegas, pto_law=law, air_density=rho_air0,
                     stretch_tolerance=stretch_tolerance)
+    if hydro.excitation is not None:
+        model.excitation = model_excitation(model, hydro.excitation)
+    return model
+
+
+def model_excitation(model: BagModel, basis: ExcitationTable) -> ExcitationTable:
+    """A basis-mode excitation table in the model's n_exc components (`excitation_vector`).
+
+    Components: d, theta_1..theta_N (generalized forces on q) and top_tension (w_1^T X).
+    """
+    names = basis_mode_names(model.equilibrium.n_elements)
+    if tuple(basis.components) != tuple(names):
+        raise ValueError(f"excitation components {basis.components[:3]}...: must be the "
+                         f"{len(names)} basis modes of N = {model.equilibrium.n_elements}")
+    matrix = np.concatenate([model.basis_jacobian, model.tension_basis[:, None]], axis=1)
+    components = ("d", *(f"theta_{k:02d}" for k in range(1, model.n_q)), "top_tension")
+    return basis.mapped(matrix, components)

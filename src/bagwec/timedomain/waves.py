@@ -29,10 +29,18 @@ GRAVITY = 9.81  # [m/s^2]
 WATER_DEPTH = 3.0  # [m] Plymouth COAST basin, the paper's tests
 
 __all__ = [
-    "wave_number", "group_velocity", "pierson_moskowitz_spectrum", "jonswap_spectrum",
+    "REPEAT_FACTOR", "JONSWAP_BAND", "jonswap_band", "wave_number", "group_velocity",
+    "pierson_moskowitz_spectrum", "jonswap_spectrum",
     "RegularWave", "WaveComponents", "irregular_wave", "jonswap_wave", "interpolate_excitation",
     "spectral_moment", "excitation_impulse_response",
 ]
+
+#: Repeat period of an irregular realisation over its nominal duration: dw = 2 pi /
+#: (REPEAT_FACTOR duration), so the record does not repeat within the run (the FMU's C uses
+#: the same factor, written into its generated parameter header).
+REPEAT_FACTOR = 1.05
+#: The JONSWAP band in multiples of the peak frequency w_p (`jonswap_band`).
+JONSWAP_BAND = (0.5, 5.0)
 
 
 def _positive(name: str, value: float, upper: float = np.inf) -> float:
@@ -359,7 +367,7 @@ class RegularWave:
 
 def irregular_wave(spectrum: Callable[[np.ndarray], np.ndarray] | tuple, *, duration: float,
                    seed: int, omega_min: float, omega_max: float, ramp_duration: float = 0.0,
-                   repeat_factor: float = 1.05) -> WaveComponents:
+                   repeat_factor: float = REPEAT_FACTOR) -> WaveComponents:
     """Seeded random-phase realisation of a long-crested sea.
 
     Components w_k = k dw for k = ceil(omega_min / dw) .. floor(omega_max / dw), with
@@ -413,17 +421,37 @@ def irregular_wave(spectrum: Callable[[np.ndarray], np.ndarray] | tuple, *, dura
                           repeat_period=2 * np.pi / d_omega)
 
 
-def jonswap_wave(*, hs: float, tp: float, gamma: float = 3.3, duration: float, seed: int,
-                 omega_min: float | None = None, omega_max: float | None = None,
-                 ramp_duration: float = 0.0) -> WaveComponents:
-    """`irregular_wave` of a JONSWAP spectrum (gamma = 1: Pierson-Moskowitz).
+def jonswap_band(tp: float, omega_range=None) -> tuple[float, float]:
+    """The frequency band of a JONSWAP realisation [rad/s]: `JONSWAP_BAND` times w_p.
 
-    The default band [0.5 w_p, 5 w_p] holds all but about 0.2% of m0 (Hs within 0.1%).
+    [0.5 w_p, 5 w_p] holds all but about 0.2 % of m0 (Hs within 0.1 %); with
+    ``omega_range`` (an excitation table's (w_0, w_end)) the band is clipped to it, as the
+    FMU clips it to its table (the same rule in C).
     """
     wp = 2 * np.pi / _positive("tp", tp)
+    lo, hi = JONSWAP_BAND[0] * wp, JONSWAP_BAND[1] * wp
+    if omega_range is not None:
+        lo, hi = max(lo, float(omega_range[0])), min(hi, float(omega_range[1]))
+        if not lo < hi:
+            raise ValueError(f"tp = {tp!r} s: its JONSWAP band {JONSWAP_BAND[0] * wp:.4g}.."
+                             f"{JONSWAP_BAND[1] * wp:.4g} rad/s misses the excitation table "
+                             f"{omega_range[0]:.4g}..{omega_range[1]:.4g} rad/s")
+    return lo, hi
+
+
+def jonswap_wave(*, hs: float, tp: float, gamma: float = 3.3, duration: float, seed: int,
+                 omega_min: float | None = None, omega_max: float | None = None,
+                 omega_range=None, ramp_duration: float = 0.0) -> WaveComponents:
+    """`irregular_wave` of a JONSWAP spectrum (gamma = 1: Pierson-Moskowitz).
+
+    Band: ``omega_min``..``omega_max`` if given, else `jonswap_band` (clipped to
+    ``omega_range``, the excitation table's range, if given). Repeat period
+    `REPEAT_FACTOR` times ``duration``.
+    """
+    lo, hi = jonswap_band(tp, omega_range)
     return irregular_wave(lambda w: jonswap_spectrum(w, hs, tp, gamma), duration=duration,
-                          seed=seed, omega_min=0.5 * wp if omega_min is None else omega_min,
-                          omega_max=5.0 * wp if omega_max is None else omega_max,
+                          seed=seed, omega_min=lo if omega_min is None else omega_min,
+                          omega_max=hi if omega_max is None else omega_max,
                           ramp_duration=ramp_duration)
 
 

@@ -57,23 +57,41 @@ class LinearTransfer:
         ``z_top``, ``z_bottom`` [m/m], ``p1``, ``p2`` [Pa/m] per unit wave amplitude.
     power : ndarray (n,)
         Mean absorbed power per unit amplitude squared [W/m2].
+    excitation : ndarray (n, 2N) complex
+        The X(w) on the basis modes the reference was forced with [N/m].
     """
 
     omega: np.ndarray
     response: dict
     power: np.ndarray
+    excitation: np.ndarray
 
 
-def linear_transfer(linear_model, coefficients, omegas) -> LinearTransfer:
-    """Solve the linear model (`bagwec.frequency.solve`) at ``omegas`` [rad/s]."""
+def linear_transfer(linear, omegas) -> LinearTransfer:
+    """The linear model's response at ``omegas`` [rad/s] (`bagwec.frequency.linear.solve`).
+
+    ``linear`` is a `bagwec.workflow.case.LinearCase`-like pair (``model``,
+    ``coefficients``). A(w) and B(w) are the coefficients' own interpolation; X(w) is
+    interpolated exactly as the time-domain runs and the FMU do (linear in the real and
+    imaginary parts, `bagwec.timedomain.waves.interpolate_excitation`), so the reference and
+    the runs are forced by the same X at every frequency of the sea.
+    """
+    from dataclasses import replace
+
     from bagwec.frequency.linear import solve
+    from bagwec.timedomain.waves import interpolate_excitation
 
     w = np.atleast_1d(np.asarray(omegas, dtype=float))
-    sol = solve(linear_model, coefficients, w)
+    coefficients = linear.coefficients
+    added_mass, damping, _ = coefficients.at(w)
+    excitation = interpolate_excitation(coefficients.omega, coefficients.excitation, w)
+    at_sea = replace(coefficients, omega=w, added_mass=added_mass, damping=damping,
+                     excitation=excitation)
+    sol = solve(linear.model, at_sea, w)
     return LinearTransfer(omega=w, response={"z_top": sol["xi"][:, 0],
                                              "z_bottom": sol["xi"][:, 1],
                                              "p1": sol["p1"], "p2": sol["p2"]},
-                          power=np.asarray(sol["power"], dtype=float))
+                          power=np.asarray(sol["power"], dtype=float), excitation=excitation)
 
 
 def wrap_phase(angle):

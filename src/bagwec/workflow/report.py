@@ -82,7 +82,7 @@ def _model_lines(outcome) -> list[str]:
     if m is not None:
         lines.append(f"- nonlinear model: {m.n_x} states ({getattr(m, 'n_r', '?')} radiation),"
                      f" PTO law {m.pto_law}")
-    if outcome.response is not None and outcome.linear[0].has_air:
+    if outcome.response is not None and outcome.linear.model.has_air:
         resp = outcome.response
         i = int(resp["power"].values.argmax())
         lines.append(f"- linear model: power RAO peak {float(resp['power'][i]):.4g} W/m2 at "

@@ -1,28 +1,24 @@
 """``bagwec run``: the main job, from a scenario file to a validated run folder.
 
-Stages (each timed and reported on stderr as it finishes):
+The case is assembled once (`bagwec.workflow.case.assemble`); the stages below ask it for
+what they need, so each is computed once and timed (reported on stderr as it finishes):
 
-1. statics: the case's mean equilibrium and the S trajectory (`bagwec.statics`,
-   `bagwec.trajectory`);
-2. hydrodynamics: the BEM database of that equilibrium: ``[run] database``, else the
-   committed reference database ``tests/data/hydro_<case>.nc`` when its content hash
-   matches, else the cache (computed if missing: minutes of BEM) (`bagwec.hydro`);
-3. linear model: the frequency-domain model Y x = F and its RAOs (`bagwec.frequency`,
-   `bagwec.response`);
-4. radiation fit: the MIMO state space (`bagwec.radiation.fit_database`) and the nonlinear
-   CasADi model built on it (`bagwec.model.build_model`);
-5. time domain: one CVODES run of the nonlinear model per sea state (`bagwec.simulate`);
-6. FMU: export (`bagwec.fmu.export_fmu`) and a Co-Simulation run of the same seas with
-   FMPy (the FMU draws the same JONSWAP realisation from the same seed);
-7. validation and output: `bagwec.validation`, ``timeseries.nc``, PNG plots
-   (`bagwec.runplots`), ``report.md`` (`bagwec.report`), ``summary.json``.
+1. statics: the case's mean equilibrium and the S trajectory;
+2. hydrodynamics: the BEM database of that equilibrium (``[run] database``, else the cache,
+   else the reference databases shipped in the package, else the BEM: minutes);
+3. linear model: the frequency-domain model Y x = F and its RAOs;
+4. radiation fit: the MIMO state space and the nonlinear CasADi model built on it;
+5. time domain: one CVODES run of the nonlinear model per sea state, with the right-hand
+   side compiled to C (`bagwec.timedomain.codegen`, cached by content hash);
+6. FMU: export (`bagwec.workflow.export.export_case`) and a Co-Simulation run of the same
+   seas with FMPy (the FMU draws the same JONSWAP realisation from the same seed);
+7. validation and output: `bagwec.validation.analysis`, ``timeseries.nc``, PNG plots
+   (`bagwec.plotting.run`), ``report.md`` (`bagwec.workflow.report`), ``summary.json``.
 
-The irregular sea is the FMU's realisation (`bagwec.fmu.fmu_sea`) with a repeat period equal
-to the analysis window, so that the linear prediction of the window's mean power is the
-spectral sum over the components (`bagwec.validation`).
-
-Depends on: scenario, runspec, statics, trajectory, hydro, frequency, response, radiation,
-model, simulate, waves, fmu, validation, runplots, report.
+The irregular sea is the FMU's realisation (`bagwec.workflow.simulate.sea_wave`, the band
+clipped to the excitation table as the FMU does) with a repeat period equal to the analysis
+window, so that the linear prediction of the window's mean power is the spectral sum over
+the components (`bagwec.validation.analysis`).
 """
 
 from __future__ import annotations
@@ -33,35 +29,63 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from bagwec.config.runspec import RunSettings, SeaState, run_settings, sea_states
+from bagwec.config.scenario import load_scenario
+from bagwec.fmu.export import ExportResult
+from bagwec.timedomain.waves import WaveComponents
+from bagwec.workflow.case import CaseAssembly, assemble, settings_database
+from bagwec.workflow.export import export_case, model_identifier_for
+from bagwec.workflow.simulate import simulate_case
 
-__all__ = ["RunOutcome", "SeaResult", "run", "resolve_database", "reference_database_dir",
-           "reference_database",
-           "fmu_run", "STAGES"]
+if TYPE_CHECKING:
+    import xarray as xr
+
+__all__ = ["RunOutcome", "SeaResult", "run", "fmu_run", "STAGES"]
 
 STAGES = ("statics", "hydrodynamics", "linear model", "radiation fit", "time domain", "FMU",
           "validation and output")
-_FMU_REPEAT_FACTOR = 1.05  # bagwec.fmu.fmu_sea: repeat period = 1.05 wave_duration
 
 
 @dataclass
 class SeaResult:
-    """One sea state of a run: the runs, their status and the validation."""
+    """One sea state of a run: the runs, their status and the validation.
+
+    Attributes
+    ----------
+    sea : SeaState
+    nonlinear : xarray.Dataset or None
+        The nonlinear model's time series.
+    fmu : xarray.Dataset or None
+        The FMU's time series on the same grid.
+    status : str
+        "ok", "limit" or "integration_failure" (the nonlinear run).
+    limit, limit_time : str or None, float or None
+        What stopped the run and when [s].
+    fmu_status : str
+        "ok", "not run" or "failed: ...".
+    wall_time_s, fmu_wall_time_s : float
+        Wall times of the two runs [s].
+    analysis : dict
+        Validation rows and mean powers (`bagwec.validation.analysis`).
+    components : WaveComponents or None
+        The realisation of an irregular sea.
+    """
 
     sea: SeaState
-    nonlinear: object = None            # xarray Dataset
-    fmu: object = None                  # xarray Dataset or None
-    status: str = "ok"                  # ok, limit, integration_failure
+    nonlinear: xr.Dataset | None = None
+    fmu: xr.Dataset | None = None
+    status: str = "ok"
     limit: str | None = None
     limit_time: float | None = None
     fmu_status: str = "not run"
     wall_time_s: float = 0.0
     fmu_wall_time_s: float = 0.0
     analysis: dict = field(default_factory=dict)
-    components: object = None           # WaveComponents of an irregular sea
+    components: WaveComponents | None = None
 
     @property
     def passed(self) -> bool | None:
@@ -83,25 +107,72 @@ class SeaResult:
 
 @dataclass
 class RunOutcome:
-    """What `run` produced."""
+    """What `run` produced: the assembled case, the per-sea results and the files.
 
-    scenario: object
+    Attributes
+    ----------
+    case : CaseAssembly
+        The case, with every stage the run computed (equilibrium, database, linear model,
+        fit, nonlinear model).
+    settings : RunSettings
+    out : Path
+        The run folder.
+    seas : list of SeaResult
+    fmu_export : ExportResult or None
+    stage_times : dict
+        Stage name -> wall time [s].
+    files : dict
+        What was written: name -> Path.
+    notes : list of str
+        Remarks for the report (skipped stages and why).
+    """
+
+    case: CaseAssembly
     settings: RunSettings
     out: Path
-    equilibrium: object = None
-    trajectory: object = None
-    database: object = None
-    database_source: str = ""
-    linear: object = None               # (LinearModel, HydroCoefficients)
-    response: object = None             # xarray Dataset of the RAOs
-    fit: object = None                  # RadiationFit
-    model: object = None                # BagModel
-    excitation: object = None
-    fmu_export: object = None
-    seas: list = field(default_factory=list)
-    stage_times: dict = field(default_factory=dict)
-    files: dict = field(default_factory=dict)
-    notes: list = field(default_factory=list)
+    seas: list[SeaResult] = field(default_factory=list)
+    fmu_export: ExportResult | None = None
+    stage_times: dict[str, float] = field(default_factory=dict)
+    files: dict[str, Path] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+    # the case's stages, by the names the report and the plots use
+    @property
+    def scenario(self):
+        return self.case.scenario
+
+    @property
+    def equilibrium(self):
+        return self.case.equilibrium
+
+    @property
+    def trajectory(self):
+        return self.case.trajectory
+
+    @property
+    def linear(self):
+        """`LinearCase` (model, coefficients) or None without a database."""
+        return self.case.linear
+
+    @property
+    def response(self):
+        return self.case.response
+
+    @property
+    def fit(self):
+        return self.case.radiation_fit
+
+    @property
+    def model(self):
+        """The nonlinear model, or None for a deflated bag."""
+        return self.case.nonlinear if self.case.case.inflated else None
+
+    @property
+    def database_source(self) -> str:
+        if self.case.database is not None:
+            return self.case.database.description
+        return {"strip": "strip estimate (no BEM; development only)",
+                "synthetic": "synthetic memory model (no BEM; tests only)"}[self.case.hydro]
 
     @property
     def passed(self) -> bool:
@@ -169,107 +240,25 @@ class _Progress:
         return _Stage()
 
 
-def reference_database_dir() -> Path:
-    """``tests/data`` of the source checkout (the committed reference BEM databases)."""
-    from bagwec.hydro.bem import reference_database_dirs
-
-    return reference_database_dirs()[-1]
-
-
-def reference_database(case_name: str, eq) -> Path | None:
-    """``tests/data/hydro_<case>.nc`` if it exists and its content hash is ``eq``'s, else None.
-
-    The hash (`bagwec.hydro.content_hash`) covers the equilibrium, the frequencies and the
-    mesh resolution, so a stale reference database is never used.
-    """
-    from bagwec.hydro import bem as hydro
-
-    path = reference_database_dir() / f"hydro_{case_name}.nc"
-    if not path.is_file():
-        return None
-    key = hydro.content_hash(eq, hydro.default_omegas(), hydro._resolution(
-        hydro.bmesh.DEFAULT_N_SECTORS, hydro.bmesh.DEFAULT_PANEL_SIZE,
-        hydro.bmesh.DEFAULT_PANELS_PER_ELEMENT))
-    with hydro.load_database(path) as ds:
-        current = ds.attrs.get("content_hash") == key
-    return path if current else None
-
-
-def resolve_database(scenario, eq, settings: RunSettings, *, progress: bool = False):
-    """The BEM database of a scenario's equilibrium and where it came from.
-
-    Order: ``[run] database`` (relative to the scenario file); the committed reference
-    database ``tests/data/hydro_<case>.nc`` if its content hash equals the equilibrium's;
-    the cache (`bagwec.hydro.load_or_compute`, computed if missing).
-
-    Returns
-    -------
-    (xarray.Dataset, str)
-        Paper-convention database and a description of its source.
-    """
-    from bagwec.hydro import bem as hydro
-
-    if settings.database is not None:
-        path = Path(settings.database)
-        if not path.is_absolute():
-            path = Path(scenario.path).parent / path
-        if not path.is_file():
-            raise ValueError(f"{scenario.path}: run.database = {settings.database!r}: "
-                             f"no such file {path}")
-        ds = hydro.load_database(path)
-        ds.attrs["database_path"] = str(path)
-        return ds, f"file {path}"
-    reference = reference_database(scenario.case.name, eq)
-    if reference is not None:
-        ds = hydro.load_database(reference)
-        ds.attrs["database_path"] = str(reference)
-        return ds, (f"reference database {reference.name} (content hash "
-                    f"{ds.attrs['content_hash'][:12]})")
-    ds = hydro.load_or_compute(eq, progress=progress)
-    how = "cache" if ds.attrs.get("from_cache") else "computed now (BEM), cached"
-    return ds, f"{how}: {ds.attrs.get('database_path')}"
-
-
-def _irregular_sea(sea: SeaState, omega_db, window: float):
-    """The FMU's JONSWAP realisation with repeat period = window (`bagwec.fmu.fmu_sea`)."""
-    from bagwec.fmu.export import fmu_sea
-
-    return fmu_sea(omega_db, hs=sea.hs, tp=sea.tp, gamma=sea.gamma, seed=sea.seed,
-                   duration=window / _FMU_REPEAT_FACTOR)
-
-
-def _nonlinear_run(model, excitation, sea: SeaState, components, settings: RunSettings):
-    from bagwec.timedomain.integrate import simulate
-    from bagwec.timedomain.waves import RegularWave
-
-    if sea.kind == "regular":
-        wave = RegularWave(amplitude=sea.amplitude, period=sea.period, ramp_duration=sea.ramp)
-    else:
-        wave = components
-    return simulate(model, duration=settings.duration, dt=settings.dt, wave=wave,
-                    excitation=excitation if wave is not None else None,
-                    rtol=settings.rtol, atol=settings.atol,
-                    ramp_duration=sea.ramp if sea.kind == "jonswap" else None)
-
-
 def fmu_run(path, sea: SeaState, settings: RunSettings, window: float):
     """Co-Simulation run of an exported FMU with FMPy; an xarray Dataset on the run's grid.
 
     Regular: wave_mode 0 (amplitude, period, ramp). JONSWAP: wave_mode 1 with
-    wave_duration = window / 1.05 (repeat period = window, the realisation of
-    `_irregular_sea`). Calm: wave_mode 2 without inputs.
+    wave_duration = window / REPEAT_FACTOR (repeat period = window, the realisation of
+    `bagwec.workflow.simulate.sea_wave` with repeat period = window). Calm: wave_mode 2.
     """
     import fmpy
     import xarray as xr
 
     from bagwec.fmu.description import OUTPUTS
+    from bagwec.timedomain.waves import REPEAT_FACTOR
 
     start = {"step_size": settings.fmu_step, "ramp_time": sea.ramp}
     if sea.kind == "regular":
         start.update(wave_mode=0, wave_amplitude=sea.amplitude, wave_period=sea.period)
     elif sea.kind == "jonswap":
         start.update(wave_mode=1, hs=sea.hs, tp=sea.tp, gamma=sea.gamma, seed=sea.seed,
-                     wave_duration=window / _FMU_REPEAT_FACTOR)
+                     wave_duration=window / REPEAT_FACTOR)
     else:
         start.update(wave_mode=2)
     names = [name for name, _, _ in OUTPUTS]
@@ -330,15 +319,16 @@ def run(scenario_path, out=None, *, shorten: bool = False, overrides: dict | Non
     RunOutcome
         Also written: ``timeseries.nc``, ``report.md``, ``summary.json``, PNGs.
     """
-    from bagwec.config.scenario import load_scenario
-
     scenario = load_scenario(scenario_path)
     settings, seas = _settings_for(scenario, shorten, overrides)
     if max_seas is not None:
         seas = seas[:max_seas]
+    database = settings_database(scenario, settings) if settings.hydro == "bem" else None
+    case = assemble(scenario, hydro=settings.hydro, database=database,
+                    progress=stream is not None)
     out = Path(out) if out is not None else Path("runs") / Path(scenario_path).stem
     out.mkdir(parents=True, exist_ok=True)
-    outcome = RunOutcome(scenario=scenario, settings=settings, out=out)
+    outcome = RunOutcome(case=case, settings=settings, out=out)
     prog = _Progress(stream, len(STAGES))
     if stream is not None:
         print(f"bagwec run {scenario_path}: case {scenario.name}, {len(seas)} sea state(s), "
@@ -346,7 +336,7 @@ def run(scenario_path, out=None, *, shorten: bool = False, overrides: dict | Non
     with prog.stage("statics"):
         _stage_statics(outcome)
     with prog.stage("hydrodynamics"):
-        _stage_hydro(outcome, stream is not None)
+        _stage_hydro(outcome)
     with prog.stage("linear model"):
         _stage_linear(outcome)
     with prog.stage("radiation fit"):
@@ -386,80 +376,45 @@ def _jsonable(obj):
 
 
 def _stage_statics(outcome: RunOutcome) -> None:
-    from bagwec.statics.chain import solve_case
-    from bagwec.statics.trajectory import trajectory
-
-    sc = outcome.scenario
-    outcome.equilibrium = solve_case(sc.device, sc.case)
-    outcome.trajectory = trajectory(sc.device)
+    outcome.case.equilibrium
+    outcome.case.trajectory
 
 
-def _stage_hydro(outcome: RunOutcome, progress: bool) -> None:
-    if outcome.settings.hydro == "strip":
-        outcome.database_source = "strip estimate (no BEM; development only)"
-        outcome.notes.append("hydro = strip: no BEM database, so no frequency-domain model "
-                             "and no linear validation")
-        return
-    outcome.database, outcome.database_source = resolve_database(
-        outcome.scenario, outcome.equilibrium, outcome.settings, progress=progress)
+def _stage_hydro(outcome: RunOutcome) -> None:
+    if outcome.case.database is None:
+        outcome.notes.append(f"hydro = {outcome.case.hydro}: no BEM database, so no "
+                             "frequency-domain model and no linear validation")
 
 
 def _stage_linear(outcome: RunOutcome) -> None:
-    if outcome.database is None:
-        return
-    from bagwec.frequency.linear import hydro_coefficients, linear_model
-    from bagwec.frequency.response import response
-
-    eq = outcome.equilibrium
-    model = linear_model(eq, outcome.scenario.case)
-    coeffs = hydro_coefficients(outcome.database, model.mode_names, equilibrium=eq)
-    outcome.linear = (model, coeffs)
-    outcome.response = response(model, coeffs)
+    outcome.case.response
 
 
 def _stage_fit(outcome: RunOutcome) -> None:
-    from bagwec.timedomain.integrate import excitation_from_database
-    from bagwec.timedomain.model import Hydrodynamics, build_model
-
-    sc, eq = outcome.scenario, outcome.equilibrium
-    if not sc.case.inflated:
-        outcome.notes.append(f"case {sc.case.name}: deflated bag (no air, no PTO): the "
+    case = outcome.case
+    case.radiation_fit
+    if not case.case.inflated:
+        outcome.notes.append(f"case {case.name}: deflated bag (no air, no PTO): the "
                              "nonlinear model, the time-domain runs and the FMU need an "
                              "inflated bag, so this run stops after the linear model (rigid "
                              "device RAOs)")
-        if outcome.database is not None:
-            from bagwec.timedomain.radiation import fit_database
-
-            outcome.fit = fit_database(outcome.database)
         return
-    if outcome.database is None:
-        from bagwec.workflow.simulate import case_model
-
-        cm = case_model(sc, hydro="strip")
-        outcome.model, outcome.excitation = cm.model, cm.excitation
-        return
-    from bagwec.timedomain.radiation import fit_database
-
-    outcome.fit = fit_database(outcome.database)
-    hyd = Hydrodynamics.from_database(outcome.database, fit=outcome.fit)
-    outcome.model = build_model(sc.device, sc.case, hyd, equilibrium=eq)
-    outcome.excitation = excitation_from_database(outcome.model, outcome.database)
+    case.nonlinear
 
 
 def _stage_time_domain(outcome: RunOutcome, sea: SeaState, stream) -> SeaResult:
     settings = outcome.settings
-    result = SeaResult(sea=sea)
-    if sea.kind == "jonswap":
-        result.components = _irregular_sea(sea, outcome.excitation[0], settings.window)
-    sim = _nonlinear_run(outcome.model, outcome.excitation, sea, result.components, settings)
-    result.nonlinear = sim.dataset
-    result.status, result.limit, result.limit_time = sim.status, sim.limit, sim.limit_time
-    result.wall_time_s = sim.wall_time_s
+    sim = simulate_case(outcome.case, sea, duration=settings.duration, dt=settings.dt,
+                        rtol=settings.rtol, atol=settings.atol, compiled=True,
+                        repeat_period=settings.window)
+    result = SeaResult(sea=sea, nonlinear=sim.dataset, status=sim.status, limit=sim.limit,
+                       limit_time=sim.limit_time, wall_time_s=sim.wall_time_s,
+                       components=sim.wave if sea.kind == "jonswap" else None)
     if stream is not None:
         extra = "" if sim.status == "ok" else f" STOPPED: {sim.limit} at {sim.limit_time:.3f} s"
         print(f"      {sea.label}: {settings.duration:g} s simulated in {sim.wall_time_s:.1f} s"
-              f" ({settings.duration / max(sim.wall_time_s, 1e-9):.0f}x real time){extra}",
-              file=stream, flush=True)
+              f" ({settings.duration / max(sim.wall_time_s, 1e-9):.0f}x real time, compiled "
+              f"right-hand side){extra}", file=stream, flush=True)
     return result
 
 
@@ -469,12 +424,8 @@ def _stage_fmu(outcome: RunOutcome, stream) -> None:
     if not outcome.settings.fmu:
         outcome.notes.append("FMU not run ([run] fmu = false, or --no-fmu)")
         return
-    from bagwec.fmu.export import export_fmu
-
-    name = "".join(ch if ch.isalnum() else "_" for ch in outcome.scenario.name)
-    path = outcome.out / f"bagwec_{name}.fmu"
-    outcome.fmu_export = export_fmu(outcome.model, outcome.excitation, path,
-                                    model_identifier=f"bagwec_{name}")
+    path = outcome.out / f"{model_identifier_for(outcome.case.name)}.fmu"
+    outcome.fmu_export = export_case(outcome.case, path)
     outcome.files["fmu"] = path
     for result in outcome.seas:
         start = time.perf_counter()
@@ -504,18 +455,18 @@ def _stage_validation(outcome: RunOutcome) -> None:
         runs = {"nonlinear": result.nonlinear, "fmu": result.fmu}
         sea = result.sea
         graded = sea.amplitude_scale <= settings.linear_check_max_amplitude
-        has_linear = outcome.linear is not None and outcome.linear[0].has_air
+        has_linear = outcome.linear is not None and outcome.linear.model.has_air
         if sea.kind == "calm":
             result.analysis = analyse_calm(runs, settings)
         elif not has_linear:
             result.analysis = {"rows": [], "mean_power": {
                 "nonlinear": float(np.mean(result.nonlinear["pto_power"].values))}}
         elif sea.kind == "jonswap":
-            transfer = linear_transfer(*outcome.linear, result.components.omega)
+            transfer = linear_transfer(outcome.linear, result.components.omega)
             result.analysis = analyse_irregular(result.components, transfer, runs,
                                                 settings.window, settings, graded)
         else:
-            transfer = linear_transfer(*outcome.linear, [2 * math.pi / sea.period])
+            transfer = linear_transfer(outcome.linear, [2 * math.pi / sea.period])
             result.analysis = analyse_regular(sea, transfer, runs, settings.window, settings,
                                               graded)
         result.analysis["graded"] = graded

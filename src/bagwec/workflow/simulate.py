@@ -1,161 +1,108 @@
-"""Scenario-level time-domain runs: hydrodynamics of a case, the sea, one call.
+"""``bagwec simulate``: one time-domain run of a case's nonlinear model in one sea state.
 
-`case_hydrodynamics` gives the BEM hydrodynamics of a case's mean equilibrium (database from
-the cache or computed, `bagwec.hydro.load_or_compute`, or a given file; radiation state
-space fitted by `bagwec.radiation.fit_database`) or, for development without BEM, the strip
-estimate with a Froude-Krylov excitation of the float's waterplane only. `run_scenario` is
-what ``bagwec simulate`` calls.
-
-Depends on: scenario, statics, hydro, radiation, waves, model, simulate.
+`simulate_case` takes an assembled case (`bagwec.workflow.case.assemble`) and a
+`bagwec.config.runspec.SeaState`, turns the sea into the wave the integrator takes
+(`sea_wave`: a `RegularWave`, a JONSWAP `WaveComponents` inside the model's excitation
+table, or None in calm water) and runs `bagwec.timedomain.integrate.simulate`. The dataset
+it returns says which sea ran (attributes ``sea``, ``sea_kind`` and the sea's parameters
+with units in their names).
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
+from bagwec.config.runspec import SeaState
+from bagwec.timedomain.integrate import SimulationResult, save_run, simulate
+from bagwec.timedomain.waves import REPEAT_FACTOR, RegularWave, jonswap_wave
+from bagwec.workflow.case import CaseAssembly
 
-from bagwec.timedomain.integrate import SimulationResult, excitation_from_database, simulate
-from bagwec.timedomain.model import BagModel, Hydrodynamics, build_model
+__all__ = ["sea_wave", "sea_attributes", "simulate_case", "COMPILE_ABOVE_S"]
 
-__all__ = ["CaseModel", "case_model", "sea", "run_scenario", "HYDRO_SOURCES", "WAVE_KINDS"]
-
-HYDRO_SOURCES = ("bem", "strip")
-WAVE_KINDS = ("regular", "jonswap", "calm")
-
-
-@dataclass(frozen=True)
-class CaseModel:
-    """A built model with the excitation of its hydrodynamics.
-
-    Attributes
-    ----------
-    model : BagModel
-    excitation : (omega, X) tuple
-        [rad/s], complex (n_w, n_exc) [N/m] (see `bagwec.simulate.excitation_from_database`).
-    fit_report : dict or None
-        The radiation fit's report (BEM only).
-    """
-
-    model: BagModel
-    excitation: tuple
-    fit_report: dict | None = None
+#: `simulate_case` compiles the right-hand side to C (a few seconds once, then cached by
+#: content hash) for runs longer than this [s] unless told otherwise.
+COMPILE_ABOVE_S = 600.0
 
 
-def _strip_excitation(model: BagModel):
-    """Froude-Krylov heave force of the waterplane, rho g pi R_w^2 e^{-k d/2} (no BEM)."""
-    from bagwec.statics.chain import basis_mode_names
-    from bagwec.timedomain.waves import wave_number
-
-    eq = model.equilibrium
-    water = model.device.water
-    omega = np.linspace(0.3, 14.0, 140)
-    k = wave_number(omega, water.depth, water.g)
-    x = np.zeros((omega.size, len(basis_mode_names(eq.n_elements))), dtype=complex)
-    x[:, 0] = water.rho_g * math.pi * eq.waterplane_radius**2 * np.exp(-k * eq.draught / 2)
-    return omega, model.excitation_vector(x)
-
-
-def case_model(scenario, *, hydro: str = "bem", database=None, progress: bool = False,
-               pto_law: str | None = None, pto_quadratic: float = 0.0,
-               max_rel_error: float = 0.02) -> CaseModel:
-    """Build the nonlinear model of a scenario with its hydrodynamics.
+def sea_wave(sea: SeaState, *, repeat_period: float, omega_range):
+    """The wave of a sea state for `bagwec.timedomain.integrate.simulate`.
 
     Parameters
     ----------
-    scenario : bagwec.scenario.Scenario
-    hydro : {"bem", "strip"}
-        BEM database and fitted radiation, or the crude strip estimate (no BEM).
-    database : path, optional
-        A database file (paper or capytaine convention as written by `bagwec.hydro`);
-        default the cache (computed if missing: minutes of BEM).
-    max_rel_error : float
-        Target of the radiation fit over the wave band [-].
+    sea : SeaState
+    repeat_period : float
+        Repeat period of a JONSWAP realisation [s] (its nominal duration is
+        repeat_period / `REPEAT_FACTOR`): the run's length times REPEAT_FACTOR for a plain
+        run, the analysis window for ``bagwec run`` (a whole number of periods in it).
+    omega_range : (float, float)
+        The excitation table's frequencies [rad/s]: the JONSWAP band is clipped to them.
+
+    Returns
+    -------
+    RegularWave, WaveComponents or None (calm water)
     """
-    from bagwec.statics.chain import solve_case
-
-    if hydro not in HYDRO_SOURCES:
-        raise ValueError(f"hydro = {hydro!r}: must be one of {', '.join(HYDRO_SOURCES)}")
-    device, case = scenario.device, scenario.case
-    eq = solve_case(device, case)
-    if hydro == "strip":
-        model = build_model(device, case, Hydrodynamics.strip_estimate(eq), equilibrium=eq,
-                            pto_law=pto_law, pto_quadratic=pto_quadratic)
-        return CaseModel(model=model, excitation=_strip_excitation(model))
-    from bagwec.hydro import bem as bhydro
-    from bagwec.timedomain.radiation import fit_database
-
-    if database is not None:
-        ds = bhydro.load_database(Path(database))
-        ds.attrs["database_path"] = str(database)
-    else:
-        ds = bhydro.load_or_compute(eq, progress=progress)
-    fit = fit_database(ds, max_rel_error=max_rel_error)
-    hyd = Hydrodynamics.from_database(ds, fit=fit)
-    model = build_model(device, case, hyd, equilibrium=eq, pto_law=pto_law,
-                        pto_quadratic=pto_quadratic)
-    return CaseModel(model=model, excitation=excitation_from_database(model, ds),
-                     fit_report=fit.report.as_dict())
-
-
-def sea(kind: str, *, duration: float, amplitude: float = 0.001, period: float = 1.4,
-        hs: float = 0.04, tp: float = 1.6, gamma: float = 3.3, seed: int = 1,
-        ramp_duration: float | None = None, omega_range=None):
-    """The wave of a run: `RegularWave`, JONSWAP `WaveComponents`, or None (calm).
-
-    The regular wave gets a half-cosine ramp of 5 periods by default; JONSWAP components are
-    kept inside ``omega_range`` (the database frequencies) and the JONSWAP band.
-    """
-    from bagwec.timedomain.waves import RegularWave, jonswap_wave
-
-    if kind not in WAVE_KINDS:
-        raise ValueError(f"wave = {kind!r}: must be one of {', '.join(WAVE_KINDS)}")
-    if kind == "calm":
+    if sea.kind == "calm":
         return None
-    if kind == "regular":
-        ramp = 5 * period if ramp_duration is None else ramp_duration
-        return RegularWave(amplitude=amplitude, period=period, ramp_duration=ramp)
-    wp = 2 * math.pi / tp
-    lo, hi = 0.5 * wp, 5.0 * wp
-    if omega_range is not None:
-        lo, hi = max(lo, omega_range[0]), min(hi, omega_range[1])
-    return jonswap_wave(hs=hs, tp=tp, gamma=gamma, duration=duration, seed=seed,
-                        omega_min=lo, omega_max=hi)
+    if sea.kind == "regular":
+        return RegularWave(amplitude=sea.amplitude, period=sea.period, ramp_duration=sea.ramp)
+    return jonswap_wave(hs=sea.hs, tp=sea.tp, gamma=sea.gamma, seed=sea.seed,
+                        duration=repeat_period / REPEAT_FACTOR, omega_range=omega_range)
 
 
-def run_scenario(scenario, *, wave: str = "regular", duration: float = 60.0,
-                 dt: float = 0.05, amplitude: float = 0.001, period: float = 1.4,
-                 hs: float = 0.04, tp: float = 1.6, gamma: float = 3.3, seed: int = 1,
-                 ramp_duration: float | None = None, hydro: str = "bem", database=None,
-                 rtol: float = 1e-4, atol: float = 1e-7, compiled: bool | None = None,
-                 progress: bool = False, out=None, case: CaseModel | None = None,
-                 **model_options) -> SimulationResult:
-    """Build (or reuse ``case``) and run one scenario; save to ``out`` (netCDF) if given.
+def sea_attributes(sea: SeaState) -> dict:
+    """netCDF attributes naming the sea of a run (units in the names)."""
+    attrs = {"sea": sea.label, "sea_kind": sea.kind}
+    if sea.kind == "regular":
+        attrs.update(wave_amplitude_m=sea.amplitude, wave_period_s=sea.period,
+                     ramp_s=sea.ramp)
+    elif sea.kind == "jonswap":
+        attrs.update(hs_m=sea.hs, tp_s=sea.tp, gamma=sea.gamma, seed=sea.seed,
+                     ramp_s=sea.ramp)
+    return attrs
 
-    ``compiled`` defaults to True for runs longer than 10 minutes (the C build takes a few
-    seconds). Other keywords go to `case_model`.
+
+def simulate_case(case: CaseAssembly, sea: SeaState, *, duration: float, dt: float = 0.05,
+                  rtol: float = 1e-4, atol: float = 1e-7, compiled: bool | None = None,
+                  progress: bool = False, repeat_period: float | None = None,
+                  out=None) -> SimulationResult:
+    """Run a case's nonlinear model from its mean equilibrium in one sea state.
+
+    Parameters
+    ----------
+    case : CaseAssembly
+        From `bagwec.workflow.case.assemble` (its nonlinear model is built on first use).
+    sea : SeaState
+        Regular, JONSWAP or calm.
+    duration, dt : float
+        Simulated time and output interval [s].
+    rtol, atol : float
+        CVODES tolerances (scaled states: m, m/s, L).
+    compiled : bool, optional
+        Compile the right-hand side to C; default: runs longer than `COMPILE_ABOVE_S`.
+    progress : bool
+        tqdm progress bar.
+    repeat_period : float, optional
+        Of a JONSWAP realisation [s] (default REPEAT_FACTOR times ``duration``).
+    out : path, optional
+        netCDF file to write.
     """
-    from bagwec.timedomain.integrate import save_run
-
-    cm = case_model(scenario, hydro=hydro, database=database, progress=progress,
-                    **model_options) if case is None else case
-    omega_db = cm.excitation[0]
-    seaway = sea(wave, duration=duration, amplitude=amplitude, period=period, hs=hs, tp=tp,
-                 gamma=gamma, seed=seed, ramp_duration=ramp_duration,
-                 omega_range=(omega_db[0], omega_db[-1]))
+    if not isinstance(case, CaseAssembly):
+        raise ValueError(f"case: {type(case).__name__}: must be a CaseAssembly "
+                         "(bagwec.workflow.case.assemble)")
+    if not isinstance(sea, SeaState):
+        raise ValueError(f"sea: {type(sea).__name__}: must be a bagwec.config.runspec.SeaState")
+    model = case.nonlinear
+    if repeat_period is None:
+        repeat_period = REPEAT_FACTOR * duration
+    omega_range = model.excitation.omega_range if model.excitation is not None else None
+    wave = sea_wave(sea, repeat_period=repeat_period, omega_range=omega_range)
     if compiled is None:
-        compiled = duration > 600
-    result = simulate(cm.model, duration=duration, dt=dt, wave=seaway,
-                      excitation=cm.excitation, rtol=rtol, atol=atol, compiled=compiled,
-                      progress=progress,
-                      ramp_duration=None if wave != "jonswap" else ramp_duration)
-    result.dataset.attrs.update(wave=wave, scenario=str(scenario.path))
-    if wave == "regular":
-        result.dataset.attrs.update(wave_amplitude_m=amplitude, wave_period_s=period)
-    elif wave == "jonswap":
-        result.dataset.attrs.update(hs_m=hs, tp_s=tp, gamma=gamma, seed=seed)
+        compiled = duration > COMPILE_ABOVE_S
+    result = simulate(model, duration=duration, dt=dt, wave=wave, rtol=rtol, atol=atol,
+                      compiled=compiled, progress=progress,
+                      ramp_duration=sea.ramp if sea.kind == "jonswap" else None)
+    result.dataset.attrs.update(sea_attributes(sea), scenario=str(case.scenario.path),
+                                compiled=int(bool(compiled)))
     if out is not None:
-        save_run(result, out)
+        save_run(result, Path(out))
     return result

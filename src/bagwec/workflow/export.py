@@ -1,0 +1,29 @@
+"""``bagwec export-fmu``: the FMU of an assembled case.
+
+`export_case` exports `CaseAssembly.nonlinear` (the model with its own excitation table)
+with `bagwec.fmu.export.export_fmu`, named by the case (`model_identifier_for`).
+"""
+
+from __future__ import annotations
+
+from bagwec.fmu.export import ExportResult, export_fmu
+from bagwec.workflow.case import CaseAssembly
+
+__all__ = ["export_case", "model_identifier_for"]
+
+
+def model_identifier_for(case_name: str) -> str:
+    """The FMU model identifier of a case: ``bagwec_<name>``, non-alphanumerics as ``_``."""
+    return "bagwec_" + "".join(ch if ch.isalnum() else "_" for ch in case_name)
+
+
+def export_case(case: CaseAssembly, path, *, fmi_version: int = 2,
+                optimisation: str = "-O2") -> ExportResult:
+    """Export a case's nonlinear model as an FMU (FMI 2.0 or 3.0, ME + CS) at ``path``."""
+    if not isinstance(case, CaseAssembly):
+        raise ValueError(f"case: {type(case).__name__}: must be a CaseAssembly "
+                         "(bagwec.workflow.case.assemble)")
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version = {fmi_version!r}: must be 2 or 3")
+    return export_fmu(case.nonlinear, path, fmi_version=fmi_version, optimisation=optimisation,
+                      model_identifier=model_identifier_for(case.name))
