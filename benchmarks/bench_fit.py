@@ -21,7 +21,7 @@ def load_case_m(path=None):
     if path is not None:
         return hydro.load_database(path)
     from bagwec.config.scenario import load_scenario
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
 
     scenario = load_scenario(ROOT / "scenarios" / "case_M.toml")
     return hydro.load_or_compute(solve_case(scenario.device, scenario.case), progress=False)

@@ -45,7 +45,7 @@ def main(argv=None) -> int:
     from bagwec.config.scenario import load_scenario
     from bagwec.hydro import bem as hydro
     from bagwec.hydro import mesh as bm
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--skip-database", action="store_true", help="only the one-frequency part")

@@ -20,7 +20,7 @@ from bagwec.config.scenario import load_scenario
 from bagwec.frequency import linear as frequency
 from bagwec.frequency import response
 from bagwec.hydro import bem as hydro
-from bagwec.statics import chain as statics
+from bagwec.statics.trajectory import solve_case
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -31,7 +31,7 @@ def main() -> None:
         raise SystemExit(f"database {path} not found: pass one as the first argument")
     database = hydro.load_database(path)
     scenario = load_scenario(ROOT / "scenarios" / "case_M.toml")
-    eq = statics.solve_case(scenario.device, scenario.case)
+    eq = solve_case(scenario.device, scenario.case)
     omegas = 2 * math.pi / np.linspace(0.6, 3.0, 200)
     w_db = database["omega"].values
     omegas = omegas[(omegas >= w_db.min()) & (omegas <= w_db.max())]

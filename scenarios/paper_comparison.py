@@ -31,7 +31,7 @@ from bagwec.cli.rao import plot_figure10
 from bagwec.config.scenario import load_scenario
 from bagwec.frequency import response
 from bagwec.hydro import bem as hydro
-from bagwec.statics import chain as statics
+from bagwec.statics.trajectory import solve_case
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -45,7 +45,7 @@ def database_for(name: str, directory: Path, compute: bool):
     if not compute:
         raise SystemExit(f"{path} missing: commit the database or pass --compute")
     scenario = load_scenario(HERE / f"case_{name}.toml")
-    return hydro.load_or_compute(statics.solve_case(scenario.device, scenario.case))
+    return hydro.load_or_compute(solve_case(scenario.device, scenario.case))
 
 
 def peaks(period, values, rel_prominence: float = 0.05) -> list[float]:
@@ -137,7 +137,7 @@ def main(argv=None) -> None:
     deflated = args.database_dir / "hydro_deflated.nc"
     if deflated.exists():
         sc = load_scenario(HERE / "deflated.toml")
-        period = hydro.rigid_device_heave_period(statics.solve_case(sc.device, sc.case),
+        period = hydro.rigid_device_heave_period(solve_case(sc.device, sc.case),
                                                  hydro.load_database(deflated))
         rows.append(("deflated heave natural period [s] (predicted)", "1.17", f"{period:.3f}",
                      f"{period - 1.17:+.3f} s; measured 1.19: {period - 1.19:+.3f} s"))
@@ -213,7 +213,7 @@ def main(argv=None) -> None:
     best = {}
     for name in ("M1", "M2", "M3", "M"):
         sc = load_scenario(HERE / f"case_{name}.toml")
-        force = statics.solve_case(sc.device, sc.case).vertical_force
+        force = solve_case(sc.device, sc.case).vertical_force
         const = float(run(name)["capture_width"].max())
         opt = float(run(name, optimal_pto=True)["capture_width"].max())
         best[name] = (const, opt)

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from bagwec.config.scenario import load_scenario
 from bagwec.hydro import bem as hydro
-from bagwec.statics.chain import solve_case
+from bagwec.statics.trajectory import solve_case
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ("U", "M", "L", "M1", "M2", "M3", "deflated")

@@ -21,6 +21,7 @@ from bagwec.config.scenario import load_scenario
 from bagwec.frequency import bounds, response
 from bagwec.frequency import linear as frequency
 from bagwec.statics import chain as statics
+from bagwec.statics.trajectory import solve_case
 
 DATA = Path(__file__).resolve().parent / "data"
 REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
@@ -35,7 +36,7 @@ def _scenario(name):
 
 def _equilibrium(name):
     s = _scenario(name)
-    return statics.solve_case(s.device, s.case)
+    return solve_case(s.device, s.case)
 
 
 def synthetic_database(model, omegas=None, seed=0):
@@ -312,7 +313,7 @@ def test_bem_database_energy_balance_and_bound(name):
         balance = ds["excitation_power"].values - ds["radiated_power"].values
         assert np.max(np.abs(balance - absorbed) / absorbed) < 1e-8
         # Haskind (finite depth, axisymmetric): B = k |X|^2 / (4 rho g v_g) for the rigid heave
-        model = frequency.linear_model(statics.solve_case(scenario.device, scenario.case))
+        model = frequency.linear_model(solve_case(scenario.device, scenario.case))
         coeffs = frequency.hydro_coefficients(ds_db, model.mode_names)
         rigid = response.rigid_reference(model, coeffs, w)
         haskind = (ds["wavenumber"].values * np.abs(rigid["excitation"]) ** 2

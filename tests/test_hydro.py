@@ -31,7 +31,7 @@ def _database(case, convention="paper"):
 
 def _equilibrium(case):
     from bagwec.config.scenario import load_scenario
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
 
     name = "deflated.toml" if case == "deflated" else f"case_{case}.toml"
     scenario = load_scenario(SCENARIOS / name)

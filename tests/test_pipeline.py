@@ -26,7 +26,7 @@ SCENARIOS = sorted(p for p in (REPO_ROOT / "scenarios").glob("*.toml") if p.name
 
 def _has_reference(path: Path) -> bool:
     """A database the run can use without BEM: [run] database or a current reference one."""
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
 
     sc = load_scenario(path)
     return ("database" in sc.extras.get("run", {})

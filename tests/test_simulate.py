@@ -125,7 +125,7 @@ def test_regular_waves_match_frequency_model(name, scenario_dir):
 def test_exact_memory_model_matches_its_linearisation(scenario_dir):
     """With a synthetic memory model whose A(w), B(w) are exact (no fit error), the 1 mm run
     reproduces the model's own linear response to 0.5 % (time integration check)."""
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
     from bagwec.timedomain.linearise import frequency_response
 
     sc = _scenario(scenario_dir, "U")

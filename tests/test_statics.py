@@ -13,6 +13,7 @@ from scipy import optimize
 from bagwec.config.scenario import load_scenario
 from bagwec.statics import chain as statics
 from bagwec.statics import paper_method, trajectory
+from bagwec.statics.trajectory import solve_case
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 TABLE = {  # name: (bag volume [L], pressure [m], branch)  -- paper Tables 1 and 2
@@ -35,7 +36,7 @@ def with_n(device, n):
 def test_table_points(name):
     """Tables 1-2: pressure at the tabulated volume within 0.002 m, and the right branch."""
     sc = load_scenario(SCENARIOS / f"case_{name}.toml")
-    eq = statics.solve_case(sc.device, sc.case)
+    eq = solve_case(sc.device, sc.case)
     volume_l, p_table, branch = TABLE[name]
     assert eq.bag_volume == pytest.approx(volume_l * 1e-3, rel=1e-12)
     assert abs(eq.pressure_m - p_table) < 0.002
@@ -73,7 +74,7 @@ def test_convergence_in_n_at_fixed_air(device):
     case = sc.case
     water = device.water
     n = device.bag.n_elements
-    eq = statics.solve_case(device, case)
+    eq = solve_case(device, case)
     v_rest = case.v1_mean(device) - case.bag_volume  # pipe + tanks
     p_abs = water.p_atm + eq.pressure
     v1 = case.bag_volume + v_rest
@@ -138,7 +139,7 @@ def test_trajectory_has_two_vertical_tangents_and_three_equilibria(device):
     low, up = traj.turning_points
     assert low.bag_volume < up.bag_volume and low.pressure > up.pressure
     for tp in traj.turning_points:
-        slope, _ = statics._dp_dv(device, np.r_[tp.q, tp.pressure, tp.horizontal_reaction],
+        slope, _ = statics.dp_dv(device, np.r_[tp.q, tp.pressure, tp.horizontal_reaction],
                                   tp.bag_volume)
         assert abs(slope) < 1e-6 * abs(traj.dp_dv).max()
     # P(V) rises on the lower section, falls on the middle, rises on the upper one

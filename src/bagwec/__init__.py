@@ -33,11 +33,15 @@ from bagwec.statics.chain import (
     Equilibrium,
     StaticsError,
     deflated_equilibrium,
-    solve_case,
     solve_volume,
     stability_limit,
 )
-from bagwec.statics.trajectory import Trajectory, equilibria_at_pressure, turning_points
+from bagwec.statics.trajectory import (
+    Trajectory,
+    equilibria_at_pressure,
+    solve_case,
+    turning_points,
+)
 
 __version__ = "0.1.0"
 

@@ -50,7 +50,7 @@ def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error:
         ds = hydro.load_database(database)
     else:
         from bagwec.config.scenario import load_scenario
-        from bagwec.statics.chain import solve_case
+        from bagwec.statics.trajectory import solve_case
 
         scenario = load_scenario(scenario_path)
         ds = hydro.load_or_compute(solve_case(scenario.device, scenario.case))

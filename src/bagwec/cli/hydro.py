@@ -20,7 +20,7 @@ JSON_KEYS = ("database", "n_modes", "n_omega", "wall_time_s", "heave_natural_per
 def _run(args) -> int:
     from bagwec.config.scenario import load_scenario
     from bagwec.hydro import bem as hydro
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
 
     start = time.perf_counter()
     scenario = load_scenario(args.scenario)

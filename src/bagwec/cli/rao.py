@@ -132,7 +132,7 @@ def _response_of(path, args, periods):
     from bagwec.config.scenario import load_scenario
     from bagwec.frequency.response import scenario_response
     from bagwec.hydro import bem as hydro
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
 
     scenario = load_scenario(path)
     if args.database is not None:

@@ -41,7 +41,7 @@ def equilibrium_summary(eq) -> dict:
 
 def _run(args) -> int:
     from bagwec.config.scenario import load_scenario
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
 
     scenario = load_scenario(args.scenario)
     eq = solve_case(scenario.device, scenario.case)

@@ -414,7 +414,7 @@ def scenario_model(scenario_path, *, database=None, hydro: str = "bem"):
     `synthetic_excitation` (no BEM: tests and quick builds, not physical).
     """
     from bagwec.config.scenario import load_scenario
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
     from bagwec.timedomain.model import Hydrodynamics, build_model
     from bagwec.workflow.simulate import case_model
 

@@ -331,7 +331,7 @@ def linear_model(eq: Equilibrium, case: Case | None = None) -> LinearModel:
     Parameters
     ----------
     eq : Equilibrium
-        Mean equilibrium (`statics.solve_case`).
+        Mean equilibrium (`statics.trajectory.solve_case`).
     case : Case, optional
         Air system and PTO; default ``eq.case`` (same mean bag volume expected).
 

@@ -287,7 +287,7 @@ def scenario_response(scenario, database, omegas=None, *, tanks: str | None = No
     optimal_pto : bool
         PTO conductance optimised at every frequency.
     """
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
 
     eq = solve_case(scenario.device, scenario.case)
     case = case_with_air_system(scenario.case, tanks, tubes)

@@ -40,14 +40,15 @@ equations are the rest state of the nonlinear model (one discretisation everywhe
 
 In the continuous limit (h -> 0) equations (d) reduce to the paper's eq 1 for every element,
 ``T dA/ds = -2 pi R (P + rho g Z)`` with uniform T, and to eqs 2-4 for the bodies. The
-paper's own method (arc elements, shooting on T, `bagwec.paper_method`) is kept as an
+paper's own method (arc elements, shooting on T, `bagwec.statics.paper_method`) is kept as an
 independent O(h^2) check.
 
 The S trajectory (continuation in volume, vertical tangents, the three equilibria at one
-pressure) is in `bagwec.trajectory`; the paper's arc-element shooting in
-`bagwec.paper_method`.
+pressure) and the mean equilibrium of an operating case (`solve_case`, which needs the
+trajectory's branch labels) are in `bagwec.statics.trajectory`, built on this module's state
+solvers (`solve_state`, `continue_state`, `dp_dv`, `equilibrium_from_state`).
 
-Depends on: device.
+Depends on: config.device.
 """
 
 from __future__ import annotations
@@ -66,7 +67,10 @@ __all__ = [
     "StaticsError",
     "chain_equations",
     "solve_volume",
-    "solve_case",
+    "solve_state",
+    "continue_state",
+    "dp_dv",
+    "equilibrium_from_state",
     "deflated_equilibrium",
     "stability_limit",
 ]
@@ -413,7 +417,8 @@ def _arc_guess(device: Device, bag_volume: float) -> np.ndarray:
     return np.concatenate([q, mult])
 
 
-def _equilibrium_from_state(device, y, bag_volume, case=None, branch=None, residual=0.0):
+def equilibrium_from_state(device, y, bag_volume, case=None, branch=None, residual=0.0):
+    """The `Equilibrium` (nodes, tensions, multipliers) of unknowns y = (q, P, H)."""
     fns = _chain_functions(device)
     n, h0 = fns["n"], fns["h0"]
     q = y[: n + 1]
@@ -464,10 +469,10 @@ def solve_volume(device: Device, bag_volume: float, guess: np.ndarray | None = N
     if not (bag_volume > 0 and math.isfinite(bag_volume)):
         raise ValueError(f"bag_volume = {bag_volume!r}: must be > 0 [m3] "
                          "(use deflated_equilibrium for an empty bag)")
-    y = _solve_state(device, bag_volume, guess, guess_volume)
+    y = solve_state(device, bag_volume, guess, guess_volume)
     fns = _chain_functions(device)
     res = float(np.max(np.abs(np.asarray(fns["residual"](y, bag_volume)).ravel())))
-    return _equilibrium_from_state(device, y, bag_volume, case=case, residual=res)
+    return equilibrium_from_state(device, y, bag_volume, case=case, residual=res)
 
 
 def _newton_state(device, bag_volume, y0):
@@ -480,13 +485,13 @@ def _newton_state(device, bag_volume, y0):
     return y, ok
 
 
-def _continue(device, y0, v0, v1, max_step=1.0e-3):
+def continue_state(device, y0, v0, v1, max_step=1.0e-3):
     """Predictor-corrector continuation in bag volume from (v0, y0) to v1 [m3]."""
     y, v = np.array(y0, dtype=float), float(v0)
     step = min(max_step, abs(v1 - v)) or max_step
     while abs(v1 - v) > 0:
         dv = math.copysign(min(step, abs(v1 - v)), v1 - v)
-        y_new, ok = _newton_state(device, v + dv, y + dv * _dp_dv(device, y, v)[1])
+        y_new, ok = _newton_state(device, v + dv, y + dv * dp_dv(device, y, v)[1])
         if not ok:
             step *= 0.5
             if step < 1e-9:
@@ -508,18 +513,18 @@ def _seed_state(device):
     return v_seed, y
 
 
-def _solve_state(device, bag_volume, guess=None, guess_volume=None):
+def solve_state(device, bag_volume, guess=None, guess_volume=None):
     """Unknowns y = (q, P, H) at one volume, by Newton or continuation from a known state."""
     y = None
     if guess is not None:
         if guess_volume is not None:
-            y = _continue(device, guess, guess_volume, bag_volume)
+            y = continue_state(device, guess, guess_volume, bag_volume)
         else:
             y_try, ok = _newton_state(device, bag_volume, guess)
             y = y_try if ok else None
     if y is None:
         v_seed, y_seed = _seed_state(device)
-        y = _continue(device, y_seed, v_seed, bag_volume)
+        y = continue_state(device, y_seed, v_seed, bag_volume)
     _check_state(device, y, f"bag volume {bag_volume * 1e3:.3f} L")
     return y
 
@@ -551,23 +556,14 @@ def deflated_equilibrium(device: Device, case: Case | None = None) -> Equilibriu
                        tensions=tensions, horizontal_reaction=0.0, branch="lower")
 
 
-def _dp_dv(device, y, bag_volume):
+def dp_dv(device, y, bag_volume):
+    """(dP/dV [Pa/m3], dy/dV) at unknowns y, by implicit differentiation J dy/dV = -dF/dV."""
     fns = _chain_functions(device)
     n = fns["n"]
     jac = np.asarray(fns["jacobian"](y, bag_volume))
     rhs = -np.asarray(fns["dresidual_dv"](y, bag_volume)).ravel()
     dy = np.linalg.solve(jac, rhs)
     return float(dy[n + 1]), dy
-
-
-def solve_case(device: Device, case: Case) -> Equilibrium:
-    """The mean equilibrium of an operating case, fixed by its mean bag volume.
-
-    See `bagwec.trajectory.solve_case` (the branch label needs the trajectory).
-    """
-    from bagwec.statics.trajectory import solve_case as _solve_case
-
-    return _solve_case(device, case)
 
 
 def stability_limit(waterplane_radius: float, cg_above_apex: float, top_to_apex: float,

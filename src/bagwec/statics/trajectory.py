@@ -22,11 +22,11 @@ from bagwec.config.device import Case, Device
 from bagwec.statics.chain import (
     Equilibrium,
     StaticsError,
-    _continue,
-    _dp_dv,
-    _equilibrium_from_state,
-    _solve_state,
+    continue_state,
     deflated_equilibrium,
+    dp_dv,
+    equilibrium_from_state,
+    solve_state,
     solve_volume,
 )
 
@@ -101,12 +101,12 @@ def _trajectory_cached(device, n_points, volume_min, pressure_max):
     # Coarse march up in volume until the pressure has risen well past the upper tangent:
     # the upper section is steep in P(V), so step in volume with an adaptive size.
     v = v_min
-    y = _solve_state(device, v)
+    y = solve_state(device, v)
     p_stop = None if pressure_max is None else float(pressure_max)
     coarse_v, coarse_y = [v], [y]
     dv = 0.5e-3
     while p_stop is None or y[n + 1] < p_stop:
-        y = _continue(device, y, v, v + dv)
+        y = continue_state(device, y, v, v + dv)
         v += dv
         coarse_v.append(v)
         coarse_y.append(y)
@@ -122,19 +122,19 @@ def _trajectory_cached(device, n_points, volume_min, pressure_max):
     coarse_v = np.array(coarse_v)
     states = [coarse_y[0]]
     for v_prev, vv in zip(v_grid[:-1], v_grid[1:]):
-        states.append(_continue(device, states[-1], v_prev, vv))
+        states.append(continue_state(device, states[-1], v_prev, vv))
     states = np.array(states)
-    dp = np.array([_dp_dv(device, s, vv)[0] for s, vv in zip(states, v_grid)])
-    eqs = [_equilibrium_from_state(device, s, vv) for s, vv in zip(states, v_grid)]
+    dp = np.array([dp_dv(device, s, vv)[0] for s, vv in zip(states, v_grid)])
+    eqs = [equilibrium_from_state(device, s, vv) for s, vv in zip(states, v_grid)]
     # vertical tangents: sign changes of dP/dV, refined by root finding
     tangents = []
     for i in np.nonzero(np.sign(dp[:-1]) != np.sign(dp[1:]))[0]:
         def slope_at(vv, i=i):
-            return _dp_dv(device, _continue(device, states[i], v_grid[i], vv), vv)[0]
+            return dp_dv(device, continue_state(device, states[i], v_grid[i], vv), vv)[0]
 
         v_t = optimize.brentq(slope_at, v_grid[i], v_grid[i + 1], xtol=1e-12)
-        y_t = _continue(device, states[i], v_grid[i], v_t)
-        tangents.append(_equilibrium_from_state(device, y_t, v_t))
+        y_t = continue_state(device, states[i], v_grid[i], v_t)
+        tangents.append(equilibrium_from_state(device, y_t, v_t))
     traj = Trajectory(
         device=device, bag_volume=v_grid, pressure=states[:, n + 1],
         z_top=np.array([e.z_top for e in eqs]), z_bottom=np.array([e.z_bottom for e in eqs]),
@@ -187,7 +187,7 @@ def equilibria_at_pressure(device: Device, pressure: float) -> list[Equilibrium]
         guess, v_guess = traj.states[i], traj.bag_volume[i]
 
         def p_at(vv, guess=guess, v_guess=v_guess):
-            y = _continue(device, guess, v_guess, vv)
+            y = continue_state(device, guess, v_guess, vv)
             return y[device.bag.n_elements + 1] - pressure
 
         v = optimize.brentq(p_at, traj.bag_volume[i], traj.bag_volume[i + 1], xtol=1e-13)

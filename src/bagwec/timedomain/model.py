@@ -316,7 +316,7 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     hydro : Hydrodynamics, optional
         Basis-mode hydrodynamics; default `Hydrodynamics.strip_estimate` (no BEM, tests).
     equilibrium : Equilibrium, optional
-        The mean equilibrium (default `statics.solve_case`).
+        The mean equilibrium (default `statics.trajectory.solve_case`).
     pto_law : {"linear", "quadratic"}, optional
         Default ``device.pto.law``. "quadratic" uses ``pto_quadratic`` K [Pa s2/m6]
         (R Q + K Q|Q| = dp); it is a parameter, so it can also be set per run.
@@ -331,7 +331,7 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     """
     import casadi as ca
 
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
 
     if not case.inflated:
         raise ValueError(f"case {case.name}: bag_volume = 0: the model needs an inflated bag")

@@ -386,8 +386,7 @@ def _jsonable(obj):
 
 
 def _stage_statics(outcome: RunOutcome) -> None:
-    from bagwec.statics.chain import solve_case
-    from bagwec.statics.trajectory import trajectory
+    from bagwec.statics.trajectory import solve_case, trajectory
 
     sc = outcome.scenario
     outcome.equilibrium = solve_case(sc.device, sc.case)

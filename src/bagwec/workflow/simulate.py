@@ -74,7 +74,7 @@ def case_model(scenario, *, hydro: str = "bem", database=None, progress: bool = 
     max_rel_error : float
         Target of the radiation fit over the wave band [-].
     """
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
 
     if hydro not in HYDRO_SOURCES:
         raise ValueError(f"hydro = {hydro!r}: must be one of {', '.join(HYDRO_SOURCES)}")
