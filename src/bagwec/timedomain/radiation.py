@@ -466,7 +466,7 @@ def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=
         cand.update(a_inf=a_inf_fit, max_rel_error=float(err.max()),
                     mean_rel_error=float(err.mean()), passivity_enforced=False)
         if err.max() <= max_rel_error or order == max_order:
-            weight = vf._weights(omega, k_sub, band)[0]
+            weight = vf.fit_weights(omega, k_sub, band)[0]
             gam, enforced, min_eig = vf.enforce_passivity(
                 cand["alpha"], cand["beta"], cand["gamma"], cand["dc"], omega, weight, scale_b)
             cand.update(gamma=gam, passivity_enforced=enforced)
@@ -482,7 +482,7 @@ def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=
     if best is None:
         raise ValueError("fit_radiation: vector fitting failed at every order")
     if "passivity_margin" not in best:  # the best order was not the checked one
-        weight = vf._weights(omega, k_sub, band)[0]
+        weight = vf.fit_weights(omega, k_sub, band)[0]
         gam, enforced, min_eig = vf.enforce_passivity(
             best["alpha"], best["beta"], best["gamma"], best["dc"], omega, weight, scale_b)
         best.update(gamma=gam, passivity_enforced=enforced,

@@ -165,8 +165,13 @@ def _triu_to_matrix(vals: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def _weights(omega, k_data, band):
-    """Row weights ~ 1 / ||K(w)||_F (relative error), floored, out-of-band rows x 0.3."""
+def fit_weights(omega, k_data, band):
+    """Row weights of the fit and the in-band mask: (weight (n_w,), in_band (n_w,) bool).
+
+    weight ~ 1 / ||K(w)||_F (a relative-error fit), floored at 5 % of the largest norm;
+    rows outside ``band`` = (w_lo, w_hi) [rad/s] are weighted x 0.3. The passivity
+    enforcement uses the same weights as the fit.
+    """
     norm = np.linalg.norm(k_data.reshape(omega.size, -1), axis=1)
     in_band = (omega >= band[0] * (1 - 1e-9)) & (omega <= band[1] * (1 + 1e-9))
     return np.where(in_band, 1.0, 0.3) / np.maximum(norm, 0.05 * norm.max()), in_band
@@ -179,7 +184,7 @@ def output_subspace(omega, k_data, band, allowed):
     (a proper orthogonal decomposition of the kernel's mode space).
     """
     n = k_data.shape[1]
-    weight, in_band = _weights(omega, k_data, band)
+    weight, in_band = fit_weights(omega, k_data, band)
     kw = k_data * weight[:, None, None]
     stacked = np.concatenate([m for w_k in kw for m in (w_k.real, w_k.imag)], axis=1)
     u = np.linalg.svd(stacked, full_matrices=False)[0]
@@ -204,7 +209,7 @@ def fit_order(omega, k_data, n_sec, *, band, fit_a_inf):
     r = k_data.shape[1]
     iu = np.triu_indices(r)
     h = k_data[:, iu[0], iu[1]]  # (n_w, n_el)
-    weight, in_band = _weights(omega, k_data, band)
+    weight, in_band = fit_weights(omega, k_data, band)
     hw = weight[:, None] * h
     u, sv, _ = np.linalg.svd(_real_stack(hw), full_matrices=False)
     keep = max(1, min(int(np.sum(sv > 1e-7 * sv[0])), 3 * n_sec + 2, h.shape[1]))
