@@ -27,6 +27,7 @@ test-slow: venv test-fast
 
 lint: venv
 	$(VENV)/bin/ruff check src tests $(wildcard benchmarks) scenarios
+	$(PY) scripts/check_architecture.py
 
 bench: venv
 	@set -e; for script in benchmarks/*.py; do \
