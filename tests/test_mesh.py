@@ -9,6 +9,7 @@ import pytest
 
 from bagwec.hydro import mesh as bm
 from bagwec.hydro import modes as bmodes
+from bagwec.statics.chain import basis_mode_names
 
 N_SECTORS = 48
 
@@ -122,7 +123,7 @@ def test_basis_modes_partition_rigid_heave(geometry):
     hull = meshes.hull()
     modes = bmodes.basis_modes(hull, r, z)
     n = device.bag.n_elements
-    assert list(modes) == bmodes.mode_names(n) and len(modes) == 2 * n
+    assert list(modes) == basis_mode_names(n) and len(modes) == 2 * n
     c = bmodes.rigid_heave_combination(list(modes))
     rigid = sum(ci * u for ci, u in zip(c, modes.values()))
     assert np.allclose(rigid, [0.0, 0.0, 1.0], atol=1e-12)

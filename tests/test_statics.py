@@ -203,3 +203,12 @@ def test_bad_requests(device):
         trajectory.equilibria_at_pressure(device, 5.0 * device.water.rho_g)
     with pytest.raises(ValueError, match="cg_above_apex"):
         statics.stability_limit(0.4, 0.5, 0.5)
+
+
+def test_basis_mode_names_order_and_bad_counts():
+    assert statics.basis_mode_names(3) == ["float_heave", "cylinder_heave", "bag_r_02",
+                                           "bag_r_03", "bag_z_02", "bag_z_03"]
+    assert statics.basis_mode_names(1) == ["float_heave", "cylinder_heave"]
+    for bad in (0, 2.5, True):
+        with pytest.raises(ValueError, match=f"n_elements = {bad!r}: must be an integer >= 1"):
+            statics.basis_mode_names(bad)

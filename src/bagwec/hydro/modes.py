@@ -8,7 +8,8 @@ element n between nodes n and n+1 a point at fraction s in [0, 1] of the element
 
     u(s) = (1 - s) u_n + s u_{n+1}                                    (hat interpolation)
 
-with u_k the displacement of node k. The 2N basis modes, in this order, are
+with u_k the displacement of node k. The 2N basis modes, in this order (the names:
+``statics.chain.basis_mode_names``), are
 
 - ``float_heave``: u = e_z on every float panel (cone, pipe, pipe-bottom annulus) AND the
   vertical hat function of node 1 on the bag (node 1 moves with the pipe);
@@ -31,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from bagwec.hydro.mesh import PART_BAG, PART_CYLINDER, PART_FLOAT
+from bagwec.statics.chain import basis_mode_names
 
 #: Bump when the definition above changes: it enters the database content hash.
 MODE_DEFINITION_VERSION = "bagwec-modes-1"
@@ -43,15 +45,6 @@ MODE_DEFINITION = (
     "adjacent elements. Normal displacement u.n at panel centres, n out of the device. "
     "Rigid heave of the device = float_heave + cylinder_heave + sum(bag_z_NN)."
 )
-
-
-def mode_names(n_elements: int) -> list[str]:
-    """Names of the 2N basis modes, in database order."""
-    if int(n_elements) != n_elements or n_elements < 1:
-        raise ValueError(f"n_elements = {n_elements!r}: must be an integer >= 1")
-    interior = range(2, n_elements + 1)
-    return (["float_heave", "cylinder_heave"] + [f"bag_r_{k:02d}" for k in interior]
-            + [f"bag_z_{k:02d}" for k in interior])
 
 
 def rigid_heave_combination(names) -> np.ndarray:
@@ -114,7 +107,7 @@ def basis_modes(mesh, nodes_r, nodes_z) -> dict[str, np.ndarray]:
     -------
     dict
         Mode name -> ndarray (nb_faces, 3) of displacement per unit amplitude [m/m], in the
-        order of ``mode_names(N)``; usable as capytaine generalized dofs.
+        order of ``statics.chain.basis_mode_names(N)``; usable as capytaine generalized dofs.
     """
     nodes_r = np.asarray(nodes_r, dtype=float)
     nodes_z = np.asarray(nodes_z, dtype=float)
@@ -156,5 +149,5 @@ def basis_modes(mesh, nodes_r, nodes_z) -> dict[str, np.ndarray]:
         u = np.zeros((nb_faces, 3))
         u[bag] = hats[:, [k - 1]] * e_z
         modes[f"bag_z_{k:02d}"] = u
-    assert list(modes) == mode_names(n_elements)
+    assert list(modes) == basis_mode_names(n_elements)
     return modes

@@ -327,8 +327,16 @@ class Equilibrium:
 
 
 def basis_mode_names(n_elements: int) -> list[str]:
-    """Names of the 2N BEM basis modes for N bag elements (docs/architecture.md)."""
-    inner = range(2, n_elements + 1)
+    """Names of the 2N BEM basis modes for N bag elements, in database order.
+
+    ``float_heave, cylinder_heave, bag_r_02..bag_r_NN, bag_z_02..bag_z_NN``: the one list
+    of the basis (defined in `bagwec.hydro.modes` and docs/architecture.md), used by the
+    BEM database, both models and the FMU. It lives here, below hydro, because
+    `Equilibrium.basis_jacobian` names its rows with it.
+    """
+    if isinstance(n_elements, bool) or int(n_elements) != n_elements or n_elements < 1:
+        raise ValueError(f"n_elements = {n_elements!r}: must be an integer >= 1")
+    inner = range(2, int(n_elements) + 1)
     return (["float_heave", "cylinder_heave"] + [f"bag_r_{i:02d}" for i in inner]
             + [f"bag_z_{i:02d}" for i in inner])
 
