@@ -20,6 +20,8 @@ import pytest
 from bagwec.config.scenario import load_scenario
 from bagwec.frequency import bounds, response
 from bagwec.frequency import linear as frequency
+from bagwec.hydro import dispersion
+from bagwec.hydro.bem import rigid_heave_resonance
 from bagwec.statics import chain as statics
 from bagwec.statics.trajectory import solve_case
 
@@ -53,8 +55,8 @@ def synthetic_database(model, omegas=None, seed=0):
     names = model.mode_names
     n = len(names)
     w = np.linspace(1.0, 12.0, 45) if omegas is None else np.asarray(omegas, dtype=float)
-    k = bounds.wavenumber(w, water.depth, water.g)
-    vg = bounds.group_velocity(w, water.depth, water.g)
+    k = dispersion.wave_number(w, water.depth, water.g)
+    vg = dispersion.group_velocity(w, water.depth, water.g)
     shape = np.concatenate([[1.0, 0.05], 0.3 * rng.standard_normal(n - 2)])
     xf = water.rho_g * model.waterplane_area * np.exp(-0.5 * k * eq.draught)
     x = xf[:, None] * shape[None, :] * np.exp(1j * 0.3 * k * eq.draught)[:, None]
@@ -293,7 +295,7 @@ def test_deflated_undamped_resonance_is_the_natural_period():
     stiffness = float(z @ model.stiffness @ z)
     mass = float(z @ model.mass @ z)
     a33 = np.einsum("i,wij,j->w", z, coeffs.added_mass, z)
-    period = 2 * math.pi / bounds.rigid_heave_resonance(coeffs.omega, a33, mass, stiffness)
+    period = 2 * math.pi / rigid_heave_resonance(coeffs.omega, a33, mass, stiffness)
     hydro_period = rigid_device_heave_period(eq, ds)  # what `bagwec hydro --json` prints
     assert period == pytest.approx(hydro_period, rel=1e-6)
     assert period == pytest.approx(1.17, abs=0.03)
@@ -329,10 +331,10 @@ def test_bem_database_energy_balance_and_bound(name):
 def test_dispersion_limits():
     depth, g = 3.0, 9.81
     w = np.array([0.05, 8.0])
-    k = bounds.wavenumber(w, depth, g)
+    k = dispersion.wave_number(w, depth, g)
     assert k[0] == pytest.approx(w[0] / math.sqrt(g * depth), rel=1e-3)  # shallow
     assert k[1] == pytest.approx(w[1] ** 2 / g, rel=1e-9)  # deep (kh = 19.6)
-    vg = bounds.group_velocity(w, depth, g)
+    vg = dispersion.group_velocity(w, depth, g)
     assert vg[0] == pytest.approx(math.sqrt(g * depth), rel=1e-3)
     assert vg[1] == pytest.approx(g / (2 * w[1]), rel=1e-9)
 
@@ -341,7 +343,7 @@ def test_budal_bound_formula():
     w = np.array([2.0, 5.0])
     sw = 0.8
     got = bounds.budal_bound(w, 3.0, sw)
-    vg = bounds.group_velocity(w, 3.0)
+    vg = dispersion.group_velocity(w, 3.0)
     assert np.allclose(got, 2 * math.pi * sw / (2 * math.pi / w * vg), rtol=1e-14)
 
 

@@ -146,6 +146,27 @@ def test_deflated_natural_period_from_database():
     assert hydro.rigid_device_heave_period(_equilibrium("M"), _database("M")) is None
 
 
+def test_rigid_heave_resonance_on_known_added_mass():
+    """C = w0^2 (M + A(w0)): exact for constant A, and for A = a1 w (a cubic in w0)."""
+    w = np.linspace(2.0, 10.0, 17)
+    mass, c33 = 20.0, 1600.0
+    w0 = hydro.rigid_heave_resonance(w, np.full(w.size, 5.0), mass, c33)
+    assert w0 == pytest.approx(8.0, rel=1e-13)  # sqrt(1600 / 25)
+    # A = 2 w is reproduced exactly by the cubic spline: 2 w0^3 + 20 w0^2 = 1600
+    w0 = hydro.rigid_heave_resonance(w, 2.0 * w, mass, c33)
+    assert 2 * w0**3 + mass * w0**2 == pytest.approx(c33, rel=1e-12)
+    with pytest.raises(ValueError, match=r"outside the frequencies 2..10 rad/s"):
+        hydro.rigid_heave_resonance(w, np.zeros(w.size), mass, 1.0)
+    with pytest.raises(ValueError, match=r"mass = 0.0: must be finite and > 0 \[kg\]"):
+        hydro.rigid_heave_resonance(w, np.zeros(w.size), 0.0, c33)
+    with pytest.raises(ValueError, match=r"stiffness = -1.0: must be finite and > 0"):
+        hydro.rigid_heave_resonance(w, np.zeros(w.size), mass, -1.0)
+    with pytest.raises(ValueError, match=r"omegas \(17 values from 10 to 2\): must be 1-D"):
+        hydro.rigid_heave_resonance(w[::-1], np.zeros(w.size), mass, c33)
+    with pytest.raises(ValueError, match=r"added_mass: shape \(3,\) must match omegas"):
+        hydro.rigid_heave_resonance(w, np.zeros(3), mass, c33)
+
+
 def test_cache_reuses_matching_hash(tmp_path, monkeypatch):
     """load_or_compute reads a file whose content hash matches and never calls the BEM."""
     eq = _equilibrium("M")

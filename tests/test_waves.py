@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from scipy.signal import welch
 
+from bagwec.hydro import dispersion
 from bagwec.timedomain import rng, waves
 
 G = 9.81
@@ -48,14 +49,33 @@ def test_rng_rejects_bad_seed():
 
 def test_dispersion_relation_finite_depth():
     omega = np.linspace(0.2, 30.0, 200)
-    k = waves.wave_number(omega, DEPTH)
+    k = dispersion.wave_number(omega, DEPTH)
     np.testing.assert_allclose(G * k * np.tanh(k * DEPTH), omega**2, rtol=1e-12)
     # shallow limit w = k sqrt(g h) and deep limit k = w^2 / g
-    assert waves.wave_number(0.01, DEPTH) == pytest.approx(0.01 / np.sqrt(G * DEPTH), rel=1e-4)
-    assert waves.wave_number(20.0, DEPTH) == pytest.approx(400 / G, rel=1e-12)
+    assert dispersion.wave_number(0.01, DEPTH) == pytest.approx(0.01 / np.sqrt(G * DEPTH), rel=1e-4)
+    assert dispersion.wave_number(20.0, DEPTH) == pytest.approx(400 / G, rel=1e-12)
     # group velocity: shallow limit sqrt(g h), deep limit g / (2 w)
-    assert waves.group_velocity(0.01, DEPTH) == pytest.approx(np.sqrt(G * DEPTH), rel=1e-3)
-    assert waves.group_velocity(20.0, DEPTH) == pytest.approx(G / 40.0, rel=1e-9)
+    assert dispersion.group_velocity(0.01, DEPTH) == pytest.approx(np.sqrt(G * DEPTH), rel=1e-3)
+    assert dispersion.group_velocity(20.0, DEPTH) == pytest.approx(G / 40.0, rel=1e-9)
+    # deep water exactly, and the same k whichever gravity default
+    np.testing.assert_array_equal(dispersion.wave_number(omega, np.inf, G), omega**2 / G)
+    np.testing.assert_allclose(dispersion.group_velocity(omega, np.inf, G), G / (2 * omega),
+                               rtol=1e-15)
+    np.testing.assert_array_equal(dispersion.wave_number(omega, DEPTH),
+                                  dispersion.wave_number(omega, DEPTH, G))
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"omega": [1.0, 0.0], "depth": DEPTH}, r"omega = \[1.0, 0.0\]: must be finite and > 0"),
+    ({"omega": np.linspace(-1, 1, 9), "depth": DEPTH},
+     r"omega \(9 values, min -1.0, max 1.0\): must be finite and > 0 \[rad/s\]"),
+    ({"omega": 1.0, "depth": 0.0}, r"depth = 0.0: must be > 0 \[m\]"),
+    ({"omega": 1.0, "depth": float("nan")}, r"depth = nan: must be > 0"),
+    ({"omega": 1.0, "depth": DEPTH, "g": -9.81}, r"g = -9.81: must be finite and > 0"),
+])
+def test_dispersion_rejects_bad_input(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        dispersion.wave_number(**kwargs)
 
 
 def test_jonswap_dnv_definition():

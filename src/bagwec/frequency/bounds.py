@@ -1,4 +1,4 @@
-"""Linear wave theory in finite depth, capture-width bounds and the rigid-body reference.
+"""Capture-width bounds and the rigid-body reference (finite-depth linear wave theory).
 
 Used by `bagwec.frequency` to turn absorbed power into capture width and to draw the two
 upper bounds and the reference curves of the paper's figures 10-13:
@@ -9,9 +9,11 @@ upper bounds and the reference curves of the paper's figures 10-13:
 - the Budal bound for a design volume stroke 2 A S_w: d_a < 2 pi S_w / (T v_g);
 - a rigid body of the same mean geometry heaving against a fixed reference with a linear
   damper (PTO damping equal to its radiation damping at resonance, or optimal at every
-  period).
+  period); its resonance is `bagwec.hydro.bem.rigid_heave_resonance`.
 
-Depends on: nothing inside bagwec (pure numpy on arrays).
+The wave number and group velocity are `bagwec.hydro.dispersion`'s.
+
+Depends on: hydro.dispersion.
 """
 
 from __future__ import annotations
@@ -20,13 +22,12 @@ import math
 
 import numpy as np
 
+from bagwec.hydro.dispersion import group_velocity, wave_number
+
 __all__ = [
-    "wavenumber",
-    "group_velocity",
     "incident_power_flux",
     "lambda_over_2pi_bound",
     "budal_bound",
-    "rigid_heave_resonance",
     "rigid_heave_capture",
 ]
 
@@ -38,51 +39,6 @@ def _omega_array(omega) -> np.ndarray:
     return w
 
 
-def wavenumber(omega, depth: float, g: float = 9.81) -> np.ndarray:
-    """Wavenumber of linear waves in finite depth from omega^2 = g k tanh(k h).
-
-    Newton iterations on f(k) = g k tanh(k h) - omega^2 from the deep-water value
-    (monotone convergence: f is convex in k).
-
-    Parameters
-    ----------
-    omega : array_like
-        Angular frequency [rad/s], > 0.
-    depth : float
-        Water depth h [m], > 0.
-    g : float
-        Gravity [m/s2].
-
-    Returns
-    -------
-    ndarray
-        k [rad/m], same shape as omega.
-    """
-    w = _omega_array(omega)
-    if not depth > 0:
-        raise ValueError(f"depth = {depth!r}: must be > 0 [m]")
-    k = np.maximum(w**2 / g, w / math.sqrt(g * depth))
-    for _ in range(60):
-        th = np.tanh(k * depth)
-        f = g * k * th - w**2
-        df = g * th + g * k * depth * (1.0 - th**2)
-        step = f / df
-        k = k - step
-        if np.all(np.abs(step) <= 1e-15 * k):
-            break
-    return k
-
-
-def group_velocity(omega, depth: float, g: float = 9.81) -> np.ndarray:
-    """Group velocity v_g = (omega / 2k) (1 + 2 k h / sinh(2 k h)) [m/s]."""
-    w = _omega_array(omega)
-    k = wavenumber(w, depth, g)
-    kh2 = 2.0 * k * depth
-    # 2kh/sinh(2kh) underflows harmlessly to 0 for large kh
-    ratio = np.where(kh2 < 700.0, kh2 / np.sinh(np.minimum(kh2, 700.0)), 0.0)
-    return w / (2.0 * k) * (1.0 + ratio)
-
-
 def incident_power_flux(omega, depth: float, rho: float = 1000.0, g: float = 9.81,
                         amplitude: float = 1.0) -> np.ndarray:
     """Power per unit crest width of a regular wave, J = 1/2 rho g A^2 v_g [W/m]."""
@@ -91,7 +47,7 @@ def incident_power_flux(omega, depth: float, rho: float = 1000.0, g: float = 9.8
 
 def lambda_over_2pi_bound(omega, depth: float, g: float = 9.81) -> np.ndarray:
     """Capture-width bound of an axisymmetric heaving absorber, lambda / (2 pi) = 1 / k [m]."""
-    return 1.0 / wavenumber(omega, depth, g)
+    return 1.0 / wave_number(omega, depth, g)
 
 
 def budal_bound(omega, depth: float, waterplane_area: float, g: float = 9.81) -> np.ndarray:
@@ -117,36 +73,6 @@ def budal_bound(omega, depth: float, waterplane_area: float, g: float = 9.81) ->
         raise ValueError(f"waterplane_area = {waterplane_area!r}: must be > 0 [m2]")
     period = 2.0 * math.pi / w
     return 2.0 * math.pi * waterplane_area / (period * group_velocity(w, depth, g))
-
-
-def rigid_heave_resonance(omega_db, added_mass, mass: float, stiffness: float) -> float:
-    """Undamped heave resonance of a rigid body: C - omega^2 (M + A(omega)) = 0 [rad/s].
-
-    A(omega) is interpolated by a cubic spline on the database frequencies; the lowest root
-    inside them is returned.
-
-    Raises
-    ------
-    ValueError
-        If there is no root inside the database frequencies.
-    """
-    from scipy.interpolate import CubicSpline
-    from scipy.optimize import brentq
-
-    w = np.asarray(omega_db, dtype=float)
-    spline = CubicSpline(w, np.asarray(added_mass, dtype=float))
-
-    def residual(x):
-        return stiffness - x**2 * (mass + spline(x))
-
-    values = residual(w)
-    change = np.nonzero(np.sign(values[:-1]) != np.sign(values[1:]))[0]
-    if change.size == 0:
-        raise ValueError(f"rigid heave resonance outside the database frequencies "
-                         f"{w[0]:.3g}..{w[-1]:.3g} rad/s (M = {mass:g} kg, C = {stiffness:g} "
-                         "N/m)")
-    i = int(change[0])
-    return float(brentq(residual, w[i], w[i + 1], xtol=1e-14))
 
 
 def rigid_heave_capture(omega, added_mass, damping, excitation, mass: float, stiffness: float,

@@ -26,6 +26,7 @@ from bagwec.frequency.linear import (
     optimal_pto_conductance,
     solve,
 )
+from bagwec.hydro.dispersion import group_velocity, wave_number
 
 __all__ = ["VARIABLE_ATTRS", "response", "rigid_reference", "scenario_response",
            "case_with_air_system", "static_stability"]
@@ -135,6 +136,7 @@ def rigid_reference(model: LinearModel, coeffs: HydroCoefficients, omegas) -> di
         ``capture_width_optimal`` [m] over omegas, and ``added_mass``, ``damping``,
         ``excitation`` of the rigid heave at omegas.
     """
+    from bagwec.hydro.bem import rigid_heave_resonance
     from bagwec.hydro.modes import rigid_heave_combination
 
     c = rigid_heave_combination(model.mode_names)
@@ -142,7 +144,7 @@ def rigid_reference(model: LinearModel, coeffs: HydroCoefficients, omegas) -> di
     stiffness = water.rho_g * model.waterplane_area
     mass = model.total_mass
     a_db = np.einsum("i,wij,j->w", c, coeffs.added_mass, c)
-    omega0 = bounds.rigid_heave_resonance(coeffs.omega, a_db, mass, stiffness)
+    omega0 = rigid_heave_resonance(coeffs.omega, a_db, mass, stiffness)
     _, b0, _ = coeffs.at([omega0])
     b_pto = float(c @ b0[0] @ c)
     w = np.atleast_1d(np.asarray(omegas, dtype=float))
@@ -198,7 +200,7 @@ def response(model: LinearModel, coeffs: HydroCoefficients, omegas=None, *,
     node_dr[:, 1:n] = xi[:, 2:n + 1]
     node_dz[:, 1:n] = xi[:, n + 1:2 * n]
     flux = bounds.incident_power_flux(w, water.depth, water.rho, water.g)
-    k = bounds.wavenumber(w, water.depth, water.g)
+    k = wave_number(w, water.depth, water.g)
     cw = sol["power"] / flux
     rigid = rigid_reference(model, coeffs, w)
     p1, p2 = sol["p1"], sol["p2"]
@@ -227,7 +229,7 @@ def response(model: LinearModel, coeffs: HydroCoefficients, omegas=None, *,
             "radiated_power": (om, sol["radiated_power"]),
             "capture_width": (om, cw),
             "wavenumber": (om, k),
-            "group_velocity": (om, bounds.group_velocity(w, water.depth, water.g)),
+            "group_velocity": (om, group_velocity(w, water.depth, water.g)),
             "incident_power_flux": (om, flux),
             "bound_lambda_2pi": (om, 1.0 / k),
             "bound_budal": (om, bounds.budal_bound(w, water.depth, model.waterplane_area,

@@ -513,28 +513,55 @@ def rigid_heave_added_mass(ds):
     return ds["omega"].values, np.einsum("i,wij,j->w", c, a, c)
 
 
-def natural_period_from_added_mass(omegas, added_mass, mass: float, c33: float) -> float:
-    """Undamped heave natural period with frequency-dependent added mass [s].
+def rigid_heave_resonance(omegas, added_mass, mass: float, stiffness: float) -> float:
+    """Undamped heave resonance of a rigid body, C = w0^2 (M + A(w0)) [rad/s].
 
-    Solves omega^2 (M + A33(omega)) = C33, i.e. T = 2 pi sqrt((M + A33(2 pi / T)) / C33),
-    with A33 interpolated by a cubic spline on the computed frequencies; raises if the
-    root is outside them.
+    The one solver of this equation in bagwec (the natural periods here are 2 pi / w0; the
+    rigid reference of `bagwec.frequency.response` uses w0). A(w) is interpolated by a cubic
+    spline on ``omegas``; the lowest root inside them is returned (brentq, xtol 1e-14).
+
+    Parameters
+    ----------
+    omegas : array_like, shape (n,)
+        Increasing angular frequencies of the added mass, n >= 2 [rad/s].
+    added_mass : array_like, shape (n,)
+        A(w) of the heave motion [kg].
+    mass : float
+        Moving mass M, > 0 [kg].
+    stiffness : float
+        Heave hydrostatic stiffness C, > 0 [N/m].
+
+    Raises
+    ------
+    ValueError
+        On bad input, or if there is no root inside the frequencies.
     """
     from scipy.interpolate import CubicSpline
     from scipy.optimize import brentq
 
-    if mass <= 0 or c33 <= 0:
-        raise ValueError(f"mass = {mass!r} kg, c33 = {c33!r} N/m: must be > 0")
-    omegas = np.asarray(omegas, dtype=float)
-    a33 = CubicSpline(omegas, np.asarray(added_mass, dtype=float))
-    residual = omegas**2 * (mass + a33(omegas)) - c33
-    sign = np.nonzero(np.diff(np.sign(residual)))[0]
-    if sign.size == 0:
-        raise ValueError(f"heave natural frequency outside the computed range "
-                         f"{omegas[0]:.3g}..{omegas[-1]:.3g} rad/s")
-    i = sign[0]
-    omega_n = brentq(lambda w: w**2 * (mass + a33(w)) - c33, omegas[i], omegas[i + 1])
-    return float(2.0 * np.pi / omega_n)
+    if not (mass > 0 and np.isfinite(mass)):
+        raise ValueError(f"mass = {mass!r}: must be finite and > 0 [kg]")
+    if not (stiffness > 0 and np.isfinite(stiffness)):
+        raise ValueError(f"stiffness = {stiffness!r}: must be finite and > 0 [N/m]")
+    w = np.asarray(omegas, dtype=float)
+    a = np.asarray(added_mass, dtype=float)
+    if w.ndim != 1 or w.size < 2 or not np.all(np.diff(w) > 0):
+        got = f"{w.size} values from {w.flat[0]:g} to {w.flat[-1]:g}" if w.size else "none"
+        raise ValueError(f"omegas ({got}): must be 1-D and increasing, at least 2 values "
+                         "[rad/s]")
+    if a.shape != w.shape:
+        raise ValueError(f"added_mass: shape {a.shape} must match omegas {w.shape}")
+    spline = CubicSpline(w, a)
+
+    def residual(x):
+        return stiffness - x**2 * (mass + spline(x))
+
+    change = np.nonzero(np.diff(np.sign(residual(w))))[0]
+    if change.size == 0:
+        raise ValueError(f"rigid heave resonance outside the frequencies {w[0]:.3g}.."
+                         f"{w[-1]:.3g} rad/s (M = {mass:g} kg, C = {stiffness:g} N/m)")
+    i = int(change[0])
+    return float(brentq(residual, w[i], w[i + 1], xtol=1e-14))
 
 
 def rigid_heave_natural_period(ds, mass: float, c33: float) -> float:
@@ -552,7 +579,7 @@ def rigid_heave_natural_period(ds, mass: float, c33: float) -> float:
         Heave hydrostatic stiffness C33 [N/m].
     """
     omegas, a33 = rigid_heave_added_mass(ds)
-    return natural_period_from_added_mass(omegas, a33, mass, c33)
+    return float(2.0 * np.pi / rigid_heave_resonance(omegas, a33, mass, c33))
 
 
 def deflated_geometry(device, draught: float | None = None):
@@ -604,7 +631,7 @@ def deflated_natural_period(device, *, draught: float | None = None,
                                influenced_dof="rigid_heave").values
     mass = device.float_body.mass + device.cylinder.mass
     c33 = water.rho * water.g * np.pi * (device.float_body.tan_alpha * d) ** 2
-    period = natural_period_from_added_mass(ds["omega"].values, a33, mass, c33)
+    period = float(2.0 * np.pi / rigid_heave_resonance(ds["omega"].values, a33, mass, c33))
     return period, {"draught": d, "mass": mass, "c33": c33,
                     "omegas": ds["omega"].values, "a33": a33}
 

@@ -25,11 +25,8 @@ import numpy as np
 
 from bagwec.timedomain.rng import random_phases
 
-GRAVITY = 9.81  # [m/s^2]
-WATER_DEPTH = 3.0  # [m] Plymouth COAST basin, the paper's tests
-
 __all__ = [
-    "wave_number", "group_velocity", "pierson_moskowitz_spectrum", "jonswap_spectrum",
+    "pierson_moskowitz_spectrum", "jonswap_spectrum",
     "RegularWave", "WaveComponents", "irregular_wave", "jonswap_wave", "interpolate_excitation",
     "spectral_moment", "excitation_impulse_response",
 ]
@@ -40,56 +37,6 @@ def _positive(name: str, value: float, upper: float = np.inf) -> float:
     if not (0.0 < value < upper):
         raise ValueError(f"{name} must be in (0, {upper}), got {value}")
     return value
-
-
-def wave_number(omega, depth: float = WATER_DEPTH, g: float = GRAVITY) -> np.ndarray:
-    """Wave number from the finite-depth dispersion relation w^2 = g k tanh(k h).
-
-    Parameters
-    ----------
-    omega : array_like
-        Angular frequencies, > 0 [rad/s].
-    depth : float
-        Water depth h, > 0, or numpy.inf for deep water [m].
-    g : float
-        Gravity [m/s^2].
-
-    Returns
-    -------
-    numpy.ndarray
-        Wave numbers k [rad/m], Newton iterations to relative precision 1e-14.
-    """
-    omega = np.asarray(omega, dtype=float)
-    if np.any(~(omega > 0)) or not np.all(np.isfinite(omega)):
-        raise ValueError(f"omega must be finite and > 0, got min {np.min(omega)}")
-    if not depth > 0:
-        raise ValueError(f"depth must be > 0 (or inf), got {depth}")
-    k_deep = omega**2 / g
-    if np.isinf(depth):
-        return k_deep
-    # start from the explicit approximation of Guo (2002), then Newton on f = k tanh(kh) - w^2/g
-    x = k_deep * depth
-    k = k_deep / np.tanh(x**0.75) ** (2.0 / 3.0)
-    for _ in range(50):
-        th = np.tanh(k * depth)
-        f = k * th - k_deep
-        df = th + k * depth * (1.0 - th**2)
-        step = f / df
-        k = k - step
-        if np.all(np.abs(step) <= 1e-14 * k):
-            break
-    return k
-
-
-def group_velocity(omega, depth: float = WATER_DEPTH, g: float = GRAVITY) -> np.ndarray:
-    """Group velocity V_g = (w / 2k) (1 + 2kh / sinh(2kh)) [m/s] (finite depth)."""
-    k = wave_number(omega, depth, g)
-    omega = np.asarray(omega, dtype=float)
-    if np.isinf(depth):
-        return omega / (2 * k)
-    kh2 = 2 * k * depth
-    ratio = np.where(kh2 < 700, kh2 / np.sinh(np.minimum(kh2, 700)), 0.0)
-    return omega / (2 * k) * (1 + ratio)
 
 
 def pierson_moskowitz_spectrum(omega, hs: float, tp: float) -> np.ndarray:

@@ -46,8 +46,8 @@ class CaseModel:
 
 def _strip_excitation(model: BagModel):
     """Froude-Krylov heave force of the waterplane, rho g pi R_w^2 e^{-k d/2} (no BEM)."""
+    from bagwec.hydro.dispersion import wave_number
     from bagwec.statics.chain import basis_mode_names
-    from bagwec.timedomain.waves import wave_number
 
     eq = model.equilibrium
     water = model.device.water
