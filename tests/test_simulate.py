@@ -226,7 +226,7 @@ def test_excitation_vector_maps_the_database(case_m):
 def test_compiled_run_matches_interpreted(case_m, tmp_path, monkeypatch):
     """The C build of the right-hand side gives the interpreted run's states; the library is
     cached (a second build of the same model is a file lookup)."""
-    from bagwec.timedomain.codegen import codegen_cache_dir
+    from bagwec.config.paths import cache_dir
     from bagwec.workflow.simulate import sea
 
     monkeypatch.setenv("BAGWEC_CACHE_DIR", str(tmp_path))
@@ -236,4 +236,4 @@ def test_compiled_run_matches_interpreted(case_m, tmp_path, monkeypatch):
                      rtol=1e-8, atol=1e-11, compiled=flag).dataset for flag in (False, True)]
     z = [r["z_float"].values for r in runs]
     assert np.max(np.abs(z[1] - z[0])) < 1e-5 * np.max(np.abs(z[0]))
-    assert len(list(codegen_cache_dir().glob("bag_dae_*.so"))) == 1
+    assert len(list(cache_dir("codegen").glob("bag_dae_*.so"))) == 1

@@ -50,6 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bagwec.config import paths
 from bagwec.hydro import mesh as bmesh
 from bagwec.hydro import modes as bmodes
 
@@ -407,20 +408,17 @@ def load_database(path, *, convention: str = "paper"):
     return to_paper_convention(ds) if convention == "paper" else ds
 
 
-def default_cache_dir() -> Path:
-    """``$BAGWEC_CACHE_DIR/hydro`` or ``~/.cache/bagwec/hydro``."""
-    base = os.environ.get("BAGWEC_CACHE_DIR", str(Path.home() / ".cache" / "bagwec"))
-    return Path(base) / "hydro"
-
-
 def cache_path(eq, *, cache_dir=None, omegas=None, n_sectors: int = bmesh.DEFAULT_N_SECTORS,
                panel_size: float = bmesh.DEFAULT_PANEL_SIZE,
                panels_per_element: int = bmesh.DEFAULT_PANELS_PER_ELEMENT) -> Path:
-    """Cache file of an equilibrium: ``<cache_dir>/hydro_<case>_<hash12>.nc``."""
+    """Cache file of an equilibrium: ``<cache_dir>/hydro_<case>_<hash12>.nc``.
+
+    ``cache_dir`` defaults to ``bagwec.config.paths.cache_dir("hydro")``.
+    """
     omegas = default_omegas() if omegas is None else _check_omegas(omegas)
     key = content_hash(eq, omegas, _resolution(n_sectors, panel_size, panels_per_element))
     name = getattr(getattr(eq, "case", None), "name", "device")
-    cache_dir = default_cache_dir() if cache_dir is None else Path(cache_dir)
+    cache_dir = paths.cache_dir("hydro") if cache_dir is None else Path(cache_dir)
     return cache_dir / f"hydro_{name}_{key[:12]}.nc"
 
 

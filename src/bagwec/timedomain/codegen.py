@@ -8,11 +8,12 @@ d(ode)/dx that CVODES's Newton iterations use is computed; the other Jacobian bl
 declared structurally zero (no forward sensitivities are run with these functions).
 `compiled_function` does the same for a function without derivatives (the mapped outputs).
 
-The libraries are cached under ``$BAGWEC_CACHE_DIR/codegen`` (default
-``~/.cache/bagwec/codegen``), named by the SHA-256 of the generated C of the function, the
-CasADi version and the flags: the same model reuses its library across processes.
+The libraries are cached under ``bagwec.config.paths.cache_dir("codegen")``
+(``$BAGWEC_CACHE_DIR/codegen``, default ``~/.cache/bagwec/codegen``), named by the SHA-256
+of the generated C of the function, the CasADi version and the flags: the same model reuses
+its library across processes.
 
-Depends on: nothing inside bagwec (takes CasADi expressions).
+Depends on: config.paths (takes CasADi expressions).
 """
 
 from __future__ import annotations
@@ -24,15 +25,11 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-__all__ = ["compiled_dae", "compiled_function", "codegen_cache_dir"]
+from bagwec.config import paths
+
+__all__ = ["compiled_dae", "compiled_function"]
 
 FLAGS = ("-O1", "-fPIC", "-shared")
-
-
-def codegen_cache_dir() -> Path:
-    """``$BAGWEC_CACHE_DIR/codegen`` or ``~/.cache/bagwec/codegen``."""
-    base = os.environ.get("BAGWEC_CACHE_DIR", str(Path.home() / ".cache" / "bagwec"))
-    return Path(base) / "codegen"
 
 
 def _compiler() -> str:
@@ -59,7 +56,7 @@ def _build(functions, name: str, key_functions=None, cache_dir=None) -> Path:
 
     key_source = _source(key_functions or functions, name)
     digest = hashlib.sha256("\n".join([key_source, ca.__version__, *FLAGS]).encode())
-    folder = Path(cache_dir) if cache_dir is not None else codegen_cache_dir()
+    folder = Path(cache_dir) if cache_dir is not None else paths.cache_dir("codegen")
     lib = folder / f"{name}_{digest.hexdigest()[:16]}.so"
     if lib.exists():
         return lib
