@@ -88,6 +88,10 @@ def _check_structure(fit, omega):
     direct = ss.c @ np.linalg.solve(1j * w * np.eye(ss.n_states) - ss.a, ss.b)
     np.testing.assert_allclose(direct, ss.transfer([w])[0], rtol=1e-9,
                                atol=1e-9 * np.abs(direct).max())
+    # a fitted model is the one StateSpace type the nonlinear model takes
+    assert isinstance(ss, rad.StateSpace)
+    np.testing.assert_allclose(ss.realised_transfer([w, 2 * w])[0], direct, rtol=1e-13,
+                               atol=1e-13 * np.abs(direct).max())
     grid = np.geomspace(omega[0] / 20, omega[-1] * 20, 3000)
     min_eig, _ = rad.passivity_check(ss, grid)
     # a Hermitian part of rank < n has exact zero eigenvalues: round-off allowed

@@ -5,7 +5,8 @@ A_inf and a radiation memory state space (x' = a x + b qd_basis, memory force c 
 (`bagwec.radiation`), or crude stand-ins for tests without BEM; the exact A(w), B(w) of a
 memory model; the scaled realisation the model integrates.
 
-Depends on: statics (mode names), radiation (fit, for `Hydrodynamics.from_database`).
+Depends on: statics (mode names), timedomain.radiation (the `StateSpace` type, the fit for
+`Hydrodynamics.from_database`).
 """
 
 from __future__ import annotations
@@ -16,26 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from bagwec.statics.chain import Equilibrium, basis_mode_names
+from bagwec.timedomain.radiation import StateSpace, fit_database
 
-__all__ = ["StateSpace", "Hydrodynamics", "radiation_matrices"]
-
-
-@dataclass(frozen=True)
-class StateSpace:
-    """A radiation memory model x' = a x + b qd, memory force c x on named basis modes.
-
-    `bagwec.radiation.RadiationStateSpace` has the same attributes; any such object works.
-    """
-
-    a: np.ndarray
-    b: np.ndarray
-    c: np.ndarray
-    added_mass_inf: np.ndarray
-    dofs: tuple = ()
-
-    @property
-    def n_states(self) -> int:
-        return self.a.shape[0]
+__all__ = ["Hydrodynamics", "radiation_matrices"]
 
 
 @dataclass(frozen=True)
@@ -46,8 +30,9 @@ class Hydrodynamics:
     ----------
     added_mass_inf : ndarray, shape (2N, 2N)
         A_inf on the basis modes [kg] (use the A_inf the radiation fit was made with).
-    radiation : RadiationStateSpace or None
-        Fitted memory model on the basis modes listed in ``radiation_dofs`` (None: no memory).
+    radiation : radiation.StateSpace or None
+        Memory model (a fitted `RadiationStateSpace` or a synthetic `StateSpace`) on the basis
+        modes listed in ``radiation_dofs`` (None: no memory).
     radiation_dofs : tuple of str
         Basis-mode names of the state space inputs/outputs.
     source : str
@@ -55,15 +40,13 @@ class Hydrodynamics:
     """
 
     added_mass_inf: np.ndarray
-    radiation: object = None
+    radiation: StateSpace | None = None
     radiation_dofs: tuple = ()
     source: str = ""
 
     @classmethod
     def from_database(cls, ds, fit=None, **fit_kwargs) -> Hydrodynamics:
         """From a BEM database (paper convention) and its radiation fit (computed if None)."""
-        from bagwec.timedomain.radiation import fit_database
-
         if fit is None:
             fit = fit_database(ds, **fit_kwargs)
         ss = fit.state_space
@@ -153,11 +136,7 @@ class Hydrodynamics:
         if self.radiation is not None and self.radiation.n_states:
             names = list(basis_mode_names(n_b // 2))
             idx = [names.index(d) for d in self.radiation_dofs]
-            ss = self.radiation
-            a, b, c = (np.asarray(m, dtype=float) for m in (ss.a, ss.b, ss.c))
-            eye = np.eye(a.shape[0])
-            for i, om in enumerate(w):
-                k[i][np.ix_(idx, idx)] = c @ np.linalg.solve(1j * om * eye - a, b)
+            k[np.ix_(range(w.size), idx, idx)] = self.radiation.realised_transfer(w)
         return self.added_mass_inf[None] + k.imag / w[:, None, None], k.real
 
 

@@ -116,7 +116,8 @@ import numpy as np
 
 from bagwec.config.device import Case, Device
 from bagwec.statics.chain import Equilibrium, basis_mode_names, chain_equations
-from bagwec.timedomain.hydrodynamics import Hydrodynamics, StateSpace, radiation_matrices
+from bagwec.timedomain.hydrodynamics import Hydrodynamics, radiation_matrices
+from bagwec.timedomain.radiation import StateSpace
 
 __all__ = ["Hydrodynamics", "StateSpace", "BagModel", "build_model", "PARAMETER_NAMES",
            "OUTPUT_NAMES", "OUTPUT_UNITS", "LIMIT_NAMES"]

@@ -50,9 +50,9 @@ from bagwec.timedomain import vectorfit as vf
 
 __all__ = [
     "fourier_integral_linear", "impulse_response", "damping_from_impulse_response",
-    "added_mass_from_impulse_response", "RadiationStateSpace", "FitReport", "RadiationFit",
-    "fit_radiation", "fit_database", "relative_error", "passivity_check", "plot_fit",
-    "wave_band",
+    "added_mass_from_impulse_response", "StateSpace", "RadiationStateSpace", "FitReport",
+    "RadiationFit", "fit_radiation", "fit_database", "relative_error", "passivity_check",
+    "plot_fit", "wave_band",
 ]
 
 
@@ -222,11 +222,12 @@ def added_mass_from_impulse_response(t, kernel, omega) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class RadiationStateSpace:
-    """Radiation memory model x' = a x + b q', mu = c x (mu ~ int K(t - tau) q'(tau) dtau).
+class StateSpace:
+    """A radiation memory model x' = a x + b q', mu = c x on named modes.
 
-    Per section k the states are x1, x2 (r each): x1' = x2, x2' = -beta_k x1 - alpha_k x2 +
-    V^T q', mu += V (beta_k M_k x1 + Gamma_k x2).
+    The one state-space type of the radiation memory: the nonlinear model
+    (`bagwec.timedomain.hydrodynamics`) takes any `StateSpace`; a fitted one is a
+    `RadiationStateSpace`, which adds the sections it was realised from.
 
     Attributes
     ----------
@@ -237,23 +238,15 @@ class RadiationStateSpace:
     c : numpy.ndarray, shape (n, n_x)
         Output matrix (output: memory force mu; the radiation force is -A_inf q'' - mu).
     added_mass_inf : numpy.ndarray, shape (n, n)
-        A_inf the kernel was fitted with [kg or generalized]: use it in the mass matrix.
-    alpha, beta : numpy.ndarray, shape (n_sections,)
-        Section denominators s^2 + alpha s + beta [rad/s, rad^2/s^2].
-    gamma, dc : numpy.ndarray, shape (n_sections, n, n)
-        V Gamma_k V^T and V M_k V^T (sum of dc = 0).
+        A_inf that goes with the memory model [kg or generalized]: use it in the mass matrix.
     dofs : tuple of str
-        Mode names.
+        Mode names of the n inputs / outputs.
     """
 
     a: np.ndarray
     b: np.ndarray
     c: np.ndarray
     added_mass_inf: np.ndarray
-    alpha: np.ndarray
-    beta: np.ndarray
-    gamma: np.ndarray = field(repr=False)
-    dc: np.ndarray = field(repr=False)
     dofs: tuple = ()
 
     @property
@@ -261,8 +254,47 @@ class RadiationStateSpace:
         """Number of states."""
         return self.a.shape[0]
 
+    def realised_transfer(self, omega) -> np.ndarray:
+        """K(iw) = c (iw - a)^-1 b of the matrices, shape (n_w, n, n)."""
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        a, b, c = (np.asarray(m, dtype=float) for m in (self.a, self.b, self.c))
+        eye = np.eye(a.shape[0])
+        return np.array([c @ np.linalg.solve(1j * om * eye - a, b) for om in w]).reshape(
+            w.size, c.shape[0], b.shape[1])
+
     def transfer(self, omega) -> np.ndarray:
-        """K_fit(iw), shape (n_w, n, n)."""
+        """K(iw), shape (n_w, n, n) (here: `realised_transfer`)."""
+        return self.realised_transfer(omega)
+
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of `a` [rad/s]."""
+        return np.linalg.eigvals(self.a) if self.n_states else np.zeros(0, complex)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RadiationStateSpace(StateSpace):
+    """A fitted `StateSpace`, realised from common-pole second-order sections.
+
+    Per section k the states are x1, x2 (r each): x1' = x2, x2' = -beta_k x1 - alpha_k x2 +
+    V^T q', mu += V (beta_k M_k x1 + Gamma_k x2) (mu ~ int K(t - tau) q'(tau) dtau).
+
+    Attributes
+    ----------
+    a, b, c, added_mass_inf, dofs
+        As in `StateSpace`; ``added_mass_inf`` is the A_inf the kernel was fitted with.
+    alpha, beta : numpy.ndarray, shape (n_sections,)
+        Section denominators s^2 + alpha s + beta [rad/s, rad^2/s^2].
+    gamma, dc : numpy.ndarray, shape (n_sections, n, n)
+        V Gamma_k V^T and V M_k V^T (sum of dc = 0).
+    """
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray = field(repr=False)
+    dc: np.ndarray = field(repr=False)
+
+    def transfer(self, omega) -> np.ndarray:
+        """K_fit(iw) from the sections (closed form, equal to `realised_transfer`)."""
         return vf.transfer(np.atleast_1d(np.asarray(omega, dtype=float)), self.alpha,
                            self.beta, self.gamma, self.dc)
 
@@ -271,10 +303,6 @@ class RadiationStateSpace:
         g_s, g_b = vf.section_impulse(np.asarray(t, dtype=float), self.alpha, self.beta)
         return (np.einsum("tk,kij->tij", g_s, self.gamma)
                 + np.einsum("tk,kij->tij", g_b, self.dc))
-
-    def poles(self) -> np.ndarray:
-        """Eigenvalues of `a` [rad/s]."""
-        return np.linalg.eigvals(self.a) if self.n_states else np.zeros(0, complex)
 
 
 @dataclass(frozen=True)
