@@ -40,13 +40,13 @@ def main() -> None:
         t0 = time.perf_counter()
         model = frequency.linear_model(eq)
         coeffs = frequency.hydro_coefficients(database, model.mode_names, equilibrium=eq)
-        ds = response.response(model, coeffs, omegas)
+        ds = response.response_dataset(model, coeffs, omegas)
         times.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         frequency.solve(model, coeffs, omegas)
         solve_times.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        response.response(model, coeffs, omegas, optimal_pto=True)
+        response.response_dataset(model, coeffs, omegas, optimal_pto=True)
         optimal_times.append(time.perf_counter() - t0)
     size = model.mass.shape[0] + model.constraints.shape[0] + 2
     print(f"case M, N = {model.n_elements}, Y is {size} x {size}, {omegas.size} periods "

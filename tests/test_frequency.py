@@ -189,7 +189,7 @@ def test_energy_balance(name, optimal):
     """Absorbed = excitation power - radiated power, at every frequency."""
     model = frequency.linear_model(_equilibrium(name))
     coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
-    ds = response.response(model, coeffs, optimal_pto=optimal)
+    ds = response.response_dataset(model, coeffs, optimal_pto=optimal)
     absorbed = ds["power"].values
     balance = ds["excitation_power"].values - ds["radiated_power"].values
     assert np.all(absorbed > 0)
@@ -201,7 +201,7 @@ def test_capture_width_below_lambda_over_2pi(name):
     model = frequency.linear_model(_equilibrium(name))
     coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
     for optimal in (False, True):
-        ds = response.response(model, coeffs, optimal_pto=optimal)
+        ds = response.response_dataset(model, coeffs, optimal_pto=optimal)
         assert np.all(ds["capture_width"].values <= ds["bound_lambda_2pi"].values * (1 + 1e-9))
         assert np.all(ds["rigid_capture_width_optimal"].values
                       <= ds["bound_lambda_2pi"].values * (1 + 1e-9))

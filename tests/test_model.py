@@ -110,7 +110,7 @@ def test_linearisation_reproduces_frequency_model(model):
     """Exact CasADi linearisation + A(w), B(w) == bagwec.frequency (node coordinates) at 20
     periods in 0.8-2.5 s, for every output, to relative 1e-6 (two independent derivations)."""
     from bagwec.frequency import linear as frequency
-    from bagwec.timedomain.linearise import frequency_response
+    from bagwec.timedomain.linearise import linearised_response
 
     eq = model.equilibrium
     omegas = 2 * np.pi / np.linspace(2.5, 0.8, 20)  # increasing
@@ -120,7 +120,7 @@ def test_linearisation_reproduces_frequency_model(model):
                                          mode_names=lin.mode_names)
     ref = frequency.solve(lin, coeffs, omegas)
     # without the fabric damping of the fast modes (the frequency model has none)
-    mine = frequency_response(model, omegas, a, b, x, model.parameters(fabric_damping=0.0))
+    mine = linearised_response(model, omegas, a, b, x, model.parameters(fabric_damping=0.0))
     for key in ("xi", "p1", "p2", "mass_flow", "power"):
         err = np.max(np.abs(mine[key] - ref[key])) / np.max(np.abs(ref[key]))
         assert err < 1e-6, key
@@ -146,7 +146,7 @@ def test_linearisation_with_fitted_memory_within_fit_error(name, scenario_dir):
     from bagwec.config.scenario import load_scenario
     from bagwec.frequency import linear as frequency
     from bagwec.hydro import bem as hydro
-    from bagwec.timedomain.linearise import frequency_response
+    from bagwec.timedomain.linearise import linearised_response
     from bagwec.workflow.simulate import case_model
 
     database = __import__("bagwec.hydro.bem").hydro.bem.reference_dir() / f"hydro_{name}.nc"
@@ -162,7 +162,7 @@ def test_linearisation_with_fitted_memory_within_fit_error(name, scenario_dir):
     ref = frequency.solve(lin, coeffs, omegas)
     a, b = model.hydro.frequency_coefficients(omegas)
     x = coeffs.at(omegas)[2]
-    mine = frequency_response(model, omegas, a, b, x, model.parameters(fabric_damping=0.0))
+    mine = linearised_response(model, omegas, a, b, x, model.parameters(fabric_damping=0.0))
     bound = 2 * cm.fit_report["max_rel_error"]
     for key in ("p1", "p2", "power"):
         assert np.max(np.abs(mine[key] - ref[key])) < bound * np.max(np.abs(ref[key])), key
@@ -174,7 +174,7 @@ def test_pto_conductance_is_a_parameter(model):
     """Changing the PTO conductance parameter (no rebuild) matches bagwec.frequency at the
     same conductance."""
     from bagwec.frequency import linear as frequency
-    from bagwec.timedomain.linearise import frequency_response
+    from bagwec.timedomain.linearise import linearised_response
 
     omegas = 2 * np.pi / np.linspace(2.5, 0.8, 8)
     a, b, x = _synthetic_coefficients(model, omegas, seed=4)
@@ -183,7 +183,7 @@ def test_pto_conductance_is_a_parameter(model):
                                          mode_names=lin.mode_names)
     g = 3.0 * model.defaults["pto_conductance"]
     ref = frequency.solve(lin, coeffs, omegas, conductance=g)
-    mine = frequency_response(model, omegas, a, b, x,
+    mine = linearised_response(model, omegas, a, b, x,
                               model.parameters(fabric_damping=0.0, pto_conductance=g))
     assert np.max(np.abs(mine["power"] - ref["power"])) < 1e-6 * np.max(ref["power"])
 

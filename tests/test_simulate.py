@@ -126,7 +126,7 @@ def test_exact_memory_model_matches_its_linearisation(scenario_dir):
     """With a synthetic memory model whose A(w), B(w) are exact (no fit error), the 1 mm run
     reproduces the model's own linear response to 0.5 % (time integration check)."""
     from bagwec.statics.trajectory import solve_case
-    from bagwec.timedomain.linearise import frequency_response
+    from bagwec.timedomain.linearise import linearised_response
 
     sc = _scenario(scenario_dir, "U")
     eq = solve_case(sc.device, sc.case)
@@ -140,7 +140,7 @@ def test_exact_memory_model_matches_its_linearisation(scenario_dir):
     x_basis[:, 1] = -0.2j * x_basis[:, 0]
     excitation = (omegas, model.excitation_vector(x_basis))
     a, b = hyd.frequency_coefficients([omega])
-    lin = frequency_response(model, [omega], a, b, x_basis[:1])
+    lin = linearised_response(model, [omega], a, b, x_basis[:1])
     wave = RegularWave(amplitude=AMPLITUDE, period=period, ramp_duration=5 * period)
     res = simulate(model, duration=30 * period, dt=period / 40, wave=wave,
                    excitation=excitation, rtol=1e-7, atol=1e-10)

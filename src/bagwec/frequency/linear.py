@@ -517,8 +517,11 @@ def _assemble(model: LinearModel, omegas, a, b, x, conductance):
 
 
 def solve(model: LinearModel, coeffs: HydroCoefficients, omegas, conductance=None) -> dict:
-    """Solve Y x = F at every frequency, per unit incident wave amplitude.
+    """The linear model's response: solve the linear system Y x = F at given frequencies.
 
+    Per unit incident wave amplitude, as a dict of arrays (the Dataset of RAOs, power and
+    capture width over omega is `bagwec.frequency.response.response_dataset`; the response
+    of the linearised nonlinear model is `bagwec.timedomain.linearise.linearised_response`).
     Unknowns x = (xi, tau, p1, p2); with Z(w) = -w^2 (M + A) + i w B + K:
 
         | Z     G^T  -v              0            | |xi |   |X|

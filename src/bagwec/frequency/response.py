@@ -1,13 +1,15 @@
 """Frequency responses of the linear model as xarray Datasets: RAOs, pressures, power, bounds.
 
-`response` solves `bagwec.frequency` over a set of frequencies and adds the capture width,
-the lambda/2pi and Budal bounds and the rigid-body reference of `bagwec.bounds`;
-`scenario_response` does it from a scenario and a database in one call (what the
-``bagwec rao`` command prints). All variables carry ``long_name`` and ``units`` from
-`VARIABLE_ATTRS`; complex amplitudes are per unit incident wave amplitude A, in the paper's
-x(t) = Re(X e^{+i w t}), phase relative to the incident wave elevation at the device axis.
+`response_dataset` solves the linear system of `bagwec.frequency.linear` (`solve`) over a
+set of frequencies and adds the capture width, the lambda/2pi and Budal bounds and the
+rigid-body reference of `bagwec.frequency.bounds`; `scenario_response` does it from a
+scenario and a database in one call (what the ``bagwec rao`` command prints). All
+variables carry ``long_name`` and ``units`` from `VARIABLE_ATTRS`; complex amplitudes are
+per unit incident wave amplitude A, in the paper's x(t) = Re(X e^{+i w t}), phase relative
+to the incident wave elevation at the device axis.
 
-Depends on: device, statics, bounds, frequency (reads hydro databases).
+Depends on: config, statics, hydro (dispersion, resonance, modes), frequency.linear,
+frequency.bounds.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from bagwec.frequency.linear import (
 )
 from bagwec.hydro.dispersion import group_velocity, wave_number
 
-__all__ = ["VARIABLE_ATTRS", "response", "rigid_reference", "scenario_response",
+__all__ = ["VARIABLE_ATTRS", "response_dataset", "rigid_reference", "scenario_response",
            "case_with_air_system", "static_stability"]
 
 #: long_name and units of every variable of a response Dataset.
@@ -162,9 +164,14 @@ def rigid_reference(model: LinearModel, coeffs: HydroCoefficients, omegas) -> di
             "stiffness": stiffness}
 
 
-def response(model: LinearModel, coeffs: HydroCoefficients, omegas=None, *,
-             optimal_pto: bool = False):
-    """Frequency response of the linear model as an xarray Dataset over omega.
+def response_dataset(model: LinearModel, coeffs: HydroCoefficients, omegas=None, *,
+                     optimal_pto: bool = False):
+    """The linear model's response as an xarray Dataset over omega: RAOs, power, bounds.
+
+    `bagwec.frequency.linear.solve` (the linear system Y x = F) at ``omegas``, with the
+    basis amplitudes mapped to node motions, the capture width, the lambda/2pi and Budal
+    bounds and the rigid-body reference (`rigid_reference`) added, every variable with
+    its ``long_name`` and ``units``.
 
     Parameters
     ----------
@@ -272,7 +279,7 @@ def case_with_air_system(case, tanks: str | None = None, tubes: int | None = Non
 
 def scenario_response(scenario, database, omegas=None, *, tanks: str | None = None,
                       tubes: int | None = None, optimal_pto: bool = False):
-    """Response of a scenario from its BEM database, in one call.
+    """`response_dataset` of a scenario from its BEM database, in one call.
 
     Parameters
     ----------
@@ -295,4 +302,4 @@ def scenario_response(scenario, database, omegas=None, *, tanks: str | None = No
     case = case_with_air_system(scenario.case, tanks, tubes)
     model = linear_model(eq, case)
     coeffs = hydro_coefficients(database, model.mode_names, equilibrium=eq)
-    return response(model, coeffs, omegas, optimal_pto=optimal_pto)
+    return response_dataset(model, coeffs, omegas, optimal_pto=optimal_pto)

@@ -407,13 +407,13 @@ def _stage_linear(outcome: RunOutcome) -> None:
     if outcome.database is None:
         return
     from bagwec.frequency.linear import hydro_coefficients, linear_model
-    from bagwec.frequency.response import response
+    from bagwec.frequency.response import response_dataset
 
     eq = outcome.equilibrium
     model = linear_model(eq, outcome.scenario.case)
     coeffs = hydro_coefficients(outcome.database, model.mode_names, equilibrium=eq)
     outcome.linear = (model, coeffs)
-    outcome.response = response(model, coeffs)
+    outcome.response = response_dataset(model, coeffs)
 
 
 def _stage_fit(outcome: RunOutcome) -> None:
