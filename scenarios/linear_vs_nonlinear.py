@@ -22,6 +22,7 @@ import numpy as np
 from bagwec.config.scenario import load_scenario
 from bagwec.frequency import linear as frequency
 from bagwec.hydro import bem as hydro
+from bagwec.plotting.save import pyplot, save_figure
 from bagwec.timedomain.integrate import simulate
 from bagwec.timedomain.waves import RegularWave
 from bagwec.workflow.simulate import case_model
@@ -97,11 +98,7 @@ def sweep(name):
 
 
 def plot(results, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     keys = (("z_top", "float / top |Z| / A [-]"), ("z_bottom", "cylinder / bottom |Z| / A [-]"),
             ("p1", "|p1| / A [Pa/m]"), ("power", "PTO power / A^2 [W/m2]"))
     fig, axes = plt.subplots(2, 2, figsize=(11, 8), sharex=True)
@@ -122,9 +119,7 @@ def plot(results, path):
     fig.suptitle("Nonlinear model (markers) vs linear frequency-domain model (dashed); "
                  "dotted: largest valid amplitude", fontsize=10)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    return path
+    return save_figure(fig, path)
 
 
 def main():

@@ -27,10 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from bagwec.cli.rao import plot_figure10
 from bagwec.config.scenario import load_scenario
 from bagwec.frequency import response
 from bagwec.hydro import bem as hydro
+from bagwec.plotting.rao import plot_figure10
+from bagwec.plotting.save import pyplot, save_figure
 from bagwec.statics.trajectory import solve_case
 
 HERE = Path(__file__).resolve().parent
@@ -237,11 +238,7 @@ def main(argv=None) -> None:
 
 
 def _plot_capture(fig2, fig3, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     ax = axes[0]
     for ds, style in zip(fig2, ("-", "--", "-.")):
@@ -272,8 +269,7 @@ def _plot_capture(fig2, fig3, path: Path) -> None:
     ax.set_xlabel("period [s]")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 if __name__ == "__main__":

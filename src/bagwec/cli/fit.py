@@ -66,9 +66,8 @@ def _run(args) -> int:
     fit = fit_scenario(args.scenario, database=args.database, transform=transform,
                        max_rel_error=args.max_rel_error)
     if args.plot is not None:
-        from bagwec.timedomain.radiation import plot_fit
+        from bagwec.plotting.radiation import plot_fit
 
-        Path(args.plot).parent.mkdir(parents=True, exist_ok=True)
         plot_fit(fit, args.plot)
     summary = fit_summary(fit)
     if args.json:

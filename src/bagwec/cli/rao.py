@@ -18,8 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from bagwec.cli.common import print_json
+from bagwec.plotting.rao import plot_figure10
 
-__all__ = ["register", "parse_periods", "rao_summary", "plot_figure10"]
+__all__ = ["register", "parse_periods", "rao_summary"]
 
 JSON_KEYS = ("period_s", "top_rao", "bottom_rao", "top_phase_rad", "bottom_phase_rad",
              "p1_rao_m", "p2_rao_m", "pressure_phase_difference_rad", "power_W_per_m2",
@@ -72,60 +73,6 @@ def rao_summary(ds) -> dict:
         "capture_width_m": col("capture_width"),
         "waterplane_diameter_m": float(ds["waterplane_diameter"]),
     }
-
-
-def plot_figure10(datasets, path) -> Path:
-    """Paper figure 10 layout: one column per case; rows RAOs, pressure RAOs, phase
-    difference, capture width with the lambda/2pi and Budal bounds."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    ncol = len(datasets)
-    fig, axes = plt.subplots(4, ncol, figsize=(3.6 * ncol, 10), squeeze=False, sharex=True)
-    for j, ds in enumerate(datasets):
-        t = ds["period"].values
-        order = np.argsort(t)
-        t = t[order]
-        ax = axes[0, j]
-        ax.plot(t, ds["top_rao"].values[order], "k-", label="top (float)")
-        ax.plot(t, ds["bottom_rao"].values[order], "k--", label="bottom (cylinder)")
-        pto = ("optimal PTO" if ds.attrs["optimal_pto"]
-               else f"{ds.attrs['pto_tubes']} tubes")
-        ax.set_title(f"case {ds.attrs['case']} ({ds.attrs['tanks']}, {pto})")
-        ax.set_ylabel("RAO [m/m]")
-        ax.legend(fontsize=7)
-        ax = axes[1, j]
-        ax.plot(t, ds["p1_rao"].values[order], "k-", label="V1")
-        ax.plot(t, ds["p2_rao"].values[order], "k--", label="V2")
-        ax.set_ylabel("pressure RAO [m/m]")
-        ax.legend(fontsize=7)
-        ax = axes[2, j]
-        ax.plot(t, ds["pressure_phase_difference"].values[order], "k-")
-        ax.set_ylabel("phase p1 - p2 [rad]")
-        ax = axes[3, j]
-        ax.plot(t, ds["capture_width"].values[order], "k-", label="device")
-        ax.plot(t, ds["bound_lambda_2pi"].values[order], "k:", label=r"$\lambda/2\pi$")
-        ax.plot(t, ds["bound_budal"].values[order], "k-.", lw=0.8, label="Budal")
-        ax.plot(t, ds["rigid_capture_width_resonance"].values[order], color="0.6",
-                label="rigid, B(res)")
-        ax.plot(t, ds["rigid_capture_width_optimal"].values[order], "--", color="0.6",
-                label="rigid, optimal")
-        # high enough to show where the descending Budal bound enters
-        top = max(1.3 * max(float(ds["capture_width"].max()),
-                            float(ds["rigid_capture_width_optimal"].max())),
-                  1.15 * float(ds["bound_budal"].min()))
-        ax.set_ylim(0, top if top > 0 else 1.0)
-        ax.set_ylabel("capture width [m]")
-        ax.set_xlabel("period [s]")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
 
 
 def _response_of(path, args, periods):

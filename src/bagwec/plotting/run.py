@@ -1,13 +1,13 @@
-"""PNG plots of a ``bagwec run`` folder (`bagwec.pipeline.run`).
+"""PNG plots of a ``bagwec run`` folder (`bagwec.workflow.run`), by `bagwec.plotting.save`.
 
 ``shape.png``: the static S trajectory with the case marked, and the mean bag shape with the
 extreme shapes reached in the run; ``raos.png``: the linear RAOs (top and bottom heave, p1,
 p2, power) with the nonlinear and FMU estimates of the runs on top; ``fit.png``: radiation
-fit quality (`bagwec.radiation.plot_fit`); ``timeseries.png``: wave, heaves, pressures,
+fit quality (`bagwec.plotting.radiation.plot_fit`); ``timeseries.png``: wave, heaves, pressures,
 power; ``spectra.png``: response power spectra of top and bottom heave (and p1) against the
 linear prediction |H|^2 S.
 
-Depends on: pipeline results only (duck-typed), radiation (plot_fit), validation.
+Depends on: workflow results only (duck-typed), plotting, validation.
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bagwec.plotting.radiation import plot_fit
+from bagwec.plotting.save import pyplot, save_figure
 from bagwec.plotting.statics import draw_device, draw_trajectory
 
 __all__ = ["write_plots", "plot_shape", "plot_raos", "plot_timeseries", "plot_spectra"]
@@ -24,18 +26,9 @@ __all__ = ["write_plots", "plot_shape", "plot_raos", "plot_timeseries", "plot_sp
 _COLORS = {"linear": "k", "nonlinear": "tab:blue", "fmu": "tab:orange"}
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def plot_shape(outcome, path: Path) -> Path:
     """Trajectory (P vs z of the bag's top and bottom) with the case, and the bag shapes."""
-    plt = _plt()
+    plt = pyplot()
     traj, eq = outcome.trajectory, outcome.equilibrium
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 5), gridspec_kw=dict(width_ratios=[1.2, 1]))
     draw_trajectory(ax, traj)
@@ -59,9 +52,7 @@ def plot_shape(outcome, path: Path) -> Path:
     ax2.set_title("mean bag shape; extreme top/bottom of the run")
     ax2.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def _binned(omega, values, weights, n_bins=24):
@@ -82,7 +73,7 @@ def plot_raos(outcome, path: Path) -> Path:
     """Linear RAOs against period, with the runs' transfer-function estimates as markers."""
     from bagwec.validation.analysis import RESPONSE_NAMES
 
-    plt = _plt()
+    plt = pyplot()
     resp = outcome.response
     rho_g = outcome.scenario.device.water.rho_g
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
@@ -145,14 +136,12 @@ def plot_raos(outcome, path: Path) -> Path:
     fig.suptitle(f"case {outcome.scenario.name}: linear RAOs (lines) and runs (markers)",
                  fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_timeseries(outcome, path: Path, last: float = 30.0) -> Path:
     """The last ``last`` seconds of the first sea state: wave, heaves, pressures, power."""
-    plt = _plt()
+    plt = pyplot()
     s = outcome.seas[0]
     rho_g = outcome.scenario.device.water.rho_g
     fig, axes = plt.subplots(4, 1, figsize=(10, 8), sharex=True)
@@ -179,9 +168,7 @@ def plot_timeseries(outcome, path: Path, last: float = 30.0) -> Path:
     fig.suptitle(f"case {outcome.scenario.name}, {s.sea.label}: nonlinear (solid) and FMU "
                  "(dashed)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def _smooth(values, n=7):
@@ -195,7 +182,7 @@ def plot_spectra(outcome, path: Path) -> Path | None:
              None)
     if s is None:
         return None
-    plt = _plt()
+    plt = pyplot()
     a = s.analysis
     w, dw = a["omega"], a["d_omega"]
     rho_g = outcome.scenario.device.water.rho_g
@@ -220,24 +207,17 @@ def plot_spectra(outcome, path: Path) -> Path | None:
     fig.suptitle(f"case {outcome.scenario.name}, {s.sea.label}: spectra over the "
                  f"{2 * math.pi / dw:g} s window (7-bin moving average)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def write_plots(outcome) -> dict:
     """All plots of a run into its folder; {name: path} of those written."""
-    from bagwec.timedomain.radiation import plot_fit
-
     out = Path(outcome.out)
     files = {"shape": plot_shape(outcome, out / "shape.png")}
     if outcome.response is not None:
         files["raos"] = plot_raos(outcome, out / "raos.png")
     if outcome.fit is not None:
-        plt = _plt()
-        fig = plot_fit(outcome.fit, out / "fit.png")
-        plt.close(fig)
-        files["fit"] = out / "fit.png"
+        files["fit"] = plot_fit(outcome.fit, out / "fit.png")
     if outcome.seas and outcome.seas[0].nonlinear.sizes["time"] > 1:
         files["timeseries_plot"] = plot_timeseries(outcome, out / "timeseries.png")
     spectra = plot_spectra(outcome, out / "spectra.png")

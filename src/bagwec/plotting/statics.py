@@ -1,6 +1,6 @@
-"""Plots of the statics (paper figure 5 layout). matplotlib with the Agg backend.
+"""Plots of the statics (paper figure 5 layout), written by `bagwec.plotting.save`.
 
-Depends on: device, scenario, statics, trajectory.
+Depends on: config.scenario, statics, plotting.save.
 """
 
 from __future__ import annotations
@@ -8,6 +8,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
+from bagwec.plotting.save import pyplot, save_figure
 
 __all__ = ["plot_trajectory", "draw_trajectory", "draw_device"]
 
@@ -75,11 +77,7 @@ def plot_trajectory(traj, path: Path, scenario_dir: Path | None = None) -> Path:
     scenario_dir : Path, optional
         Folder of the case files to mark (those with the same device).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 5.5), gridspec_kw=dict(width_ratios=[1.2, 1]))
     draw_trajectory(ax, traj)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -96,8 +94,4 @@ def plot_trajectory(traj, path: Path, scenario_dir: Path | None = None) -> Path:
     ax.legend(fontsize=8, loc="best")
     ax2.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
