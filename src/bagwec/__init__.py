@@ -1,14 +1,12 @@
 """bagwec: a submerged air-bag wave energy converter, from statics to a validated FMU.
 
 Physics reference: Kurniawan, Chaplin, Hann, Greaves, Farley, "Wave energy absorption by a
-submerged air bag connected to a rigid float". Module dependencies are one-way (see
-``docs/architecture.md``)::
+submerged air bag connected to a rigid float". Each subpackage is a pipeline stage and a
+layer; a module imports only from its own layer or those to its left
+(``docs/architecture.md``, checked by ``scripts/check_architecture.py``)::
 
-    device -> scenario -> statics -> trajectory/paper_method -> calibration
-           -> mesh -> modes -> hydro -> frequency/bounds/response
-           -> radiation -> waves -> model_hydro -> model -> linearise/model_codegen
-           -> simulate -> runs -> fmu -> validation -> pipeline/report/batch
-           -> commands/* (cli)
+    config -> statics -> hydro -> frequency -> timedomain -> fmu -> validation
+           -> plotting -> workflow -> cli
 """
 
 from bagwec.config.device import (
