@@ -20,7 +20,7 @@ from bagwec.config.scenario import load_scenario
 from bagwec.frequency import linear as frequency
 from bagwec.frequency import response
 from bagwec.hydro import bem as hydro
-from bagwec.statics import chain as statics
+from bagwec.statics.trajectory import solve_case
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -31,7 +31,7 @@ def main() -> None:
         raise SystemExit(f"database {path} not found: pass one as the first argument")
     database = hydro.load_database(path)
     scenario = load_scenario(ROOT / "scenarios" / "case_M.toml")
-    eq = statics.solve_case(scenario.device, scenario.case)
+    eq = solve_case(scenario.device, scenario.case)
     omegas = 2 * math.pi / np.linspace(0.6, 3.0, 200)
     w_db = database["omega"].values
     omegas = omegas[(omegas >= w_db.min()) & (omegas <= w_db.max())]
@@ -40,13 +40,13 @@ def main() -> None:
         t0 = time.perf_counter()
         model = frequency.linear_model(eq)
         coeffs = frequency.hydro_coefficients(database, model.mode_names, equilibrium=eq)
-        ds = response.response(model, coeffs, omegas)
+        ds = response.response_dataset(model, coeffs, omegas)
         times.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         frequency.solve(model, coeffs, omegas)
         solve_times.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        response.response(model, coeffs, omegas, optimal_pto=True)
+        response.response_dataset(model, coeffs, omegas, optimal_pto=True)
         optimal_times.append(time.perf_counter() - t0)
     size = model.mass.shape[0] + model.constraints.shape[0] + 2
     print(f"case M, N = {model.n_elements}, Y is {size} x {size}, {omegas.size} periods "

@@ -27,11 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
-from bagwec.cli.rao import plot_figure10
 from bagwec.config.scenario import load_scenario
 from bagwec.frequency import response
 from bagwec.hydro import bem as hydro
-from bagwec.statics import chain as statics
+from bagwec.plotting.rao import plot_figure10
+from bagwec.plotting.save import pyplot, save_figure
+from bagwec.statics.trajectory import solve_case
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -45,7 +46,7 @@ def database_for(name: str, directory: Path, compute: bool):
     if not compute:
         raise SystemExit(f"{path} missing: commit the database or pass --compute")
     scenario = load_scenario(HERE / f"case_{name}.toml")
-    return hydro.load_or_compute(statics.solve_case(scenario.device, scenario.case))
+    return hydro.load_or_compute(solve_case(scenario.device, scenario.case))
 
 
 def peaks(period, values, rel_prominence: float = 0.05) -> list[float]:
@@ -137,7 +138,7 @@ def main(argv=None) -> None:
     deflated = args.database_dir / "hydro_deflated.nc"
     if deflated.exists():
         sc = load_scenario(HERE / "deflated.toml")
-        period = hydro.rigid_device_heave_period(statics.solve_case(sc.device, sc.case),
+        period = hydro.rigid_device_heave_period(solve_case(sc.device, sc.case),
                                                  hydro.load_database(deflated))
         rows.append(("deflated heave natural period [s] (predicted)", "1.17", f"{period:.3f}",
                      f"{period - 1.17:+.3f} s; measured 1.19: {period - 1.19:+.3f} s"))
@@ -213,7 +214,7 @@ def main(argv=None) -> None:
     best = {}
     for name in ("M1", "M2", "M3", "M"):
         sc = load_scenario(HERE / f"case_{name}.toml")
-        force = statics.solve_case(sc.device, sc.case).vertical_force
+        force = solve_case(sc.device, sc.case).vertical_force
         const = float(run(name)["capture_width"].max())
         opt = float(run(name, optimal_pto=True)["capture_width"].max())
         best[name] = (const, opt)
@@ -237,11 +238,7 @@ def main(argv=None) -> None:
 
 
 def _plot_capture(fig2, fig3, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     ax = axes[0]
     for ds, style in zip(fig2, ("-", "--", "-.")):
@@ -272,8 +269,7 @@ def _plot_capture(fig2, fig3, path: Path) -> None:
     ax.set_xlabel("period [s]")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 if __name__ == "__main__":

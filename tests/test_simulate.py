@@ -122,9 +122,10 @@ def test_exact_memory_model_matches_its_linearisation(scenario_dir):
     reproduces the model's own linear response to 0.5 % (time integration check)."""
     from dataclasses import replace
 
-    from bagwec.statics.chain import basis_mode_names, solve_case
+    from bagwec.statics.chain import basis_mode_names
+    from bagwec.statics.trajectory import solve_case
     from bagwec.timedomain.excitation import ExcitationTable
-    from bagwec.timedomain.linearise import frequency_response
+    from bagwec.timedomain.linearise import linearised_response
 
     sc = _scenario(scenario_dir, "U")
     eq = solve_case(sc.device, sc.case)
@@ -139,7 +140,7 @@ def test_exact_memory_model_matches_its_linearisation(scenario_dir):
     hyd = replace(Hydrodynamics.synthetic(eq, seed=2), excitation=table)
     model = build_model(sc.device, sc.case, hyd, equilibrium=eq)
     a, b = hyd.frequency_coefficients([omega])
-    lin = frequency_response(model, [omega], a, b, x_basis[:1])
+    lin = linearised_response(model, [omega], a, b, x_basis[:1])
     wave = RegularWave(amplitude=AMPLITUDE, period=period, ramp_duration=5 * period)
     res = simulate(model, duration=30 * period, dt=period / 40, wave=wave, rtol=1e-7,
                    atol=1e-10)
@@ -228,7 +229,7 @@ def test_excitation_vector_maps_the_database(case_m):
 def test_compiled_run_matches_interpreted(case_m, tmp_path, monkeypatch):
     """The C build of the right-hand side gives the interpreted run's states; the library is
     cached (a second build of the same model is a file lookup)."""
-    from bagwec.timedomain.codegen import codegen_cache_dir
+    from bagwec.config.paths import cache_dir
     from bagwec.timedomain.waves import jonswap_wave
 
     monkeypatch.setenv("BAGWEC_CACHE_DIR", str(tmp_path))
@@ -239,4 +240,4 @@ def test_compiled_run_matches_interpreted(case_m, tmp_path, monkeypatch):
                      compiled=flag).dataset for flag in (False, True)]
     z = [r["z_float"].values for r in runs]
     assert np.max(np.abs(z[1] - z[0])) < 1e-5 * np.max(np.abs(z[0]))
-    assert len(list(codegen_cache_dir().glob("bag_dae_*.so"))) == 1
+    assert len(list(cache_dir("codegen").glob("bag_dae_*.so"))) == 1

@@ -1,14 +1,12 @@
 """bagwec: a submerged air-bag wave energy converter, from statics to a validated FMU.
 
 Physics reference: Kurniawan, Chaplin, Hann, Greaves, Farley, "Wave energy absorption by a
-submerged air bag connected to a rigid float". Module dependencies are one-way (see
-``docs/architecture.md``)::
+submerged air bag connected to a rigid float". Each subpackage is a pipeline stage and a
+layer; a module imports only from its own layer or those to its left
+(``docs/architecture.md``, checked by ``scripts/check_architecture.py``)::
 
-    device -> scenario -> statics -> trajectory/paper_method -> calibration
-           -> mesh -> modes -> hydro -> frequency/bounds/response
-           -> radiation -> waves -> model_hydro -> model -> linearise/model_codegen
-           -> simulate -> runs -> fmu -> validation -> pipeline/report/batch
-           -> commands/* (cli)
+    config -> statics -> hydro -> frequency -> timedomain -> fmu -> validation
+           -> plotting -> workflow -> cli
 """
 
 from bagwec.config.device import (
@@ -33,11 +31,15 @@ from bagwec.statics.chain import (
     Equilibrium,
     StaticsError,
     deflated_equilibrium,
-    solve_case,
     solve_volume,
     stability_limit,
 )
-from bagwec.statics.trajectory import Trajectory, equilibria_at_pressure, turning_points
+from bagwec.statics.trajectory import (
+    Trajectory,
+    equilibria_at_pressure,
+    solve_case,
+    turning_points,
+)
 
 __version__ = "0.1.0"
 

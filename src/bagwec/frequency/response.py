@@ -1,13 +1,15 @@
 """Frequency responses of the linear model as xarray Datasets: RAOs, pressures, power, bounds.
 
-`response` solves `bagwec.frequency` over a set of frequencies and adds the capture width,
-the lambda/2pi and Budal bounds and the rigid-body reference of `bagwec.bounds`;
-`scenario_response` does it from a scenario and a database in one call (what the
-``bagwec rao`` command prints). All variables carry ``long_name`` and ``units`` from
-`VARIABLE_ATTRS`; complex amplitudes are per unit incident wave amplitude A, in the paper's
-x(t) = Re(X e^{+i w t}), phase relative to the incident wave elevation at the device axis.
+`response_dataset` solves the linear system of `bagwec.frequency.linear` (`solve`) over a
+set of frequencies and adds the capture width, the lambda/2pi and Budal bounds and the
+rigid-body reference of `bagwec.frequency.bounds`; `scenario_response` does it from a
+scenario and a database in one call (what the ``bagwec rao`` command prints). All
+variables carry ``long_name`` and ``units`` from `VARIABLE_ATTRS`; complex amplitudes are
+per unit incident wave amplitude A, in the paper's x(t) = Re(X e^{+i w t}), phase relative
+to the incident wave elevation at the device axis.
 
-Depends on: device, statics, bounds, frequency (reads hydro databases).
+Depends on: config, statics, hydro (dispersion, resonance, modes), frequency.linear,
+frequency.bounds.
 """
 
 from __future__ import annotations
@@ -26,8 +28,9 @@ from bagwec.frequency.linear import (
     optimal_pto_conductance,
     solve,
 )
+from bagwec.hydro.dispersion import group_velocity, wave_number
 
-__all__ = ["VARIABLE_ATTRS", "response", "rigid_reference", "scenario_response",
+__all__ = ["VARIABLE_ATTRS", "response_dataset", "rigid_reference", "scenario_response",
            "case_with_air_system", "static_stability"]
 
 #: long_name and units of every variable of a response Dataset.
@@ -135,6 +138,7 @@ def rigid_reference(model: LinearModel, coeffs: HydroCoefficients, omegas) -> di
         ``capture_width_optimal`` [m] over omegas, and ``added_mass``, ``damping``,
         ``excitation`` of the rigid heave at omegas.
     """
+    from bagwec.hydro.bem import rigid_heave_resonance
     from bagwec.hydro.modes import rigid_heave_combination
 
     c = rigid_heave_combination(model.mode_names)
@@ -142,7 +146,7 @@ def rigid_reference(model: LinearModel, coeffs: HydroCoefficients, omegas) -> di
     stiffness = water.rho_g * model.waterplane_area
     mass = model.total_mass
     a_db = np.einsum("i,wij,j->w", c, coeffs.added_mass, c)
-    omega0 = bounds.rigid_heave_resonance(coeffs.omega, a_db, mass, stiffness)
+    omega0 = rigid_heave_resonance(coeffs.omega, a_db, mass, stiffness)
     _, b0, _ = coeffs.at([omega0])
     b_pto = float(c @ b0[0] @ c)
     w = np.atleast_1d(np.asarray(omegas, dtype=float))
@@ -160,9 +164,14 @@ def rigid_reference(model: LinearModel, coeffs: HydroCoefficients, omegas) -> di
             "stiffness": stiffness}
 
 
-def response(model: LinearModel, coeffs: HydroCoefficients, omegas=None, *,
-             optimal_pto: bool = False):
-    """Frequency response of the linear model as an xarray Dataset over omega.
+def response_dataset(model: LinearModel, coeffs: HydroCoefficients, omegas=None, *,
+                     optimal_pto: bool = False):
+    """The linear model's response as an xarray Dataset over omega: RAOs, power, bounds.
+
+    `bagwec.frequency.linear.solve` (the linear system Y x = F) at ``omegas``, with the
+    basis amplitudes mapped to node motions, the capture width, the lambda/2pi and Budal
+    bounds and the rigid-body reference (`rigid_reference`) added, every variable with
+    its ``long_name`` and ``units``.
 
     Parameters
     ----------
@@ -198,7 +207,7 @@ def response(model: LinearModel, coeffs: HydroCoefficients, omegas=None, *,
     node_dr[:, 1:n] = xi[:, 2:n + 1]
     node_dz[:, 1:n] = xi[:, n + 1:2 * n]
     flux = bounds.incident_power_flux(w, water.depth, water.rho, water.g)
-    k = bounds.wavenumber(w, water.depth, water.g)
+    k = wave_number(w, water.depth, water.g)
     cw = sol["power"] / flux
     rigid = rigid_reference(model, coeffs, w)
     p1, p2 = sol["p1"], sol["p2"]
@@ -227,7 +236,7 @@ def response(model: LinearModel, coeffs: HydroCoefficients, omegas=None, *,
             "radiated_power": (om, sol["radiated_power"]),
             "capture_width": (om, cw),
             "wavenumber": (om, k),
-            "group_velocity": (om, bounds.group_velocity(w, water.depth, water.g)),
+            "group_velocity": (om, group_velocity(w, water.depth, water.g)),
             "incident_power_flux": (om, flux),
             "bound_lambda_2pi": (om, 1.0 / k),
             "bound_budal": (om, bounds.budal_bound(w, water.depth, model.waterplane_area,
@@ -270,7 +279,7 @@ def case_with_air_system(case, tanks: str | None = None, tubes: int | None = Non
 
 def scenario_response(scenario, database, omegas=None, *, tanks: str | None = None,
                       tubes: int | None = None, optimal_pto: bool = False):
-    """Response of a scenario from its BEM database, in one call.
+    """`response_dataset` of a scenario from its BEM database, in one call.
 
     Parameters
     ----------
@@ -287,10 +296,10 @@ def scenario_response(scenario, database, omegas=None, *, tanks: str | None = No
     optimal_pto : bool
         PTO conductance optimised at every frequency.
     """
-    from bagwec.statics.chain import solve_case
+    from bagwec.statics.trajectory import solve_case
 
     eq = solve_case(scenario.device, scenario.case)
     case = case_with_air_system(scenario.case, tanks, tubes)
     model = linear_model(eq, case)
     coeffs = hydro_coefficients(database, model.mode_names, equilibrium=eq)
-    return response(model, coeffs, omegas, optimal_pto=optimal_pto)
+    return response_dataset(model, coeffs, omegas, optimal_pto=optimal_pto)

@@ -120,7 +120,7 @@ def strip_excitation(eq, omegas=None) -> ExcitationTable:
     k from the finite-depth dispersion relation; the other basis modes get no force. A crude
     stand-in for development runs without a BEM database, not a physical model.
     """
-    from bagwec.timedomain.waves import wave_number
+    from bagwec.hydro.dispersion import wave_number
 
     water = eq.device.water
     w = np.linspace(0.3, 14.0, 140) if omegas is None else np.asarray(omegas, dtype=float)

@@ -50,8 +50,8 @@ from bagwec.timedomain import vectorfit as vf
 
 __all__ = [
     "fourier_integral_linear", "impulse_response", "damping_from_impulse_response",
-    "added_mass_from_impulse_response", "RadiationStateSpace", "FitReport", "RadiationFit",
-    "fit_radiation", "fit_database", "relative_error", "passivity_check", "plot_fit",
+    "added_mass_from_impulse_response", "StateSpace", "RadiationStateSpace", "FitReport",
+    "RadiationFit", "fit_radiation", "fit_database", "relative_error", "passivity_check",
     "wave_band",
 ]
 
@@ -222,11 +222,12 @@ def added_mass_from_impulse_response(t, kernel, omega) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class RadiationStateSpace:
-    """Radiation memory model x' = a x + b q', mu = c x (mu ~ int K(t - tau) q'(tau) dtau).
+class StateSpace:
+    """A radiation memory model x' = a x + b q', mu = c x on named modes.
 
-    Per section k the states are x1, x2 (r each): x1' = x2, x2' = -beta_k x1 - alpha_k x2 +
-    V^T q', mu += V (beta_k M_k x1 + Gamma_k x2).
+    The one state-space type of the radiation memory: the nonlinear model
+    (`bagwec.timedomain.hydrodynamics`) takes any `StateSpace`; a fitted one is a
+    `RadiationStateSpace`, which adds the sections it was realised from.
 
     Attributes
     ----------
@@ -237,23 +238,15 @@ class RadiationStateSpace:
     c : numpy.ndarray, shape (n, n_x)
         Output matrix (output: memory force mu; the radiation force is -A_inf q'' - mu).
     added_mass_inf : numpy.ndarray, shape (n, n)
-        A_inf the kernel was fitted with [kg or generalized]: use it in the mass matrix.
-    alpha, beta : numpy.ndarray, shape (n_sections,)
-        Section denominators s^2 + alpha s + beta [rad/s, rad^2/s^2].
-    gamma, dc : numpy.ndarray, shape (n_sections, n, n)
-        V Gamma_k V^T and V M_k V^T (sum of dc = 0).
+        A_inf that goes with the memory model [kg or generalized]: use it in the mass matrix.
     dofs : tuple of str
-        Mode names.
+        Mode names of the n inputs / outputs.
     """
 
     a: np.ndarray
     b: np.ndarray
     c: np.ndarray
     added_mass_inf: np.ndarray
-    alpha: np.ndarray
-    beta: np.ndarray
-    gamma: np.ndarray = field(repr=False)
-    dc: np.ndarray = field(repr=False)
     dofs: tuple = ()
 
     @property
@@ -261,8 +254,47 @@ class RadiationStateSpace:
         """Number of states."""
         return self.a.shape[0]
 
+    def realised_transfer(self, omega) -> np.ndarray:
+        """K(iw) = c (iw - a)^-1 b of the matrices, shape (n_w, n, n)."""
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        a, b, c = (np.asarray(m, dtype=float) for m in (self.a, self.b, self.c))
+        eye = np.eye(a.shape[0])
+        return np.array([c @ np.linalg.solve(1j * om * eye - a, b) for om in w]).reshape(
+            w.size, c.shape[0], b.shape[1])
+
     def transfer(self, omega) -> np.ndarray:
-        """K_fit(iw), shape (n_w, n, n)."""
+        """K(iw), shape (n_w, n, n) (here: `realised_transfer`)."""
+        return self.realised_transfer(omega)
+
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of `a` [rad/s]."""
+        return np.linalg.eigvals(self.a) if self.n_states else np.zeros(0, complex)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RadiationStateSpace(StateSpace):
+    """A fitted `StateSpace`, realised from common-pole second-order sections.
+
+    Per section k the states are x1, x2 (r each): x1' = x2, x2' = -beta_k x1 - alpha_k x2 +
+    V^T q', mu += V (beta_k M_k x1 + Gamma_k x2) (mu ~ int K(t - tau) q'(tau) dtau).
+
+    Attributes
+    ----------
+    a, b, c, added_mass_inf, dofs
+        As in `StateSpace`; ``added_mass_inf`` is the A_inf the kernel was fitted with.
+    alpha, beta : numpy.ndarray, shape (n_sections,)
+        Section denominators s^2 + alpha s + beta [rad/s, rad^2/s^2].
+    gamma, dc : numpy.ndarray, shape (n_sections, n, n)
+        V Gamma_k V^T and V M_k V^T (sum of dc = 0).
+    """
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray = field(repr=False)
+    dc: np.ndarray = field(repr=False)
+
+    def transfer(self, omega) -> np.ndarray:
+        """K_fit(iw) from the sections (closed form, equal to `realised_transfer`)."""
         return vf.transfer(np.atleast_1d(np.asarray(omega, dtype=float)), self.alpha,
                            self.beta, self.gamma, self.dc)
 
@@ -271,10 +303,6 @@ class RadiationStateSpace:
         g_s, g_b = vf.section_impulse(np.asarray(t, dtype=float), self.alpha, self.beta)
         return (np.einsum("tk,kij->tij", g_s, self.gamma)
                 + np.einsum("tk,kij->tij", g_b, self.dc))
-
-    def poles(self) -> np.ndarray:
-        """Eigenvalues of `a` [rad/s]."""
-        return np.linalg.eigvals(self.a) if self.n_states else np.zeros(0, complex)
 
 
 @dataclass(frozen=True)
@@ -466,7 +494,7 @@ def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=
         cand.update(a_inf=a_inf_fit, max_rel_error=float(err.max()),
                     mean_rel_error=float(err.mean()), passivity_enforced=False)
         if err.max() <= max_rel_error or order == max_order:
-            weight = vf._weights(omega, k_sub, band)[0]
+            weight = vf.fit_weights(omega, k_sub, band)[0]
             gam, enforced, min_eig = vf.enforce_passivity(
                 cand["alpha"], cand["beta"], cand["gamma"], cand["dc"], omega, weight, scale_b)
             cand.update(gamma=gam, passivity_enforced=enforced)
@@ -482,7 +510,7 @@ def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=
     if best is None:
         raise ValueError("fit_radiation: vector fitting failed at every order")
     if "passivity_margin" not in best:  # the best order was not the checked one
-        weight = vf._weights(omega, k_sub, band)[0]
+        weight = vf.fit_weights(omega, k_sub, band)[0]
         gam, enforced, min_eig = vf.enforce_passivity(
             best["alpha"], best["beta"], best["gamma"], best["dc"], omega, weight, scale_b)
         best.update(gamma=gam, passivity_enforced=enforced,
@@ -564,49 +592,3 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
         dofs = [names[i] for i in keep]
     return fit_radiation(ds["omega"].values, a, b, a_inf, transform=transform, dofs=dofs,
                          **kwargs)
-
-
-def plot_fit(fit: RadiationFit, path=None, *, n_pairs: int = 4):
-    """Plot A(w) and B(w), fitted vs BEM, for the largest mode pairs; returns the figure.
-
-    The pairs are the ``n_pairs`` largest by max_w |B_ij| (diagonal and off-diagonal).
-    A_fit(w) = A_inf + Im K_fit(iw) / w and B_fit(w) = Re K_fit(iw). Written to `path` if
-    given (PNG).
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    ss = fit.state_space
-    n = ss.b.shape[1]
-    w_dense = np.linspace(fit.omega[0], fit.omega[-1], 600)
-    k_fit = ss.transfer(w_dense)
-    scale = np.max(np.abs(fit.damping), axis=0)
-    iu = np.triu_indices(n)
-    order = np.argsort(scale[iu])[::-1][:n_pairs]
-    fig, axes = plt.subplots(2, len(order), figsize=(3.2 * len(order), 5.5), squeeze=False)
-    for col, idx in enumerate(order):
-        i, j = iu[0][idx], iu[1][idx]
-        label = f"{ss.dofs[i]} / {ss.dofs[j]}" if ss.dofs else f"{i}/{j}"
-        ax_a, ax_b = axes[0, col], axes[1, col]
-        ax_a.plot(fit.omega, fit.added_mass[:, i, j], "k.", ms=3, label="BEM")
-        ax_a.plot(w_dense, ss.added_mass_inf[i, j] + k_fit[:, i, j].imag / w_dense, "r-",
-                  label="fit")
-        ax_b.plot(fit.omega, fit.damping[:, i, j], "k.", ms=3)
-        ax_b.plot(w_dense, k_fit[:, i, j].real, "r-")
-        for ax in (ax_a, ax_b):
-            for edge in fit.report.band:
-                ax.axvline(edge, color="0.7", lw=0.8, ls="--")
-        ax_a.set_title(label, fontsize=8)
-        ax_b.set_xlabel("omega [rad/s]")
-    axes[0, 0].set_ylabel("A [kg]")
-    axes[1, 0].set_ylabel("B [kg/s]")
-    axes[0, 0].legend(fontsize=7)
-    r = fit.report
-    fig.suptitle(f"order {r.order}, {r.n_states} states, max rel err {r.max_rel_error:.3g}, "
-                 f"passivity margin {r.passivity_margin:.2g}", fontsize=9)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=120)
-    return fig

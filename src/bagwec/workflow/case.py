@@ -166,8 +166,8 @@ class CaseAssembly:
     # --- statics -----------------------------------------------------------------------
     @functools.cached_property
     def equilibrium(self):
-        """The case's mean equilibrium (`bagwec.statics.chain.solve_case`)."""
-        from bagwec.statics.chain import solve_case
+        """The case's mean equilibrium (`bagwec.statics.trajectory.solve_case`)."""
+        from bagwec.statics.trajectory import solve_case
 
         return solve_case(self.device, self.case)
 
@@ -213,9 +213,9 @@ class CaseAssembly:
         """RAOs, pressures, power, capture width at the database frequencies (or None)."""
         if self.linear is None:
             return None
-        from bagwec.frequency.response import response
+        from bagwec.frequency.response import response_dataset
 
-        return response(self.linear.model, self.linear.coefficients)
+        return response_dataset(self.linear.model, self.linear.coefficients)
 
     # --- time domain -------------------------------------------------------------------
     @functools.cached_property
