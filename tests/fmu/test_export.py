@@ -24,7 +24,7 @@ if shutil.which("gcc") is None and shutil.which("cc") is None:
 
 from fmpy import simulate_fmu  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 DATABASE_M = REPO / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc"
 
 

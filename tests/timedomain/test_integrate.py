@@ -15,7 +15,7 @@ from bagwec.timedomain.integrate import (
 from bagwec.timedomain.model import Hydrodynamics, build_model
 from bagwec.timedomain.waves import RegularWave
 
-DATA = __import__("pathlib").Path(__file__).resolve().parent / "data"
+DATA = __import__("pathlib").Path(__file__).resolve().parents[1] / "data"
 REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
 AMPLITUDE = 0.001  # [m] small enough for the linear model (1 mm)
 

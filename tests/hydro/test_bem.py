@@ -16,9 +16,9 @@ import pytest
 from bagwec.hydro import bem as hydro
 from bagwec.hydro import mesh as bm
 
-DATA = Path(__file__).resolve().parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 CASES = ("U", "M", "L", "M1", "M2", "M3", "deflated")
 
 

@@ -20,7 +20,7 @@ from bagwec.config.scenario import ScenarioError, load_scenario
 from bagwec.validation.analysis import component_amplitudes, harmonic_fit
 from bagwec.workflow.run import reference_database, run
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
+REPO_ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted(p for p in (REPO_ROOT / "scenarios").glob("*.toml") if p.name != "device.toml")
 
 

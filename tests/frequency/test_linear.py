@@ -22,9 +22,9 @@ from bagwec.frequency import bounds, response
 from bagwec.frequency import linear as frequency
 from bagwec.statics import chain as statics
 
-DATA = Path(__file__).resolve().parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
-SCEN = Path(__file__).resolve().parents[1] / "scenarios"
+SCEN = Path(__file__).resolve().parents[2] / "scenarios"
 REGRESSION = DATA / "frequency_regression.json"
 
 

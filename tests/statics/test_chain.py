@@ -14,7 +14,7 @@ from bagwec.config.scenario import load_scenario
 from bagwec.statics import chain as statics
 from bagwec.statics import paper_method, trajectory
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 TABLE = {  # name: (bag volume [L], pressure [m], branch)  -- paper Tables 1 and 2
     "U": (30.754, 1.1881, "upper"), "M": (11.165, 1.2301, "middle"),
     "L": (3.986, 1.2502, "lower"), "M1": (26.522, 1.1552, "middle"),

@@ -85,7 +85,7 @@ def write_case(tmp_path, body, device_text=None):
     """A case file next to a copy of the reference device file (or a given device text)."""
     from pathlib import Path
 
-    scenarios = Path(__file__).resolve().parents[1] / "scenarios"
+    scenarios = Path(__file__).resolve().parents[2] / "scenarios"
     text = device_text if device_text is not None else (scenarios / "device.toml").read_text()
     (tmp_path / "device.toml").write_text(text)
     path = tmp_path / "case.toml"

@@ -13,7 +13,7 @@ import pytest
 from bagwec.timedomain import radiation as rad
 from bagwec.timedomain.vectorfit import section_impulse, section_response
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).parents[1] / "data"
 REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
 OMEGA = np.concatenate([np.arange(0.3, 12.0, 0.15), np.arange(12.5, 25.01, 0.5)])
 
@@ -326,7 +326,7 @@ def test_device_fit_acceptance(case, capsys):
         pytest.fail(f"{path.name} not committed yet")
     from bagwec.cli.main import main
 
-    scenario = Path(__file__).parents[1] / "scenarios" / f"case_{case}.toml"
+    scenario = Path(__file__).parents[2] / "scenarios" / f"case_{case}.toml"
     assert main(["fit", str(scenario), "--database", str(path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["stable"] is True

@@ -1,0 +1,1 @@
+"""Tests of bagwec, one folder per subpackage, one file per module (see conftest.py)."""
