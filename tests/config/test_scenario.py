@@ -13,6 +13,7 @@ from bagwec.config.scenario import (
     load_device,
     load_scenario,
 )
+from tests.conftest import SCENARIOS
 
 # The paper's Tables 1 and 2: name -> (pressure [m of water], bag volume [L], tanks, tubes, branch)
 PAPER_CASES = {
@@ -83,10 +84,7 @@ def test_round_trip_awkward_values(tmp_path, reference_device):
 
 def write_case(tmp_path, body, device_text=None):
     """A case file next to a copy of the reference device file (or a given device text)."""
-    from pathlib import Path
-
-    scenarios = Path(__file__).resolve().parents[2] / "scenarios"
-    text = device_text if device_text is not None else (scenarios / "device.toml").read_text()
+    text = device_text if device_text is not None else (SCENARIOS / "device.toml").read_text()
     (tmp_path / "device.toml").write_text(text)
     path = tmp_path / "case.toml"
     path.write_text(textwrap.dedent(body))

@@ -18,24 +18,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.conftest import REPO, reference_database, reference_path, scenario_path
+
 pytest.importorskip("fmpy")
 if shutil.which("gcc") is None and shutil.which("cc") is None:
     pytest.skip("no C compiler", allow_module_level=True)
 
 from fmpy import simulate_fmu  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[2]
-DATABASE_M = REPO / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc"
-
 
 @pytest.fixture(scope="session")
 def built(tmp_path_factory):
     from bagwec.fmu.export import export_fmu, scenario_model
 
-    if not DATABASE_M.exists():
-        pytest.fail(f"no committed BEM database {DATABASE_M}")
-    model, excitation = scenario_model(REPO / "scenarios" / "case_M.toml", hydro="bem",
-                                       database=DATABASE_M)
+    model, excitation = scenario_model(scenario_path("M"), hydro="bem",
+                                       database=reference_path("M"))
     path = tmp_path_factory.mktemp("fmu") / "case_M.fmu"
     result = export_fmu(model, excitation, path, model_identifier="bagwec_M")
     return {"model": model, "excitation": excitation, "path": str(path), "result": result}
@@ -324,13 +321,12 @@ def test_small_regular_waves_reproduce_raos(built):
     """Steady-state harmonics at 6 periods (a = 1 mm) within 2 % of bagwec.frequency with
     the same BEM database (its tabulated A, B, X; the FMU carries the fitted memory model)."""
     from bagwec.frequency import linear as frequency
-    from bagwec.hydro import bem as hydro
 
     model = built["model"]
     periods = np.linspace(0.8, 2.5, 6)[::-1]  # omega increasing
     omegas = 2 * np.pi / periods
     lin = frequency.linear_model(model.equilibrium, model.case)
-    coeffs = frequency.hydro_coefficients(hydro.load_database(DATABASE_M), lin.mode_names,
+    coeffs = frequency.hydro_coefficients(reference_database("M"), lin.mode_names,
                                           model.equilibrium)
     ref = frequency.solve(lin, coeffs, omegas)
     amp, n_fit = 0.001, 10
@@ -552,7 +548,7 @@ def test_cli_export_and_wheel(tmp_path):
     from bagwec.cli.main import main
 
     out = tmp_path / "case_M.fmu"
-    assert main(["export-fmu", str(REPO / "scenarios" / "case_M.toml"), "-o", str(out),
+    assert main(["export-fmu", str(scenario_path("M")), "-o", str(out),
                  "--optimisation=-O1"]) == 0
     assert validate_fmu(str(out)) == []
     with pytest.raises(ValueError, match="fmi"):
@@ -576,7 +572,7 @@ def test_cli_export_and_wheel(tmp_path):
 def _raise_fmi4(out):
     from bagwec.fmu.export import export_scenario
 
-    export_scenario(REPO / "scenarios" / "case_M.toml", out, fmi_version=4, hydro="strip")
+    export_scenario(scenario_path("M"), out, fmi_version=4, hydro="strip")
 
 
 @pytest.mark.slow

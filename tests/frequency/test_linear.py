@@ -12,30 +12,23 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from bagwec.config.scenario import load_scenario
 from bagwec.frequency import bounds, response
 from bagwec.frequency import linear as frequency
 from bagwec.statics import chain as statics
+from tests.conftest import (
+    DATA,
+    REFERENCE_DIR,
+    load_case,
+    reference_database,
+    scenario_path,
+    solve_equilibrium,
+)
 
-DATA = Path(__file__).resolve().parents[1] / "data"
-REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
-SCEN = Path(__file__).resolve().parents[2] / "scenarios"
 REGRESSION = DATA / "frequency_regression.json"
-
-
-def _scenario(name):
-    path = SCEN / ("deflated.toml" if name == "deflated" else f"case_{name}.toml")
-    return load_scenario(path)
-
-
-def _equilibrium(name):
-    s = _scenario(name)
-    return statics.solve_case(s.device, s.case)
 
 
 def synthetic_database(model, omegas=None, seed=0):
@@ -72,20 +65,11 @@ def synthetic_database(model, omegas=None, seed=0):
     return ds
 
 
-def _database(name):
-    path = REFERENCE / f"hydro_{name}.nc"
-    if not path.exists():
-        pytest.fail(f"{path.name} not committed yet (BEM database of case {name})")
-    from bagwec.hydro.bem import load_database
-
-    return load_database(path)
-
-
 # --- the hand-derived model against the statics -------------------------------------------
 
 @pytest.mark.parametrize("name", ["U", "M", "L", "deflated"])
 def test_node_loads_balance_the_statics(name):
-    eq = _equilibrium(name)
+    eq = solve_equilibrium(name)
     device = eq.device
     weight = (device.float_body.mass + device.cylinder.mass) * device.water.g
     res = frequency.static_node_residual(eq)
@@ -93,7 +77,7 @@ def test_node_loads_balance_the_statics(name):
 
 
 def test_load_jacobian_matches_finite_difference():
-    eq = _equilibrium("M")
+    eq = solve_equilibrium("M")
     rho_g = eq.device.water.rho_g
     r, z = eq.nodes_r, eq.nodes_z
     loads, jac, d_p = frequency.bag_node_loads(r, z, eq.pressure, rho_g)
@@ -122,7 +106,7 @@ def test_stiffness_matches_finite_difference_of_statics_residual(name):
     motions that keep the bottom node at R_bot; T^T v equals dV/dq."""
     from scipy.linalg import null_space
 
-    eq = _equilibrium(name)
+    eq = solve_equilibrium(name)
     fns = statics.chain_equations(eq.device)
     n = eq.n_elements
     y0 = np.concatenate([eq.q, [eq.pressure, eq.horizontal_reaction]])
@@ -153,7 +137,7 @@ def test_stiffness_matches_finite_difference_of_statics_residual(name):
 
 
 def test_chamber_compliances():
-    eq = _equilibrium("M")
+    eq = solve_equilibrium("M")
     model = frequency.linear_model(eq)
     water = eq.device.water
     p_bar = water.p_atm + eq.pressure
@@ -168,7 +152,7 @@ def test_middle_section_is_stabilised_by_the_air(name, middle):
     """Paper fig. 4: at one pressure the middle section has three equilibria, so at constant
     pressure its stiffness has a negative eigenvalue; the air spring of V1 (+ V2) of the
     tested tanks makes it stable, and far larger air volumes lose it again."""
-    eq = _equilibrium(name)
+    eq = solve_equilibrium(name)
     stab = response.static_stability(frequency.linear_model(eq))
     assert (stab["constant_pressure"] < 0) == middle
     assert stab["pto_closed"] > 0 and stab["pto_open"] > 0
@@ -184,7 +168,7 @@ def test_middle_section_is_stabilised_by_the_air(name, middle):
 @pytest.mark.parametrize("optimal", [False, True])
 def test_energy_balance(name, optimal):
     """Absorbed = excitation power - radiated power, at every frequency."""
-    model = frequency.linear_model(_equilibrium(name))
+    model = frequency.linear_model(solve_equilibrium(name))
     coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
     ds = response.response(model, coeffs, optimal_pto=optimal)
     absorbed = ds["power"].values
@@ -195,7 +179,7 @@ def test_energy_balance(name, optimal):
 
 @pytest.mark.parametrize("name", ["U", "M", "L"])
 def test_capture_width_below_lambda_over_2pi(name):
-    model = frequency.linear_model(_equilibrium(name))
+    model = frequency.linear_model(solve_equilibrium(name))
     coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
     for optimal in (False, True):
         ds = response.response(model, coeffs, optimal_pto=optimal)
@@ -205,7 +189,7 @@ def test_capture_width_below_lambda_over_2pi(name):
 
 
 def test_optimal_pto_is_the_maximum():
-    model = frequency.linear_model(_equilibrium("M"))
+    model = frequency.linear_model(solve_equilibrium("M"))
     coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
     w = coeffs.omega
     g_opt = frequency.optimal_pto_conductance(model, coeffs, w)
@@ -216,7 +200,7 @@ def test_optimal_pto_is_the_maximum():
 
 
 def test_linear_constraints_hold():
-    model = frequency.linear_model(_equilibrium("M"))
+    model = frequency.linear_model(solve_equilibrium("M"))
     coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
     sol = frequency.solve(model, coeffs, coeffs.omega)
     scale = np.max(np.abs(sol["xi"]))
@@ -260,8 +244,8 @@ def _capytaine_rigid_rao(model, ds_paper):
 @pytest.mark.parametrize("source", ["synthetic", "bem"])
 def test_deflated_device_is_one_rigid_body(source):
     """Deflated bag: float, bag and cylinder heave together, equal to capytaine's RAO."""
-    model = frequency.linear_model(_equilibrium("deflated"))
-    ds = synthetic_database(model) if source == "synthetic" else _database("deflated")
+    model = frequency.linear_model(solve_equilibrium("deflated"))
+    ds = synthetic_database(model) if source == "synthetic" else reference_database("deflated")
     coeffs = frequency.hydro_coefficients(ds, model.mode_names)
     sol = frequency.solve(model, coeffs, coeffs.omega)
     xi = sol["xi"]
@@ -279,8 +263,8 @@ def test_deflated_undamped_resonance_is_the_natural_period():
     """C33 - w^2 (M + A33(w)) = 0 of this model gives the hydro natural period (1.17 s)."""
     from bagwec.hydro.bem import rigid_device_heave_period
 
-    ds = _database("deflated")
-    eq = _equilibrium("deflated")
+    ds = reference_database("deflated")
+    eq = solve_equilibrium("deflated")
     model = frequency.linear_model(eq)
     coeffs = frequency.hydro_coefficients(ds, model.mode_names)
     # the model's rigid-heave stiffness and mass, from its matrices on the constraint null space
@@ -302,8 +286,8 @@ def test_deflated_undamped_resonance_is_the_natural_period():
 def test_bem_database_energy_balance_and_bound(name):
     """On the committed BEM database: energy balance to 1e-8 and capture width (case PTO and
     optimal PTO) below lambda/2pi within the database's own Haskind error."""
-    ds_db = _database(name)
-    scenario = _scenario(name)
+    ds_db = reference_database(name)
+    scenario = load_case(name)
     water = scenario.device.water
     w = 2 * math.pi / np.linspace(0.6, 3.0, 60)
     for optimal in (False, True):
@@ -345,7 +329,7 @@ def test_budal_bound_formula():
 
 
 def test_bad_input():
-    model = frequency.linear_model(_equilibrium("M"))
+    model = frequency.linear_model(solve_equilibrium("M"))
     coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
     with pytest.raises(ValueError, match="omega range"):
         frequency.solve(model, coeffs, [0.5])
@@ -366,18 +350,18 @@ def test_cli_json_keys(tmp_path, capsys):
     from bagwec.cli.rao import JSON_KEYS
     from bagwec.hydro import bem as hydro
 
-    model = frequency.linear_model(_equilibrium("M"))
+    model = frequency.linear_model(solve_equilibrium("M"))
     ds = synthetic_database(model)
     ds["excitation_force"] = np.conj(ds["excitation_force"])
     ds.attrs["time_convention"] = hydro.CAPYTAINE_CONVENTION
     path = hydro.save_database(ds, tmp_path / "db.nc")
-    status = main(["rao", str(SCEN / "case_M.toml"), "--database", str(path), "--periods",
+    status = main(["rao", str(scenario_path("M")), "--database", str(path), "--periods",
                    "0.6:3.0:7", "--json", "--tanks", "1+6", "--plot", str(tmp_path / "f.png")])
     assert status == 0
     out = json.loads(capsys.readouterr().out)
     assert tuple(out) == JSON_KEYS
     assert len(out["period_s"]) == 7 and (tmp_path / "f.png").stat().st_size > 0
-    status = main(["rao", str(SCEN / "case_M.toml"), "--database", str(path), "--periods",
+    status = main(["rao", str(scenario_path("M")), "--database", str(path), "--periods",
                    "0.1:3.0:7", "--json"])
     assert status == 2
 
@@ -412,12 +396,12 @@ def test_regression(name):
     stored = json.loads(REGRESSION.read_text())
     if name not in stored:
         pytest.fail(f"no regression values for case {name}")
-    got = regression_values(_scenario(name), _database(name))
+    got = regression_values(load_case(name), reference_database(name))
     ref = dict(stored[name])
     if got.pop("database_content_hash") != ref.pop("database_content_hash"):
         pytest.fail(f"bagwec/hydro/data/hydro_{name}.nc changed since the regression values were "
                     "stored: check the change, then run "
-                    "`.venv/bin/python tests/test_frequency.py --regenerate`")
+                    "`.venv/bin/python -m tests.frequency.test_linear --regenerate`")
     for key, value in ref.items():
         value = np.asarray(value)
         assert np.allclose(got[key], value, rtol=1e-6, atol=1e-9 * np.max(np.abs(value))), key
@@ -429,9 +413,9 @@ def _regenerate() -> None:
 
     out = {}
     for name in ("U", "M", "L"):
-        path = REFERENCE / f"hydro_{name}.nc"
+        path = REFERENCE_DIR / f"hydro_{name}.nc"
         if path.exists():
-            out[name] = regression_values(_scenario(name), load_database(path))
+            out[name] = regression_values(load_case(name), load_database(path))
             print(f"case {name}: {path.name}")
         else:
             print(f"case {name}: {path.name} missing, skipped")
@@ -440,9 +424,9 @@ def _regenerate() -> None:
 
 
 if __name__ == "__main__":
-    # regenerate: .venv/bin/python tests/test_frequency.py --regenerate
+    # from the repository root: .venv/bin/python -m tests.frequency.test_linear --regenerate
     import sys
 
     if sys.argv[1:] != ["--regenerate"]:
-        raise SystemExit("usage: python tests/test_frequency.py --regenerate")
+        raise SystemExit("usage: python -m tests.frequency.test_linear --regenerate")
     _regenerate()

@@ -8,34 +8,13 @@ small infinite-frequency hemisphere.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from bagwec.hydro import bem as hydro
 from bagwec.hydro import mesh as bm
-
-DATA = Path(__file__).resolve().parents[1] / "data"
-REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
-CASES = ("U", "M", "L", "M1", "M2", "M3", "deflated")
-
-
-def _database(case, convention="paper"):
-    path = REFERENCE / f"hydro_{case}.nc"
-    if not path.exists():
-        pytest.fail(f"{path.name} not generated (scripts/make_reference_databases.py)")
-    return hydro.load_database(path, convention=convention)
-
-
-def _equilibrium(case):
-    from bagwec.config.scenario import load_scenario
-    from bagwec.statics.chain import solve_case
-
-    name = "deflated.toml" if case == "deflated" else f"case_{case}.toml"
-    scenario = load_scenario(SCENARIOS / name)
-    return solve_case(scenario.device, scenario.case)
+from tests.conftest import REFERENCE_CASES, reference_database, solve_equilibrium
 
 
 def _matrices(ds, name):
@@ -45,10 +24,10 @@ def _matrices(ds, name):
         "omega", "influenced_dof", "radiating_dof").values
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", REFERENCE_CASES)
 def test_database_layout(case):
-    ds = _database(case)
-    eq = _equilibrium(case)
+    ds = reference_database(case)
+    eq = solve_equilibrium(case)
     n = eq.device.bag.n_elements
     assert ds.sizes["radiating_dof"] == ds.sizes["influenced_dof"] == 2 * n
     for name in ("added_mass", "radiation_damping", "excitation_force", "Froude_Krylov_force",
@@ -65,9 +44,9 @@ def test_database_layout(case):
                        atol=1e-9 * float(np.abs(x).max()))
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", REFERENCE_CASES)
 def test_added_mass_and_damping_symmetric(case):
-    ds = _database(case)
+    ds = reference_database(case)
     for name in ("added_mass", "radiation_damping"):
         m = _matrices(ds, name)
         asym = np.abs(m - m.transpose(0, 2, 1)).max(axis=(1, 2))
@@ -77,23 +56,23 @@ def test_added_mass_and_damping_symmetric(case):
     assert np.abs(a_inf - a_inf.T).max() < 0.01 * np.abs(a_inf).max()
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", REFERENCE_CASES)
 def test_damping_positive_semidefinite(case):
     """Radiated power w^2 x^H B x / 2 >= 0 for any motion: eig(B) >= 0 to round-off."""
-    b = _matrices(_database(case), "radiation_damping")
+    b = _matrices(reference_database(case), "radiation_damping")
     eig = np.linalg.eigvalsh(0.5 * (b + b.transpose(0, 2, 1)))  # (n_omega, n_dof)
     assert np.all(eig.min(axis=1) >= -1e-4 * eig.max(axis=1))
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", REFERENCE_CASES)
 def test_energy_relation_float_heave(case):
     """Haskind-type relation for axisymmetric modes in finite depth.
 
     B_ij = k / (4 rho g V_g) Re(X_i conj(X_j)), V_g = (w / 2k)(1 + 2kh / sinh 2kh);
     float heave within 3 % below 9 rad/s.
     """
-    ds = _database(case)
-    eq = _equilibrium(case)
+    ds = reference_database(case)
+    eq = solve_equilibrium(case)
     rho, g, h = eq.device.water.rho, eq.device.water.g, eq.device.water.depth
     sel = ds.sel(radiating_dof="float_heave", influenced_dof="float_heave")
     sel = sel.where(sel.omega < 9.0, drop=True)
@@ -106,14 +85,14 @@ def test_energy_relation_float_heave(case):
     assert rel.max() < 0.03, float(rel.max())
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", REFERENCE_CASES)
 def test_infinite_frequency_limit_of_deep_modes(case):
     """Deep-water A_inf equals the finite-depth A(w_max) for the deep cylinder and bag z modes.
 
     At w = 14 rad/s, exp(-2 k |z|) < 1e-8 at the cylinder: its added mass has reached the
     rigid-free-surface limit, whatever the depth.
     """
-    ds = _database(case)
+    ds = reference_database(case)
     a_max = ds["added_mass"].isel(omega=-1)
     for mode in ("cylinder_heave",):
         a = float(a_max.sel(radiating_dof=mode, influenced_dof=mode))
@@ -122,7 +101,7 @@ def test_infinite_frequency_limit_of_deep_modes(case):
 
 
 def test_to_paper_convention_conjugates_once():
-    ds = _database("M", convention="capytaine")
+    ds = reference_database("M", convention="capytaine")
     paper = hydro.to_paper_convention(ds)
     assert np.array_equal(paper["excitation_force"].values,
                           np.conj(ds["excitation_force"].values))
@@ -133,8 +112,8 @@ def test_to_paper_convention_conjugates_once():
 
 def test_deflated_natural_period_from_database():
     """Closing the calibration: T = 2 pi sqrt((M + A33(w)) / C33) = 1.17 +- 0.03 s."""
-    ds = _database("deflated")
-    eq = _equilibrium("deflated")
+    ds = reference_database("deflated")
+    eq = solve_equilibrium("deflated")
     period = hydro.rigid_device_heave_period(eq, ds)
     assert period == pytest.approx(1.17, abs=0.03)
     # the root satisfies its own equation on the interpolated added mass
@@ -143,13 +122,13 @@ def test_deflated_natural_period_from_database():
     c33 = eq.device.water.rho_g * math.pi * (eq.device.float_body.tan_alpha * eq.draught) ** 2
     a_n = np.interp(2 * math.pi / period, w, a33)
     assert period == pytest.approx(2 * math.pi * math.sqrt((mass + a_n) / c33), rel=2e-3)
-    assert hydro.rigid_device_heave_period(_equilibrium("M"), _database("M")) is None
+    assert hydro.rigid_device_heave_period(solve_equilibrium("M"), reference_database("M")) is None
 
 
 def test_cache_reuses_matching_hash(tmp_path, monkeypatch):
     """load_or_compute reads a file whose content hash matches and never calls the BEM."""
-    eq = _equilibrium("M")
-    raw = _database("M", convention="capytaine")
+    eq = solve_equilibrium("M")
+    raw = reference_database("M", convention="capytaine")
     path = hydro.cache_path(eq, cache_dir=tmp_path)
     hydro.save_database(raw, path)
 
@@ -228,7 +207,7 @@ def test_mesh_convergence_case_m():
 
     from bagwec.hydro import modes
 
-    eq = _equilibrium("M")
+    eq = solve_equilibrium("M")
     keep = ("float_heave", "cylinder_heave", "bag_r_08", "bag_z_08")
     out = []
     for res in (dict(n_sectors=48, panel_size=0.04, panels_per_element=2),
@@ -259,7 +238,7 @@ def test_hash_ignores_air_and_pto():
     """Cases that share the mean equilibrium (tanks, PTO tubes) share one database."""
     import dataclasses
 
-    eq = _equilibrium("M")
+    eq = solve_equilibrium("M")
     res = {"n_sectors": 48}
     omegas = hydro.default_omegas()
     other_pto = dataclasses.replace(eq.device, pto=dataclasses.replace(

@@ -4,17 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import optimize
 
-from bagwec.config.scenario import load_scenario
 from bagwec.statics import chain as statics
 from bagwec.statics import paper_method, trajectory
+from tests.conftest import load_case
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 TABLE = {  # name: (bag volume [L], pressure [m], branch)  -- paper Tables 1 and 2
     "U": (30.754, 1.1881, "upper"), "M": (11.165, 1.2301, "middle"),
     "L": (3.986, 1.2502, "lower"), "M1": (26.522, 1.1552, "middle"),
@@ -24,7 +22,7 @@ TABLE = {  # name: (bag volume [L], pressure [m], branch)  -- paper Tables 1 and
 
 @pytest.fixture(scope="module")
 def device():
-    return load_scenario(SCENARIOS / "case_M.toml").device
+    return load_case("M").device
 
 
 def with_n(device, n):
@@ -34,7 +32,7 @@ def with_n(device, n):
 @pytest.mark.parametrize("name", sorted(TABLE))
 def test_table_points(name):
     """Tables 1-2: pressure at the tabulated volume within 0.002 m, and the right branch."""
-    sc = load_scenario(SCENARIOS / f"case_{name}.toml")
+    sc = load_case(name)
     eq = statics.solve_case(sc.device, sc.case)
     volume_l, p_table, branch = TABLE[name]
     assert eq.bag_volume == pytest.approx(volume_l * 1e-3, rel=1e-12)
@@ -69,7 +67,7 @@ def test_equilibrium_residuals_and_body_balances(device):
 
 def test_convergence_in_n_at_fixed_air(device):
     """Bag volume at the case's amount of air changes < 0.5% from N to 2N (default N)."""
-    sc = load_scenario(SCENARIOS / "case_M.toml")
+    sc = load_case("M")
     case = sc.case
     water = device.water
     n = device.bag.n_elements

@@ -14,30 +14,16 @@ from bagwec.timedomain.integrate import (
 )
 from bagwec.timedomain.model import Hydrodynamics, build_model
 from bagwec.timedomain.waves import RegularWave
+from tests.conftest import load_case, reference_database, reference_path
 
-DATA = __import__("pathlib").Path(__file__).resolve().parents[1] / "data"
-REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
 AMPLITUDE = 0.001  # [m] small enough for the linear model (1 mm)
 
 
-def _scenario(scenario_dir, name):
-    from bagwec.config.scenario import load_scenario
-
-    return load_scenario(scenario_dir / f"case_{name}.toml")
-
-
-def _database(name):
-    path = REFERENCE / f"hydro_{name}.nc"
-    if not path.exists():
-        pytest.fail(f"no committed BEM database {path.name}")
-    return path
-
-
 @pytest.fixture(scope="module")
-def case_m(scenario_dir):
+def case_m():
     from bagwec.workflow.simulate import case_model
 
-    return case_model(_scenario(scenario_dir, "M"), database=_database("M"))
+    return case_model(load_case("M"), database=reference_path("M"))
 
 
 def _harmonic(ds, omega, n_periods=10):
@@ -99,22 +85,22 @@ def test_calm_water_stays_at_rest(case_m):
         assert "units" in ds[name].attrs
 
 
-def test_regular_wave_case_m_matches_frequency_model(case_m, scenario_dir):
+def test_regular_wave_case_m_matches_frequency_model(case_m):
     """Default-tier version of the slow sweep: case M at one period."""
     period = 1.4
-    ref = _frequency_reference(case_m.model, _scenario(scenario_dir, "M"), _database("M"),
+    ref = _frequency_reference(case_m.model, load_case("M"), reference_path("M"),
                                [2 * math.pi / period])
     _check_regular(case_m.model, case_m.excitation, ref, 0, period)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["U", "M", "L"])
-def test_regular_waves_match_frequency_model(name, scenario_dir):
+def test_regular_waves_match_frequency_model(name):
     """1 mm regular waves at 6 periods in 0.8-2.5 s, cases U, M, L (fitted radiation)."""
     from bagwec.workflow.simulate import case_model
 
-    scenario = _scenario(scenario_dir, name)
-    database = _database(name)
+    scenario = load_case(name)
+    database = reference_path(name)
     cm = case_model(scenario, database=database)
     periods = np.linspace(0.8, 2.5, 6)
     ref = _frequency_reference(cm.model, scenario, database, 2 * np.pi / periods)
@@ -122,13 +108,13 @@ def test_regular_waves_match_frequency_model(name, scenario_dir):
         _check_regular(cm.model, cm.excitation, ref, k, period)
 
 
-def test_exact_memory_model_matches_its_linearisation(scenario_dir):
+def test_exact_memory_model_matches_its_linearisation():
     """With a synthetic memory model whose A(w), B(w) are exact (no fit error), the 1 mm run
     reproduces the model's own linear response to 0.5 % (time integration check)."""
     from bagwec.statics.chain import solve_case
     from bagwec.timedomain.linearise import frequency_response
 
-    sc = _scenario(scenario_dir, "U")
+    sc = load_case("U")
     eq = solve_case(sc.device, sc.case)
     hyd = Hydrodynamics.synthetic(eq, seed=2)
     model = build_model(sc.device, sc.case, hyd, equilibrium=eq)
@@ -202,7 +188,7 @@ def test_jonswap_run_and_json_cli(scenario_dir, tmp_path, capsys):
     out = tmp_path / "js.nc"
     status = main(["simulate", str(scenario_dir / "case_M.toml"), "--wave", "jonswap",
                    "--hs", "0.04", "--tp", "1.6", "--gamma", "3.3", "--seed", "1",
-                   "--duration", "20", "--database", str(_database("M")), "--out", str(out),
+                   "--duration", "20", "--database", str(reference_path("M")), "--out", str(out),
                    "--json"])
     summary = json.loads(capsys.readouterr().out)
     assert status == 0 and summary["status"] == "ok"
@@ -212,9 +198,7 @@ def test_jonswap_run_and_json_cli(scenario_dir, tmp_path, capsys):
 
 
 def test_excitation_vector_maps_the_database(case_m):
-    from bagwec.hydro import bem as hydro
-
-    ds = hydro.load_database(_database("M"))
+    ds = reference_database("M")
     omega, x = excitation_from_database(case_m.model, ds)
     assert x.shape == (omega.size, case_m.model.n_exc)
     t0 = case_m.model.basis_jacobian

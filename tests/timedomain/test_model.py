@@ -6,15 +6,14 @@ import numpy as np
 import pytest
 
 from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, Hydrodynamics, build_model
+from tests.conftest import load_case, reference_path
 
 CASES = ["U", "M", "L"]
 
 
 @pytest.fixture(scope="module", params=CASES)
-def model(request, scenario_dir):
-    from bagwec.config.scenario import load_scenario
-
-    sc = load_scenario(scenario_dir / f"case_{request.param}.toml")
+def model(request):
+    sc = load_case(request.param)
     return build_model(sc.device, sc.case)
 
 
@@ -138,21 +137,18 @@ def test_fabric_damping_spares_the_wave_frequency_modes(model):
 
 
 @pytest.mark.parametrize("name", CASES)
-def test_linearisation_with_fitted_memory_within_fit_error(name, scenario_dir):
+def test_linearisation_with_fitted_memory_within_fit_error(name):
     """With A(w), B(w) of the fitted state space (what the time-domain model integrates),
     the linear response differs from bagwec.frequency on the BEM data by no more than about
     the fit's own error: 2 x max_rel_error of the peak, over 20 periods in 0.8-2.5 s."""
 
-    from bagwec.config.scenario import load_scenario
     from bagwec.frequency import linear as frequency
     from bagwec.hydro import bem as hydro
     from bagwec.timedomain.linearise import frequency_response
     from bagwec.workflow.simulate import case_model
 
-    database = __import__("bagwec.hydro.bem").hydro.bem.reference_dir() / f"hydro_{name}.nc"
-    if not database.exists():
-        pytest.fail(f"no committed database {database.name}")
-    sc = load_scenario(scenario_dir / f"case_{name}.toml")
+    database = reference_path(name)
+    sc = load_case(name)
     cm = case_model(sc, database=database)
     model = cm.model
     ds = hydro.load_database(database)
@@ -188,11 +184,9 @@ def test_pto_conductance_is_a_parameter(model):
     assert np.max(np.abs(mine["power"] - ref["power"])) < 1e-6 * np.max(ref["power"])
 
 
-def test_quadratic_pto_law(scenario_dir):
+def test_quadratic_pto_law():
     """R Q + K Q|Q| = p1 - p2 for the quadratic option; K = 0 gives the linear law."""
-    from bagwec.config.scenario import load_scenario
-
-    sc = load_scenario(scenario_dir / "case_M.toml")
+    sc = load_case("M")
     k_quad = 5e10  # [Pa s2/m6]
     model = build_model(sc.device, sc.case, pto_law="quadratic", pto_quadratic=k_quad)
     x = model.initial_state()

@@ -5,16 +5,13 @@ Gamma_k, whose impulse responses and state spaces are known in closed form.
 Tier 2: the float-alone capytaine database tests/data/float_alone.nc (make_float_alone.py).
 """
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from bagwec.timedomain import radiation as rad
 from bagwec.timedomain.vectorfit import section_impulse, section_response
+from tests.conftest import DATA, reference_path, scenario_path
 
-DATA = Path(__file__).parents[1] / "data"
-REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
 OMEGA = np.concatenate([np.arange(0.3, 12.0, 0.15), np.arange(12.5, 25.01, 0.5)])
 
 
@@ -321,13 +318,10 @@ def test_device_fit_acceptance(case, capsys):
     """`bagwec fit --json` on the committed database: stable, passive, max_rel_error <= 2 %."""
     import json
 
-    path = REFERENCE / f"hydro_{case}.nc"
-    if not path.exists():
-        pytest.fail(f"{path.name} not committed yet")
     from bagwec.cli.main import main
 
-    scenario = Path(__file__).parents[2] / "scenarios" / f"case_{case}.toml"
-    assert main(["fit", str(scenario), "--database", str(path), "--json"]) == 0
+    assert main(["fit", str(scenario_path(case)), "--database", str(reference_path(case)),
+                 "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["stable"] is True
     assert out["passivity_margin"] >= 0

@@ -19,9 +19,7 @@ from bagwec.config.runspec import run_settings, sea_states
 from bagwec.config.scenario import ScenarioError, load_scenario
 from bagwec.validation.analysis import component_amplitudes, harmonic_fit
 from bagwec.workflow.run import reference_database, run
-
-REPO_ROOT = Path(__file__).resolve().parents[2]
-SCENARIOS = sorted(p for p in (REPO_ROOT / "scenarios").glob("*.toml") if p.name != "device.toml")
+from tests.conftest import CASE_FILES, SCENARIOS
 
 
 def _has_reference(path: Path) -> bool:
@@ -33,7 +31,7 @@ def _has_reference(path: Path) -> bool:
             or reference_database(sc.case.name, solve_case(sc.device, sc.case)) is not None)
 
 
-@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+@pytest.mark.parametrize("path", CASE_FILES, ids=[p.stem for p in CASE_FILES])
 def test_every_scenario_runs_shortened(path, tmp_path):
     overrides = {"fmu": False, "window": 20.0}
     if not _has_reference(path):
@@ -60,7 +58,7 @@ def test_every_scenario_runs_shortened(path, tmp_path):
 
 def test_default_irregular_power_matches_spectral_prediction(tmp_path):
     """Case M, Hs 2 cm: time-domain mean power = sum_k a_k^2 P(w_k) within 5 %, spectra too."""
-    outcome = run(REPO_ROOT / "scenarios" / "default.toml", tmp_path, shorten=True,
+    outcome = run(SCENARIOS / "default.toml", tmp_path, shorten=True,
                   overrides={"fmu": False, "window": 60.0}, stream=None, plots=False)
     a = outcome.seas[0].analysis
     mp = a["mean_power"]
@@ -71,7 +69,7 @@ def test_default_irregular_power_matches_spectral_prediction(tmp_path):
 
 
 def test_calm_stays_at_rest(tmp_path):
-    outcome = run(REPO_ROOT / "scenarios" / "calm_M.toml", tmp_path, stream=None, plots=False)
+    outcome = run(SCENARIOS / "calm_M.toml", tmp_path, stream=None, plots=False)
     ds = outcome.seas[0].nonlinear
     # a fixed point to round-off: micrometres over the run
     assert np.max(np.abs(ds["z_top"].values)) < 1e-6
@@ -93,7 +91,7 @@ def test_strip_hydrodynamics_runs_without_linear_model(tmp_path):
 @pytest.mark.slow
 def test_default_with_fmu(tmp_path):
     """One FMU compile: the FMU reproduces the nonlinear run of the same JONSWAP sea."""
-    outcome = run(REPO_ROOT / "scenarios" / "default.toml", tmp_path, shorten=True,
+    outcome = run(SCENARIOS / "default.toml", tmp_path, shorten=True,
                   overrides={"window": 40.0}, stream=None, plots=False)
     s = outcome.seas[0]
     assert s.fmu_status == "ok"
@@ -107,7 +105,7 @@ def test_default_with_fmu(tmp_path):
 def test_batch_two_processes(tmp_path):
     from bagwec.workflow.batch import run_batch
 
-    paths = [REPO_ROOT / "scenarios" / "calm_M.toml", REPO_ROOT / "scenarios" / "default.toml"]
+    paths = [SCENARIOS / "calm_M.toml", SCENARIOS / "default.toml"]
     summaries = run_batch(paths, tmp_path, jobs=2, shorten=True, fmu=False)
     assert [Path(s["scenario"]).name for s in summaries] == ["calm_M.toml", "default.toml"]
     assert all(s["passed"] for s in summaries), summaries
@@ -119,9 +117,9 @@ def test_batch_two_processes(tmp_path):
 # --- [sea] / [run] validation ------------------------------------------------------------
 
 def _scenario(tmp_path, sea: str = "", run_: str = "") -> Path:
-    text = (REPO_ROOT / "scenarios" / "case_M.toml").read_text()
+    text = (SCENARIOS / "case_M.toml").read_text()
     text = text.replace('device = "device.toml"',
-                        f'device = "{(REPO_ROOT / "scenarios" / "device.toml").as_posix()}"')
+                        f'device = "{(SCENARIOS / "device.toml").as_posix()}"')
     path = tmp_path / "s.toml"
     path.write_text(text + ("\n[sea]\n" + sea if sea else "") + ("\n[run]\n" + run_ if run_
                                                                   else ""))
@@ -166,7 +164,7 @@ def test_cli_run_help_and_bad_input(capsys):
     with pytest.raises(SystemExit):
         main(["run", "--help"])
     assert "--out DIR" in capsys.readouterr().out
-    assert main(["run", str(REPO_ROOT / "scenarios" / "nonexistent.toml")]) == 2
+    assert main(["run", str(SCENARIOS / "nonexistent.toml")]) == 2
     assert "no such file" in capsys.readouterr().err
 
 
