@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.bagwec-installed
 
-.PHONY: venv test test-fast test-slow lint bench demo
+.PHONY: venv test test-unit test-fast test-slow lint bench demo
 
 venv: $(STAMP)
 
@@ -15,15 +15,23 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -e '.[dev]'
 	touch $(STAMP)
 
+# Test tiers (markers `slow` and `integration`, registered in pyproject.toml):
+#   test-unit  -m "not slow and not integration"  each module on its own, under a minute
+#   test-fast  -m "not slow"  the default tier: unit + integration (an FMU build, a BEM
+#              solve, scenario and script runs end to end, a few seconds of simulation)
+#   test-slow  -m slow        tests of more than about 20 s each (full BEM, long runs)
+#   test       test-fast, then test-slow (CI)
+# Every tier must collect tests: pytest's exit status 5 (none collected) fails the target.
 test: test-fast test-slow
+
+test-unit: venv
+	$(PY) -m pytest -q -m "not slow and not integration"
 
 test-fast: venv
 	$(PY) -m pytest -q -m "not slow"
 
-# Exit status 5 (no test collected) is success for the slow tier only.
-test-slow: venv test-fast
-	$(PY) -m pytest -q -m slow; status=$$?; \
-	if [ $$status -eq 5 ]; then echo "no slow tests collected"; exit 0; fi; exit $$status
+test-slow: venv
+	$(PY) -m pytest -q -m slow
 
 lint: venv
 	$(VENV)/bin/ruff check src tests $(wildcard benchmarks) scenarios

@@ -3,6 +3,13 @@
 The test tree mirrors the package: ``tests/<subpackage>/test_<module>.py`` tests
 ``bagwec.<subpackage>.<module>``; every folder is a package, so test modules import the
 paths and helpers below as ``from tests.conftest import DATA, reference_database``.
+
+Tiers (markers registered in pyproject.toml, targets in the Makefile):
+
+- unit, ``make test-unit``: ``-m "not slow and not integration"``, under a minute;
+- default, ``make test-fast``: ``-m "not slow"``, unit plus ``integration`` (an FMU build,
+  a BEM solve, a scenario or script run end to end, or more than about 2 s of simulation);
+- slow, ``make test-slow``: ``-m slow``, more than about 20 s each.
 """
 
 from __future__ import annotations

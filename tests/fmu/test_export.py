@@ -26,6 +26,9 @@ if shutil.which("gcc") is None and shutil.which("cc") is None:
 
 from fmpy import simulate_fmu  # noqa: E402
 
+# every test here builds C (the session FMU, or the sea library) with gcc
+pytestmark = pytest.mark.integration
+
 
 @pytest.fixture(scope="session")
 def built(tmp_path_factory):

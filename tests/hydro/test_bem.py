@@ -2,7 +2,7 @@
 
 Fast tests read the committed databases src/bagwec/hydro/data/hydro_<case>.nc (regenerate with
 ``scripts/make_reference_databases.py``); tests that run the BEM are marked slow, except the
-small infinite-frequency hemisphere.
+small infinite-frequency hemisphere (integration).
 """
 
 from __future__ import annotations
@@ -160,6 +160,7 @@ def _hemisphere_body(radius, n_sectors=48, n_meridian=24):
     return cpt.FloatingBody(mesh=mesh, dofs={"heave": heave}, lid_mesh=lid), mesh
 
 
+@pytest.mark.integration
 def test_hemisphere_infinite_frequency_added_mass():
     """Analytic reference: heaving floating hemisphere, w -> inf, deep water.
 

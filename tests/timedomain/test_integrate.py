@@ -85,6 +85,7 @@ def test_calm_water_stays_at_rest(case_m):
         assert "units" in ds[name].attrs
 
 
+@pytest.mark.integration
 def test_regular_wave_case_m_matches_frequency_model(case_m):
     """Default-tier version of the slow sweep: case M at one period."""
     period = 1.4
@@ -108,6 +109,7 @@ def test_regular_waves_match_frequency_model(name):
         _check_regular(cm.model, cm.excitation, ref, k, period)
 
 
+@pytest.mark.integration
 def test_exact_memory_model_matches_its_linearisation():
     """With a synthetic memory model whose A(w), B(w) are exact (no fit error), the 1 mm run
     reproduces the model's own linear response to 0.5 % (time integration check)."""

@@ -230,6 +230,7 @@ def _harmonic(t, z, omega):
     return c[0] + 1j * c[1]
 
 
+@pytest.mark.integration
 def test_cummins_regular_waves_reproduce_the_rao(float_fit):
     from scipy.integrate import solve_ivp
 
@@ -283,6 +284,7 @@ def _convolution_heave(t, force, kernel, mass, a_inf, c33):
     return z
 
 
+@pytest.mark.integration
 def test_state_space_matches_direct_convolution_in_irregular_sea(float_fit):
     from scipy.integrate import solve_ivp
 

@@ -31,6 +31,7 @@ def _has_reference(path: Path) -> bool:
             or reference_database(sc.case.name, solve_case(sc.device, sc.case)) is not None)
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("path", CASE_FILES, ids=[p.stem for p in CASE_FILES])
 def test_every_scenario_runs_shortened(path, tmp_path):
     overrides = {"fmu": False, "window": 20.0}
@@ -56,6 +57,7 @@ def test_every_scenario_runs_shortened(path, tmp_path):
             assert outcome.files[name].stat().st_size > 10_000
 
 
+@pytest.mark.integration
 def test_default_irregular_power_matches_spectral_prediction(tmp_path):
     """Case M, Hs 2 cm: time-domain mean power = sum_k a_k^2 P(w_k) within 5 %, spectra too."""
     outcome = run(SCENARIOS / "default.toml", tmp_path, shorten=True,
@@ -68,6 +70,7 @@ def test_default_irregular_power_matches_spectral_prediction(tmp_path):
         assert rows[f"{name}: variance m0 over the wave band"].error_nonlinear < 0.05
 
 
+@pytest.mark.integration
 def test_calm_stays_at_rest(tmp_path):
     outcome = run(SCENARIOS / "calm_M.toml", tmp_path, stream=None, plots=False)
     ds = outcome.seas[0].nonlinear
@@ -76,6 +79,7 @@ def test_calm_stays_at_rest(tmp_path):
     assert abs(float(np.mean(ds["pto_power"].values))) < 1e-9
 
 
+@pytest.mark.integration
 def test_strip_hydrodynamics_runs_without_linear_model(tmp_path):
     """[run] hydro = "strip": no BEM, no linear model, so nothing is graded (but it runs)."""
     path = _scenario(tmp_path, "kind = 'regular'\namplitude_m = 0.002\nperiod_s = 1.4\n",
