@@ -34,7 +34,7 @@ test-slow: venv
 	$(PY) -m pytest -q -m slow
 
 lint: venv
-	$(VENV)/bin/ruff check src tests $(wildcard benchmarks) scenarios
+	$(VENV)/bin/ruff check src tests benchmarks scenarios scripts
 
 bench: venv
 	@set -e; for script in benchmarks/*.py; do \
