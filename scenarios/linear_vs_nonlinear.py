@@ -8,13 +8,14 @@ by its square) and plotted against the linear prediction. The sweep stops at the
 amplitude where the run leaves a validity limit (`bagwec.model.LIMIT_NAMES`); the largest
 valid amplitude is then bracketed by bisection and printed with the limit reached.
 
-Run:  .venv/bin/python scenarios/linear_vs_nonlinear.py [OUT.png]   (default
+Run:  .venv/bin/python scenarios/linear_vs_nonlinear.py [OUT.png] [--quick]   (default
 build/linear_vs_nonlinear.png; uses the committed databases src/bagwec/hydro/data/hydro_<case>.nc,
-else the cache).
+else the cache). ``--quick`` runs only the 1 and 2 mm amplitudes (linear range, no limit
+reached: a check that the script runs, in seconds instead of minutes).
 """
 
+import argparse
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,7 @@ from bagwec.workflow.simulate import case_model
 
 ROOT = Path(__file__).resolve().parents[1]
 AMPLITUDES = (0.001, 0.002, 0.005, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.1, 0.12, 0.15)
+QUICK_AMPLITUDES = (0.001, 0.002)  # --quick
 N_PERIODS = 30  # run length [periods]; harmonics from the last 10
 
 
@@ -68,13 +70,13 @@ def run(cm, amplitude, period):
     return out, "ok", None, None
 
 
-def sweep(name):
+def sweep(name, amplitudes=AMPLITUDES):
     scenario = load_scenario(ROOT / "scenarios" / f"case_{name}.toml")
     database = _database(name)
     cm = case_model(scenario, database=database)
     period, linear = peak_period(cm, scenario, database)
     rows, stop = [], None
-    for amplitude in AMPLITUDES:
+    for amplitude in amplitudes:
         out, status, limit, when = run(cm, amplitude, period)
         if out is None:
             stop = (amplitude, status, limit, when)
@@ -127,9 +129,15 @@ def plot(results, path):
     return path
 
 
-def main():
-    out = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "build" / "linear_vs_nonlinear.png"
-    results = [sweep(name) for name in ("U", "M", "L")]
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("out", nargs="?", type=Path, metavar="OUT.png",
+                    default=ROOT / "build" / "linear_vs_nonlinear.png")
+    ap.add_argument("--quick", action="store_true",
+                    help="only the amplitudes 1 and 2 mm (a quick check, tests)")
+    args = ap.parse_args(argv)
+    amplitudes = QUICK_AMPLITUDES if args.quick else AMPLITUDES
+    results = [sweep(name, amplitudes) for name in ("U", "M", "L")]
     for res in results:
         print(f"case {res['name']}: peak period {res['period']:.3f} s; linear power "
               f"{res['linear']['power']:.1f} W/m2")
@@ -139,12 +147,12 @@ def main():
                   f"{r['z_bottom']:.3f} ({r['z_bottom'] / res['linear']['z_bottom'] - 1:+.1%}), "
                   f"power {r['power']:.1f} W/m2 ({r['power'] / res['linear']['power'] - 1:+.1%})")
         if res["stop"] is None:
-            print(f"  valid up to the largest amplitude tried, {AMPLITUDES[-1] * 1e3:.0f} mm")
+            print(f"  valid up to the largest amplitude tried, {amplitudes[-1] * 1e3:.0f} mm")
         else:
             amp, status, limit, when = res["stop"]
             print(f"  largest valid amplitude about {res['largest'] * 1e3:.1f} mm; at "
                   f"{amp * 1e3:.1f} mm the run stops: {status} ({limit}) at t = {when:.2f} s")
-    print(f"plot: {plot(results, out)}")
+    print(f"plot: {plot(results, args.out)}")
 
 
 if __name__ == "__main__":

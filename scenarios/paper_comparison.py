@@ -12,11 +12,13 @@ Prints a table (model vs paper, and the difference) and draws two figures:
    (paper: "generally have two peaks when constant PTO dampings are used"), and with the
    PTO optimised at every period (paper: the envelope "generally has three peaks").
 
-    .venv/bin/python scenarios/paper_comparison.py [--database-dir tests/data] [--compute]
-        [--plot build/paper_comparison.png]
+    .venv/bin/python scenarios/paper_comparison.py [--database-dir DIR] [--compute]
+        [--plot build/paper_comparison.png] [--quick]
 
-Databases: DIR/hydro_<case>.nc (committed by the hydro step); ``--compute`` falls back to
-the cached/computed database of `bagwec.hydro.load_or_compute` (a full BEM per case).
+Databases: DIR/hydro_<case>.nc (default: the committed reference databases,
+`bagwec.hydro.bem.reference_dir`); ``--compute`` falls back to the cached/computed database
+of `bagwec.hydro.bem.load_or_compute` (a full BEM per case). ``--quick`` evaluates 60
+periods instead of 400 (a check that the script runs; peak periods then on a 0.04 s grid).
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from bagwec.statics import chain as statics
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 PERIODS = np.linspace(0.6, 3.0, 400)  # [s]
+QUICK_PERIODS = np.linspace(0.6, 3.0, 60)  # [s] --quick
 
 
 def database_for(name: str, directory: Path, compute: bool):
@@ -94,7 +97,10 @@ def main(argv=None) -> None:
     parser.add_argument("--database-dir", type=Path, default=hydro.reference_dir())
     parser.add_argument("--compute", action="store_true")
     parser.add_argument("--plot", type=Path, default=ROOT / "build" / "paper_comparison.png")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"{QUICK_PERIODS.size} periods instead of {PERIODS.size} (tests)")
     args = parser.parse_args(argv)
+    periods = QUICK_PERIODS if args.quick else PERIODS
 
     databases = {}
 
@@ -103,7 +109,7 @@ def main(argv=None) -> None:
             databases[name] = database_for(name, args.database_dir, args.compute)
         scenario = load_scenario(HERE / f"case_{name}.toml")
         w_db = databases[name]["omega"].values
-        w = 2 * math.pi / PERIODS
+        w = 2 * math.pi / periods
         w = w[(w >= w_db.min()) & (w <= w_db.max())]
         return response.scenario_response(scenario, databases[name], w, **kw)
 

@@ -1,6 +1,6 @@
 """Calibrate the unknown device dimensions and write scenarios/device.toml.
 
-    .venv/bin/python scripts/calibrate.py [--dry-run]
+    .venv/bin/python scripts/calibrate.py [--dry-run] [--quick]
 
 1. Fit the cone half-angle, the pipe length below the cone and the cylinder height (radius
    kept) to the six (volume, pressure) pairs of Tables 1-2 (`bagwec.calibration.fit_tables`,
@@ -15,6 +15,9 @@
 With the discrete model at the default N the table fit identifies the half-angle (the
 residual grows from 0.2 mm to over 1 mm 2.5 degrees away), and the period varies only by
 about 3 ms per degree, so the tables decide and the period is the check.
+
+``--quick`` skips the trade-off scan (step 3) and implies ``--dry-run``: the best fit and
+its period only, printed as JSON (a check that the calibration still closes, for tests).
 """
 
 from __future__ import annotations
@@ -35,16 +38,21 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGET_PERIOD = 1.17  # [s] paper, section 4c
 
 
-def main() -> None:
+def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dry-run", action="store_true", help="do not write scenarios/")
     ap.add_argument("--angles-deg", default="38,42",
                     help="cone half-angles of the trade-off scan [deg]")
-    args = ap.parse_args()
+    ap.add_argument("--quick", action="store_true",
+                    help="no trade-off scan; implies --dry-run (a quick check, tests)")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.dry_run = True
     device = load_device(ROOT / "scenarios" / "device.toml")
     rows = []
     t0 = time.perf_counter()
-    for deg in [float(a) for a in args.angles_deg.split(",")]:
+    angles = [] if args.quick else [float(a) for a in args.angles_deg.split(",")]
+    for deg in angles:
         fit = calibration.fit_tables(device, fixed={"cone_half_angle": math.radians(deg)})
         period, info = hydro.deflated_natural_period(fit.device)
         rows.append((deg, fit, period))
