@@ -1,0 +1,1 @@
+"""Tests of the analysis scripts of scripts/ and scenarios/ (run shortened)."""

@@ -1,0 +1,187 @@
+"""The analysis scripts of scenarios/ and scripts/, each run shortened in a subprocess.
+
+Each test runs a script the way the README does (``python SCRIPT ... --quick``), with this
+interpreter and the bagwec under test, from a scratch folder, and checks what the script
+prints and writes: the rows of its table, its figures, the tolerances it reports.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import bagwec
+from tests.conftest import REPO, SCENARIOS
+
+pytestmark = pytest.mark.integration
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _run(argv, cwd: Path, timeout: float = 600.0) -> str:
+    """Run ``python argv...`` with the bagwec of this session; its stdout (exit 0 required)."""
+    env = dict(os.environ, MPLBACKEND="Agg")
+    src = str(Path(bagwec.__file__).resolve().parents[1])
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (src, env.get("PYTHONPATH")) if p)
+    proc = subprocess.run([sys.executable, *map(str, argv)], cwd=cwd, env=env, text=True,
+                          capture_output=True, timeout=timeout)
+    assert proc.returncode == 0, (f"{argv[0]} exited with {proc.returncode}:\n"
+                                  f"{proc.stdout[-2000:]}\n{proc.stderr[-4000:]}")
+    return proc.stdout
+
+
+def run_script(script: Path, *args, cwd: Path) -> str:
+    return _run([script, *args], cwd)
+
+
+def run_bagwec(*args, cwd: Path) -> str:
+    """The ``bagwec`` command line of this session's package."""
+    return _run(["-c", "import sys; from bagwec.cli import main; sys.exit(main())", *args], cwd)
+
+
+def assert_png(path: Path) -> None:
+    data = path.read_bytes()
+    assert data[:8] == PNG_SIGNATURE, f"{path.name} is not a PNG"
+    assert len(data) > 10_000, f"{path.name}: only {len(data)} bytes"
+
+
+# --- scenarios/paper_comparison.py ---------------------------------------------------------
+
+PAPER_ROWS = [
+    "phase shift period decreases U -> M -> L",
+    "case U phase shift period [s]",
+    "case U: float hardly moves (top RAO min) [s]",
+    "deflated heave natural period [s] (predicted)",
+    "rigid body, optimal PTO: peak CW / D_w",
+    "case M 1+6, optimal PTO: peak CW / D_w",
+    "case M 6+3, optimal PTO: peak CW / D_w",
+    "case M 6+3, optimal PTO: max |cylinder - float| / A",
+    *(f"{name}: CW peaks (CW/bound peaks), {pto} PTO" for name in ("M1", "M2", "M3")
+      for pto in ("constant", "optimal")),
+    *(f"{name}: {what}" for name in ("M1", "M2", "M3")
+      for what in ("dampings (3, 9, 17, 45, 100) tubes with 2 CW peaks",
+                   "main peak longer as damping falls")),
+    "case of highest peak CW, M1..M3 and M (9 tubes / optimal)",
+]
+
+
+def _paper_table(stdout: str) -> dict[str, tuple[str, str, str]]:
+    """The "Model vs paper" rows: quantity -> (paper, model, difference).
+
+    The script prints f"{quantity:52s} {paper:>13s} {model:>8s}  {difference}".
+    """
+    lines = stdout.split("\nModel vs paper\n", 1)[1].split("\n\n", 1)[0].splitlines()
+    assert lines[0].split() == ["quantity", "paper", "model", "difference"]
+    table = {}
+    for line in lines[1:]:
+        quantity = next((q for q in PAPER_ROWS if line.startswith(q + " ")), None)
+        assert quantity is not None, f"unexpected row: {line!r}"
+        rest = line[max(len(quantity), 52):]
+        paper, model, diff = rest[:14].strip(), rest[14:23].strip(), rest[23:].strip()
+        table[quantity] = (paper, model, diff)
+    return table
+
+
+def test_paper_comparison_quick(tmp_path):
+    """Every row of the model-vs-paper table, the paper's claims that hold, two figures."""
+    plot = tmp_path / "paper.png"
+    out = run_script(SCENARIOS / "paper_comparison.py", "--quick", "--plot", plot,
+                     cwd=tmp_path)
+    table = _paper_table(out)
+    assert list(table) == PAPER_ROWS
+    assert table["phase shift period decreases U -> M -> L"][1] == "yes"
+    # the float of case U hardly moves at the phase shift, near 1.32 s (60 periods: 0.04 s
+    # grid); the deflated period from the database needs no grid: 1.17 +- 0.03 s
+    assert abs(float(table["case U phase shift period [s]"][1]) - 1.32) < 0.05
+    assert abs(float(table["deflated heave natural period [s] (predicted)"][1]) - 1.17) <= 0.03
+    for tanks in ("1+6", "6+3"):
+        assert table[f"case M {tanks}, optimal PTO: peak CW / D_w"][2] == "agrees"
+    for name in ("M1", "M2", "M3"):
+        assert table[f"{name}: main peak longer as damping falls"][1] == "yes"
+    assert_png(plot)
+    assert_png(tmp_path / "paper_capture.png")
+    assert f"figures: {plot} " in out
+
+
+# --- scenarios/linear_vs_nonlinear.py ------------------------------------------------------
+
+LVN_ROW = re.compile(r"^  A = +([0-9.]+) mm: float [0-9.]+ \(([-+0-9.]+)%\), cylinder [0-9.]+ "
+                     r"\(([-+0-9.]+)%\), power [0-9.]+ W/m2 \(([-+0-9.]+)%\)$", re.M)
+
+
+def test_linear_vs_nonlinear_quick(tmp_path):
+    """1 and 2 mm waves at each case's peak period: the nonlinear model is linear there."""
+    plot = tmp_path / "lvn.png"
+    out = run_script(SCENARIOS / "linear_vs_nonlinear.py", plot, "--quick", cwd=tmp_path)
+    cases = re.findall(r"^case (\w+): peak period ([0-9.]+) s", out, re.M)
+    assert [name for name, _ in cases] == ["U", "M", "L"]
+    assert all(0.8 <= float(period) <= 2.5 for _, period in cases)  # the searched range
+    rows = LVN_ROW.findall(out)
+    assert [float(amplitude) for amplitude, *_ in rows] == [1.0, 2.0] * 3
+    for _, *errors in rows:  # float, cylinder, power vs linear: 2 % as in the 1 mm tests
+        assert all(abs(float(e)) < 2.0 for e in errors), errors
+    assert out.count("valid up to the largest amplitude tried, 2 mm") == 3
+    assert_png(plot)
+
+
+# --- scripts/calibrate.py ------------------------------------------------------------------
+
+def test_calibrate_quick(tmp_path):
+    """The table fit closes within its tolerances and reproduces scenarios/calibration.json;
+    --quick writes nothing."""
+    device_toml = (SCENARIOS / "device.toml").read_bytes()
+    out = run_script(REPO / "scripts" / "calibrate.py", "--quick", cwd=tmp_path)
+    result = json.loads(out[out.index("\n{") + 1:])
+    assert result["scan"] == []
+    # the script's own acceptance: 2 mm of water at the tables, period 1.17 +- 0.03 s
+    assert result["max_abs_table_residual_m"] < 0.002
+    assert abs(result["deflated_natural_period_s"] - 1.17) <= 0.03
+    committed = json.loads((SCENARIOS / "calibration.json").read_text())
+    for key in ("cone_half_angle_deg", "pipe_length_m", "cylinder_height_m"):
+        assert result[key] == pytest.approx(committed[key], rel=1e-6), key
+    assert result["deflated_natural_period_s"] == pytest.approx(
+        committed["deflated_natural_period_s"], abs=1e-3)
+    assert (SCENARIOS / "device.toml").read_bytes() == device_toml
+
+
+# --- scripts/validation_table.py -----------------------------------------------------------
+
+def _cells(line: str) -> list[str]:
+    assert line.startswith("| ") and line.endswith(" |"), line
+    return [c.strip() for c in line[2:-2].split(" | ")]
+
+
+def test_validation_table_of_run_and_batch_folders(tmp_path):
+    """A batch folder of two short runs without FMU (calm water, the default sea): one
+    markdown row per sea state, from a run folder and from the batch folder."""
+    batch = tmp_path / "batch"
+    run_bagwec("batch", SCENARIOS / "calm_M.toml", SCENARIOS / "default.toml", "--short",
+               "--no-fmu", "--quiet", "--out", batch, cwd=tmp_path)
+    out = run_script(REPO / "scripts" / "validation_table.py", batch / "calm_M", batch,
+                     cwd=tmp_path)
+    header, rule, *rows = out.splitlines()
+    columns = _cells(header)
+    assert len(columns) == 14 and columns[0] == "scenario" and columns[-1] == "verdict"
+    assert _cells(rule) == ["---"] * 14
+    cells = [_cells(row) for row in rows]
+    assert [c[0] for c in cells] == ["calm_M.toml", "calm_M.toml", "default.toml"]
+    assert all(len(c) == 14 for c in cells)
+    assert cells[0] == cells[1]  # the run folder and its entry in the batch summary
+    summaries = json.loads((batch / "summary.json").read_text())
+    for c, summary in zip(cells[1:], summaries, strict=True):
+        (sea,) = summary["seas"]
+        assert (c[1], c[2], c[-1]) == (sea["sea"], "ok", "pass")
+        assert c[4] == f"{sea['mean_power_W']:.4g}" and c[5] == "-"  # no FMU
+    calm, default = cells[1], cells[2]
+    assert calm[3] == "0" and calm[6].startswith("drift ")
+    assert default[3] == f"{summaries[1]['seas'][0]['mean_power_linear_W']:.4g}"
+    # graded errors of the default sea within the default [run] tolerances: 5 %, 0.05 rad
+    assert all(v.endswith(" %") and float(v[:-2]) < 5.0 for v in (default[6], default[8],
+                                                                  default[9]))
+    assert float(default[7]) < 0.05
