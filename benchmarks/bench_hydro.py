@@ -1,7 +1,7 @@
 """Benchmark of the BEM database of case M.
 
 Prints (1) the wall time of the full database (2N basis modes, the default frequency list,
-plus the deep-water infinite frequency) as ``bagwec.hydro.compute_database`` runs it, and (2)
+plus the deep-water infinite frequency) as ``bagwec.hydro.bem.compute_database`` runs it, and (2)
 the speed-up from the rotation symmetry, measured at ONE frequency on the same body: the
 symmetric mesh with the batched block-circulant solve (what the database uses), capytaine's
 own per-problem solve on the symmetric mesh, and capytaine on the merged (non-symmetric) mesh.

@@ -41,7 +41,7 @@ def main() -> None:
           f"build + fit {time.perf_counter() - start:.1f} s; database {model.hydro.source}")
     start = time.perf_counter()
     run_scenario(scenario, case=cm, duration=5.0, compiled=True, **SEA, **RUN)
-    print(f"C code of the RHS + Jacobian (gcc -O1, cached in bagwec.model_codegen) + 5 s "
+    print(f"C code of the RHS + Jacobian (gcc -O1, cached in bagwec.timedomain.codegen) + 5 s "
           f"warm-up: {time.perf_counter() - start:.1f} s")
 
     result = run_scenario(scenario, case=cm, duration=DURATION, compiled=True, **SEA, **RUN)

@@ -5,7 +5,7 @@ amplitude squared is largest in 0.8-2.5 s. The nonlinear model is run in regular
 growing amplitude (1 mm up), the first-harmonic amplitudes of the float (top of the bag),
 the cylinder (bottom) and p1 and the mean PTO power are normalised by the amplitude (power
 by its square) and plotted against the linear prediction. The sweep stops at the first
-amplitude where the run leaves a validity limit (`bagwec.model.LIMIT_NAMES`); the largest
+amplitude where the run leaves a validity limit (`bagwec.timedomain.model.LIMIT_NAMES`); the largest
 valid amplitude is then bracketed by bisection and printed with the limit reached.
 
 Run:  .venv/bin/python scenarios/linear_vs_nonlinear.py [OUT.png] [--quick]   (default

@@ -3,10 +3,10 @@
     .venv/bin/python scripts/calibrate.py [--dry-run] [--quick]
 
 1. Fit the cone half-angle, the pipe length below the cone and the cylinder height (radius
-   kept) to the six (volume, pressure) pairs of Tables 1-2 (`bagwec.calibration.fit_tables`,
+   kept) to the six (volume, pressure) pairs of Tables 1-2 (`bagwec.statics.calibration.fit_tables`,
    residuals in metres of water at the tabulated volume).
 2. The deflated heave natural period of the fitted device from a small BEM
-   (`bagwec.hydro.deflated_natural_period`, T = 2 pi sqrt((M + A33(w)) / C33)); it must lie
+   (`bagwec.hydro.bem.deflated_natural_period`, T = 2 pi sqrt((M + A33(w)) / C33)); it must lie
    within 1.17 +- 0.03 s (paper's prediction 1.17 s, measured 1.19 s).
 3. For the record, a scan of fixed half-angles (tables refitted at each) shows the trade-off
    between the table fit and the period. The result is written to scenarios/device.toml

@@ -1,9 +1,9 @@
 """Regenerate the committed BEM reference databases src/bagwec/hydro/data/hydro_<case>.nc.
 
 For each reference case (U, M, L, M1, M2, M3, deflated) the scenario file is loaded, its mean
-equilibrium solved (`bagwec.statics.solve_case`) and the database computed with the default
-mesh and frequency list (`bagwec.hydro.compute_database`), then written in capytaine's
-convention (`bagwec.hydro.save_database`; read back with `bagwec.hydro.load_database`).
+equilibrium solved (`bagwec.statics.chain.solve_case`) and the database computed with the default
+mesh and frequency list (`bagwec.hydro.bem.compute_database`), then written in capytaine's
+convention (`bagwec.hydro.bem.save_database`; read back with `bagwec.hydro.bem.load_database`).
 
 Usage::
 

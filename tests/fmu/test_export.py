@@ -1,10 +1,10 @@
-"""FMU export (bagwec.fmu): standards, same sea in C, agreement with simulate and the RAOs.
+"""FMU export (bagwec.fmu.export): standards, same sea in C, agreement with simulate and the RAOs.
 
 One FMU is built per session (case M with its committed BEM database bagwec/hydro/data/hydro_M.nc
 and the fitted radiation model, as `bagwec export-fmu scenarios/case_M.toml` builds it) and
 shared by the tests. Reference figures come from the Python model itself:
-`bagwec.simulate` (CVODES), a Python ROS2 with the same algorithm as the C step, and the
-frequency-domain model `bagwec.frequency`.
+`bagwec.timedomain.integrate` (CVODES), a Python ROS2 with the same algorithm as the C step, and the
+frequency-domain model `bagwec.frequency.linear`.
 """
 
 import ctypes
@@ -321,7 +321,7 @@ def test_jonswap_equals_simulate(built):
 
 
 def test_small_regular_waves_reproduce_raos(built):
-    """Steady-state harmonics at 6 periods (a = 1 mm) within 2 % of bagwec.frequency with
+    """Steady-state harmonics at 6 periods (a = 1 mm) within 2 % of bagwec.frequency.linear with
     the same BEM database (its tabulated A, B, X; the FMU carries the fitted memory model)."""
     from bagwec.frequency import linear as frequency
 

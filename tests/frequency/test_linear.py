@@ -1,4 +1,4 @@
-"""Tests of the linear frequency-domain model (bagwec.frequency, bagwec.response, bounds).
+"""The linear frequency-domain model: bagwec.frequency.linear, .response and .bounds.
 
 Tiers: the hand-derived loads and stiffness against the lead's statics (round-off and an
 independent finite difference of the CasADi residual); physics identities that hold for ANY

@@ -1,4 +1,4 @@
-"""Tests of the nonlinear CasADi model (bagwec.model): rest state, constraint, energy terms."""
+"""The nonlinear CasADi model (bagwec.timedomain.model): rest state, constraint, energy terms."""
 
 import math
 
@@ -106,7 +106,7 @@ def _synthetic_coefficients(model, omegas, seed=1):
 
 
 def test_linearisation_reproduces_frequency_model(model):
-    """Exact CasADi linearisation + A(w), B(w) == bagwec.frequency (node coordinates) at 20
+    """Exact CasADi linearisation + A(w), B(w) == bagwec.frequency.linear (node coordinates) at 20
     periods in 0.8-2.5 s, for every output, to relative 1e-6 (two independent derivations)."""
     from bagwec.frequency import linear as frequency
     from bagwec.timedomain.linearise import frequency_response
@@ -139,7 +139,7 @@ def test_fabric_damping_spares_the_wave_frequency_modes(model):
 @pytest.mark.parametrize("name", CASES)
 def test_linearisation_with_fitted_memory_within_fit_error(name):
     """With A(w), B(w) of the fitted state space (what the time-domain model integrates),
-    the linear response differs from bagwec.frequency on the BEM data by no more than about
+    the linear response differs from bagwec.frequency.linear on the BEM data by no more than about
     the fit's own error: 2 x max_rel_error of the peak, over 20 periods in 0.8-2.5 s."""
 
     from bagwec.frequency import linear as frequency
@@ -167,7 +167,7 @@ def test_linearisation_with_fitted_memory_within_fit_error(name):
 
 
 def test_pto_conductance_is_a_parameter(model):
-    """Changing the PTO conductance parameter (no rebuild) matches bagwec.frequency at the
+    """Changing the PTO conductance parameter (no rebuild) matches bagwec.frequency.linear at the
     same conductance."""
     from bagwec.frequency import linear as frequency
     from bagwec.timedomain.linearise import frequency_response

@@ -1,4 +1,4 @@
-"""Tests of bagwec.radiation: impulse responses, Ogilvie relations, MIMO state-space fit.
+"""Tests of bagwec.timedomain.radiation: impulse responses, Ogilvie relations, MIMO state-space fit.
 
 Tier 1: synthetic passive kernels K(s) = sum_k Gamma_k s / (s^2 + alpha_k s + beta_k) with PSD
 Gamma_k, whose impulse responses and state spaces are known in closed form.

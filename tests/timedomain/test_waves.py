@@ -1,4 +1,4 @@
-"""Tests of bagwec.waves and bagwec.rng: dispersion, spectra, realisations, excitation."""
+"""bagwec.timedomain.waves and .rng: dispersion, spectra, realisations, excitation."""
 
 import numpy as np
 import pytest

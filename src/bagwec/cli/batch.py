@@ -1,7 +1,7 @@
 """``bagwec batch SCENARIOS... --jobs N [--out DIR]``: many runs in parallel processes.
 
-One `bagwec.pipeline.run` per scenario file in ``--jobs`` worker processes
-(`bagwec.batch.run_batch`), each into ``DIR/<scenario stem>/``; prints the summary table
+One `bagwec.workflow.run.run` per scenario file in ``--jobs`` worker processes
+(`bagwec.workflow.batch.run_batch`), each into ``DIR/<scenario stem>/``; prints the summary table
 (mean power, max excursion, validity status, validation per sea state) and writes it to
 ``DIR/summary.md`` and ``DIR/summary.json``. Exit status 1 if any run failed a check.
 """

@@ -2,7 +2,7 @@
 
 Each module ``bagwec/commands/<name>.py`` defines ``register(subparsers)``, which adds its
 parser with ``set_defaults(func=...)``; ``func(args)`` returns an exit code or None. The CLI
-(`bagwec.cli`) imports the modules listed in `COMMANDS`, in this order, and skips those that
+(`bagwec.cli.main`) imports the modules listed in `COMMANDS`, in this order, and skips those that
 do not exist yet.
 """
 

@@ -1,12 +1,13 @@
 """``bagwec export-fmu SCENARIO -o FILE.fmu [--fmi 2|3] [--hydro KIND] [--database FILE]``.
 
 Exports the case's nonlinear model as one FMI 2.0 (default) or 3.0 FMU with Model Exchange
-and Co-Simulation (`bagwec.fmu.export_scenario`): CasADi C code, the wrapper of ``fmu/``, gcc.
-Prints the FMU path, its size, the number of states, the generated C size and the compile
-time. The hydrodynamics are the case's cached BEM database with its radiation fit (computed
-if missing) unless ``--database`` names one, as for ``bagwec simulate``; ``--hydro strip``
-is simulate's no-BEM estimate; ``--hydro synthetic`` the made-up memory model of
-`bagwec.model.Hydrodynamics.synthetic` with `bagwec.fmu.synthetic_excitation` (tests).
+and Co-Simulation (`bagwec.fmu.export.export_scenario`): CasADi C code, the wrapper of
+``fmu/``, gcc. Prints the FMU path, its size, the number of states, the generated C size and
+the compile time. The hydrodynamics are the case's cached BEM database with its radiation
+fit (computed if missing) unless ``--database`` names one, as for ``bagwec simulate``;
+``--hydro strip`` is simulate's no-BEM estimate; ``--hydro synthetic`` the made-up memory
+model of `bagwec.timedomain.hydrodynamics.Hydrodynamics.synthetic` with
+`bagwec.fmu.export.synthetic_excitation` (tests).
 """
 
 from __future__ import annotations

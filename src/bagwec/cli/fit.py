@@ -1,7 +1,7 @@
 """``bagwec fit SCENARIO [--json] [--plot FILE.png] [--database FILE.nc] [--transform T.npy]``.
 
-The MIMO radiation state-space fit of the case's BEM database (`bagwec.radiation`). The
-database is the cached one of the case's mean equilibrium (`bagwec.hydro.load_or_compute`,
+The MIMO radiation state-space fit of the case's BEM database (`bagwec.timedomain.radiation`). The
+database is the cached one of the case's mean equilibrium (`bagwec.hydro.bem.load_or_compute`,
 computed if missing) unless ``--database`` names one. Without ``--transform`` the kernel is
 fitted on the database's own basis modes, after dropping modes whose added-mass diagonal is
 negligible; ``--transform T.npy`` (array (n_basis, n_q)) fits it on model coordinates
@@ -30,7 +30,7 @@ def fit_summary(fit) -> dict:
 
 
 def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error: float = 0.02):
-    """Load the case's database and fit it; returns a `bagwec.radiation.RadiationFit`.
+    """Load the case's database and fit it; returns a `bagwec.timedomain.radiation.RadiationFit`.
 
     Parameters
     ----------

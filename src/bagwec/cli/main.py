@@ -1,7 +1,7 @@
 """The ``bagwec`` command line: a thin layer over library functions.
 
-Subcommands live in `bagwec.commands` (one module each, listed in
-`bagwec.commands.COMMANDS`); modules that do not exist yet are skipped.
+Subcommands live in `bagwec.cli.commands` (one module each, listed in
+`bagwec.cli.commands.COMMANDS`); modules that do not exist yet are skipped.
 Errors in the input (`ScenarioError`, `ValueError`) print ``bagwec: error: <message>`` to
 stderr and exit with status 2, without a traceback.
 """

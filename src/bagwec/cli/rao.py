@@ -1,11 +1,11 @@
 """``bagwec rao SCENARIO... [--periods 0.6:3.0:200] [--json] [--plot FILE.png]``.
 
-The linear frequency-domain response of one or several cases (`bagwec.response`): RAOs of
+The linear frequency-domain response of one or several cases (`bagwec.frequency.response`): RAOs of
 the top and bottom of the bag, pressure RAOs in V1 and V2, their phase difference, power and
 capture width, with the lambda/2pi and Budal bounds on the plot (paper figure 10 layout,
 one column per case). ``--tanks n1+n2`` and ``--tubes N`` override the case's air system,
 ``--optimal-pto`` optimises the PTO conductance at every period. The BEM database is the
-cached one of the case's mean equilibrium (`bagwec.hydro.load_or_compute`, computed if
+cached one of the case's mean equilibrium (`bagwec.hydro.bem.load_or_compute`, computed if
 missing) unless ``--database FILE`` names one.
 """
 

@@ -1,4 +1,4 @@
-"""``bagwec run SCENARIO [--out DIR]``: the main job, end to end (`bagwec.pipeline.run`).
+"""``bagwec run SCENARIO [--out DIR]``: the main job, end to end (`bagwec.workflow.run.run`).
 
 Statics, hydrodynamics (reference database, cache or BEM), the linear model, the radiation
 fit, a nonlinear time-domain run per sea state, the FMU export and FMU runs of the same

@@ -2,7 +2,7 @@
 
 Regular: ``--wave regular --amplitude 0.001 --period 1.4 --duration 60 --out run.nc``;
 irregular: ``--wave jonswap --hs 0.04 --tp 1.6 --gamma 3.3 --seed 1 --duration 10800``.
-One call of `bagwec.runs.run_scenario`.
+One call of `bagwec.workflow.simulate.run_scenario`.
 """
 
 from __future__ import annotations

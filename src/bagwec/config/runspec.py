@@ -1,6 +1,6 @@
 """The ``[sea]`` and ``[run]`` sections of a scenario file, validated for ``bagwec run``.
 
-`bagwec.scenario.load_scenario` hands these two sections on untouched in
+`bagwec.config.scenario.load_scenario` hands these two sections on untouched in
 ``Scenario.extras``; this module checks every key (unknown keys, types, ranges: a
 `ScenarioError` naming the file, the key, the value and the allowed range) and turns them
 into `SeaState` objects and one `RunSettings`.

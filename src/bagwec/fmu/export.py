@@ -8,7 +8,7 @@ What goes into the archive
   is generated, which keeps the C small; notes/nonlinear-model-spike.md).
 - ``sources/model_data.h``: sizes, default parameters, the excitation table X(w) of the
   model's excitation components, the map of the 2N basis-mode input forces to them,
-  value references (`bagwec.fmu_xml.VR`), output selection and offsets.
+  value references (`bagwec.fmu.description.VR`), output selection and offsets.
 - ``sources/bagwec_fmi2.c``, ``bagwec_sea.c``, ``bagwec_solver.c`` (+ headers): the
   hand-written wrapper from the repository's ``fmu/`` folder.
 - FMI 3.0 (``fmi_version=3``): also ``bagwec_fmi3.c``, the fmi3* adapter over the fmi2*
@@ -16,7 +16,7 @@ What goes into the archive
   binary in ``binaries/x86_64-linux/`` and a 3.0 ``modelDescription.xml``.
 - ``binaries/linux64/<id>.so``: gcc ``-shared -fPIC -O2 -std=c99 -fvisibility=hidden -lm``
   (needs only libc and libm), FMI headers from fmpy's installed package.
-- ``modelDescription.xml`` (`bagwec.fmu_xml`), ``documentation/README.md``.
+- ``modelDescription.xml`` (`bagwec.fmu.description`), ``documentation/README.md``.
 
 Co-Simulation integrates with ETD2RK (Cox & Matthews 2002), an exponential integrator of
 order 2 built on L, the Jacobian of the right-hand side at the static equilibrium (zero
@@ -37,11 +37,12 @@ indicators there.
 The sea inside the FMU
 ----------------------
 wave_mode 0: the regular wave enters through the model's parameters exactly as in
-`bagwec.simulate` (X(w) interpolated linearly in the table). wave_mode 1: the JONSWAP sea
-`fmu_sea` (SplitMix64 phases, the same realisation as `bagwec.waves.jonswap_wave` for the
-same seed), its excitation with exact first and second derivatives on the knots
-t_n = n wave_dt (a Bluestein transform in blocks, exact phases) and the quintic Hermite input
-in between that `bagwec.simulate.irregular_input` builds with hold * dt = wave_dt.
+`bagwec.timedomain.integrate` (X(w) interpolated linearly in the table). wave_mode 1: the
+JONSWAP sea `fmu_sea` (SplitMix64 phases, the same realisation as
+`bagwec.timedomain.waves.jonswap_wave` for the same seed), its excitation with exact first
+and second derivatives on the knots t_n = n wave_dt (a Bluestein transform in blocks, exact
+phases) and the quintic Hermite input in between that
+`bagwec.timedomain.integrate.irregular_input` builds with hold * dt = wave_dt.
 wave_mode 2: only the external inputs (added to the waves in the other modes).
 
 Depends on: model, waves, simulate (excitation helpers), fmu_xml.
@@ -123,11 +124,12 @@ def fmi_header_dir() -> Path:
 
 
 def fmu_sea(omega_db, *, hs: float, tp: float, gamma: float, seed: int, duration: float):
-    """The JONSWAP realisation the FMU draws in wave_mode 1 (`bagwec.waves.WaveComponents`).
+    """The JONSWAP realisation the FMU draws in wave_mode 1 (a `WaveComponents`).
 
-    `bagwec.waves.jonswap_wave` with the band [max(0.5 w_p, w_0), min(5 w_p, w_end)]
+    `bagwec.timedomain.waves.jonswap_wave` with the band [max(0.5 w_p, w_0), min(5 w_p, w_end)]
     (w_p = 2 pi / tp, w_0..w_end the excitation table), repeat period 1.05 duration, no ramp
-    (the ramp is applied to the excitation, as in `bagwec.simulate.irregular_input`).
+    (the ramp is applied to the excitation, as in
+    `bagwec.timedomain.integrate.irregular_input`).
     """
     from bagwec.timedomain.waves import jonswap_wave
 
@@ -201,7 +203,8 @@ def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}
     model : BagModel
     excitation : (omega, X) tuple
         Excitation table: omega (n_w,) [rad/s] increasing, X (n_w, n_exc) complex in the
-        model's excitation components [N/m] (`bagwec.simulate.excitation_from_database`).
+        model's excitation components [N/m]
+        (`bagwec.timedomain.integrate.excitation_from_database`).
     folder : path
     guid : str
         Written into model_data.h.
@@ -406,7 +409,7 @@ def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
 
 def scenario_model(scenario_path, *, database=None, hydro: str = "bem"):
     """(model, excitation) of a scenario file for the export: the model `bagwec simulate`
-    runs (`bagwec.runs.case_model`).
+    runs (`bagwec.workflow.simulate.case_model`).
 
     hydro "bem": the case's BEM database (cached, or the file ``database``) with its
     radiation fit; "strip": the strip estimate without memory and a Froude-Krylov heave

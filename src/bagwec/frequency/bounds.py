@@ -1,6 +1,6 @@
 """Linear wave theory in finite depth, capture-width bounds and the rigid-body reference.
 
-Used by `bagwec.frequency` to turn absorbed power into capture width and to draw the two
+Used by `bagwec.frequency.linear` to turn absorbed power into capture width and to draw the two
 upper bounds and the reference curves of the paper's figures 10-13:
 
 - incident power per unit crest width J = 1/2 rho g A^2 v_g (finite-depth linear theory);

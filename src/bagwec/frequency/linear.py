@@ -4,7 +4,7 @@ Why node coordinates
 --------------------
 The paper's unknowns were the radial displacements of the arc-element midpoints, the
 cylinder heave xi3, the float-cylinder relative heave xi7 and one dynamic tension tau. Here
-the bag is the chain of N straight inextensible elements of `bagwec.statics` (one
+the bag is the chain of N straight inextensible elements of `bagwec.statics.chain` (one
 discretisation everywhere, docs/architecture.md), and the unknowns are the amplitudes of
 the BEM basis modes, which ARE node displacements:
 
@@ -445,7 +445,7 @@ def hydro_coefficients(ds, mode_names=None, equilibrium: Equilibrium | None = No
     Parameters
     ----------
     ds : xarray.Dataset
-        From `bagwec.hydro.load_database` (attribute time_convention must be the paper's).
+        From `bagwec.hydro.bem.load_database` (attribute time_convention must be the paper's).
     mode_names : list of str, optional
         Order of the model's coordinates; default the database order.
     equilibrium : Equilibrium, optional

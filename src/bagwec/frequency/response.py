@@ -1,7 +1,7 @@
 """Frequency responses of the linear model as xarray Datasets: RAOs, pressures, power, bounds.
 
-`response` solves `bagwec.frequency` over a set of frequencies and adds the capture width,
-the lambda/2pi and Budal bounds and the rigid-body reference of `bagwec.bounds`;
+`response` solves `bagwec.frequency.linear` over a set of frequencies and adds the capture width,
+the lambda/2pi and Budal bounds and the rigid-body reference of `bagwec.frequency.bounds`;
 `scenario_response` does it from a scenario and a database in one call (what the
 ``bagwec rao`` command prints). All variables carry ``long_name`` and ``units`` from
 `VARIABLE_ATTRS`; complex amplitudes are per unit incident wave amplitude A, in the paper's
@@ -123,7 +123,7 @@ def rigid_reference(model: LinearModel, coeffs: HydroCoefficients, omegas) -> di
     reference (paper figures 11-13, grey lines).
 
     Rigid heave = float_heave + cylinder_heave + sum(bag_z) of the same database
-    (c = `bagwec.modes.rigid_heave_combination`): A_r = c^T A c, B_r = c^T B c,
+    (c = `bagwec.hydro.modes.rigid_heave_combination`): A_r = c^T A c, B_r = c^T B c,
     X_r = c^T X; mass M_float + M_cyl (= rho times the displaced volume, eq 2), stiffness
     C = rho g pi R_w^2. PTO damping B_r(w_0) at the undamped resonance
     C = w_0^2 (M + A_r(w_0)), and the optimum at every period (`bounds.rigid_heave_capture`).
@@ -274,10 +274,10 @@ def scenario_response(scenario, database, omegas=None, *, tanks: str | None = No
 
     Parameters
     ----------
-    scenario : bagwec.scenario.Scenario
+    scenario : bagwec.config.scenario.Scenario
     database : xarray.Dataset
         Paper-convention database of the scenario's mean equilibrium
-        (`bagwec.hydro.load_database` / `load_or_compute`); its bag nodes are checked
+        (`bagwec.hydro.bem.load_database` / `load_or_compute`); its bag nodes are checked
         against the statics.
     omegas : array_like, optional
         [rad/s]; default the database frequencies.

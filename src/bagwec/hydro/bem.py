@@ -1,8 +1,8 @@
 """Capytaine BEM database of the device: A(w), B(w), X(w), A_inf, netCDF cache, convention.
 
-The wetted meshes (``bagwec.mesh``) of float, bag and cylinder share one rotation symmetry and
+The wetted meshes (``bagwec.hydro.mesh``) of float, bag and cylinder share one rotation symmetry and
 are joined into one hull (what ``capytaine.Multibody`` would do) carrying the 2N basis modes of
-``bagwec.modes`` as generalized dofs on the whole hull; the waterplane lid is attached to
+``bagwec.hydro.modes`` as generalized dofs on the whole hull; the waterplane lid is attached to
 that single body (the workaround for the 3.0.0 Multibody-with-one-lid bug, see
 ``notes/capytaine-3.0.md``). Green function: Delhommeau with the deterministic "fortran"
 Prony decomposition in finite depth (3 m).
@@ -307,12 +307,12 @@ def compute_database(eq, *, omegas=None, n_sectors: int = bmesh.DEFAULT_N_SECTOR
 
     Parameters
     ----------
-    eq : bagwec.statics.Equilibrium
+    eq : bagwec.statics.chain.Equilibrium
         Mean equilibrium (nodes_r, nodes_z, draught, device, case).
     omegas : array_like, optional
         Frequencies [rad/s], default ``default_omegas()``.
     n_sectors, panel_size, panels_per_element
-        Mesh resolution (see ``bagwec.mesh.device_meshes``).
+        Mesh resolution (see ``bagwec.hydro.mesh.device_meshes``).
     progress : bool
         Show a progress bar over frequencies.
 
@@ -504,7 +504,7 @@ def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: boo
 def rigid_heave_added_mass(ds):
     """Added mass of the whole device in rigid heave, c^T A(w) c [kg] over omega.
 
-    c = ``bagwec.modes.rigid_heave_combination`` (float_heave = cylinder_heave = bag_z = 1).
+    c = ``bagwec.hydro.modes.rigid_heave_combination`` (float_heave = cylinder_heave = bag_z = 1).
     """
     names = [str(n) for n in ds["radiating_dof"].values]
     c = bmodes.rigid_heave_combination(names)
@@ -558,7 +558,7 @@ def rigid_heave_natural_period(ds, mass: float, c33: float) -> float:
 def deflated_geometry(device, draught: float | None = None):
     """Bag nodes of the deflated bag (straight vertical tendons) and the draught [m].
 
-    From ``bagwec.statics.deflated_equilibrium`` (buoyancy balance with no air in the bag);
+    From ``bagwec.statics.chain.deflated_equilibrium`` (buoyancy balance with no air in the bag);
     ``draught`` overrides the statics draught (the nodes follow the pipe bottom).
     """
     from bagwec.statics.chain import deflated_equilibrium

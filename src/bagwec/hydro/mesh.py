@@ -31,7 +31,7 @@ this factor (``sector_area_factor``).
 
 Each face carries metadata ``part`` (0 float, 1 bag, 2 cylinder, 3 lid) and ``segment`` (the
 index of the meridian segment it comes from; for the bag the element index n - 1 of element n
-between nodes n and n+1), used by ``bagwec.modes``.
+between nodes n and n+1), used by ``bagwec.hydro.modes``.
 """
 
 from __future__ import annotations
@@ -308,7 +308,7 @@ def device_meshes(device, nodes_r, nodes_z, draught: float, *,
 
     Parameters
     ----------
-    device : bagwec.device.Device
+    device : bagwec.config.device.Device
         Uses ``float_body`` (tan_alpha, cone_height, pipe_length, pipe_radius) and
         ``cylinder`` (radius, height).
     nodes_r, nodes_z : array_like, shape (N+1,)
@@ -340,7 +340,7 @@ def device_meshes(device, nodes_r, nodes_z, draught: float, *,
 
 
 def meshes_from_equilibrium(eq, **resolution) -> DeviceMeshes:
-    """Meshes of a ``bagwec.statics.Equilibrium`` (uses nodes_r, nodes_z, draught, device)."""
+    """Meshes of a ``bagwec.statics.chain.Equilibrium`` (uses nodes_r, nodes_z, draught, device)."""
     return device_meshes(eq.device, eq.nodes_r, eq.nodes_z, eq.draught, **resolution)
 
 

@@ -106,7 +106,7 @@ def basis_modes(mesh, nodes_r, nodes_z) -> dict[str, np.ndarray]:
     ----------
     mesh : capytaine mesh
         Joined float + bag + cylinder mesh whose faces carry the ``part`` and ``segment``
-        metadata of ``bagwec.mesh`` (face order of the mesh, wedge by wedge if symmetric).
+        metadata of ``bagwec.hydro.mesh`` (face order of the mesh, wedge by wedge if symmetric).
     nodes_r, nodes_z : array_like, shape (N+1,)
         Bag nodes [m], node 1 at the top.
 

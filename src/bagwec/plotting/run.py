@@ -1,9 +1,9 @@
-"""PNG plots of a ``bagwec run`` folder (`bagwec.pipeline.run`).
+"""PNG plots of a ``bagwec run`` folder (`bagwec.workflow.run.run`).
 
 ``shape.png``: the static S trajectory with the case marked, and the mean bag shape with the
 extreme shapes reached in the run; ``raos.png``: the linear RAOs (top and bottom heave, p1,
 p2, power) with the nonlinear and FMU estimates of the runs on top; ``fit.png``: radiation
-fit quality (`bagwec.radiation.plot_fit`); ``timeseries.png``: wave, heaves, pressures,
+fit quality (`bagwec.timedomain.radiation.plot_fit`); ``timeseries.png``: wave, heaves, pressures,
 power; ``spectra.png``: response power spectra of top and bottom heave (and p1) against the
 linear prediction |H|^2 S.
 

@@ -10,7 +10,7 @@ the model pressure at the tabulated volume (volume fixes the case; pressure is i
 near the vertical tangents). The table fit leaves a one-parameter family (the trial fit of
 DESIGN.md reproduced all six pairs within 3e-4 m along it), which the deflated heave natural
 period (1.17 s predicted in the paper, measured 1.19 s) pins down: `calibrate_family` fits
-the tables at fixed cone half-angles, and the hydrodynamics (`bagwec.hydro`) give the
+the tables at fixed cone half-angles, and the hydrodynamics (`bagwec.hydro.bem`) give the
 natural period along that family; `scripts/calibrate.py` does both and writes
 `scenarios/device.toml`.
 

@@ -40,12 +40,12 @@ equations are the rest state of the nonlinear model (one discretisation everywhe
 
 In the continuous limit (h -> 0) equations (d) reduce to the paper's eq 1 for every element,
 ``T dA/ds = -2 pi R (P + rho g Z)`` with uniform T, and to eqs 2-4 for the bodies. The
-paper's own method (arc elements, shooting on T, `bagwec.paper_method`) is kept as an
+paper's own method (arc elements, shooting on T, `bagwec.statics.paper_method`) is kept as an
 independent O(h^2) check.
 
 The S trajectory (continuation in volume, vertical tangents, the three equilibria at one
-pressure) is in `bagwec.trajectory`; the paper's arc-element shooting in
-`bagwec.paper_method`.
+pressure) is in `bagwec.statics.trajectory`; the paper's arc-element shooting in
+`bagwec.statics.paper_method`.
 
 Depends on: device.
 """
@@ -563,7 +563,7 @@ def _dp_dv(device, y, bag_volume):
 def solve_case(device: Device, case: Case) -> Equilibrium:
     """The mean equilibrium of an operating case, fixed by its mean bag volume.
 
-    See `bagwec.trajectory.solve_case` (the branch label needs the trajectory).
+    See `bagwec.statics.trajectory.solve_case` (the branch label needs the trajectory).
     """
     from bagwec.statics.trajectory import solve_case as _solve_case
 

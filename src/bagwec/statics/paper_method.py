@@ -1,6 +1,6 @@
 """The paper's own static method: arc elements, shooting on the total tension.
 
-Kept as an independent check of the discrete chain model of `bagwec.statics` (both
+Kept as an independent check of the discrete chain model of `bagwec.statics.chain` (both
 converge to the same continuous solution, O(h^2) apart).
 
 Depends on: device, statics.

@@ -1,4 +1,4 @@
-"""C code of the nonlinear model for CVODES, compiled once and cached (`bagwec.model`).
+"""C code of the nonlinear model for CVODES, compiled once and cached (`bagwec.timedomain.model`).
 
 `compiled_dae` generates C (CasADi `CodeGenerator`) for the DAE function with CasADi's
 integrator signature (t, x, z, p, u) -> (ode, alg, quad, zero) and its Jacobian, builds a

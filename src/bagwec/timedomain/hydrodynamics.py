@@ -1,9 +1,9 @@
-"""Linear hydrodynamics of the nonlinear model on the BEM basis modes (`bagwec.model`).
+"""Linear hydrodynamics of the nonlinear model (`bagwec.timedomain.model`) on the basis modes.
 
 A_inf and a radiation memory state space (x' = a x + b qd_basis, memory force c x) on the
 2N basis modes of `docs/architecture.md`, from a BEM database and its fit
-(`bagwec.radiation`), or crude stand-ins for tests without BEM; the exact A(w), B(w) of a
-memory model; the scaled realisation the model integrates.
+(`bagwec.timedomain.radiation`), or crude stand-ins for tests without BEM; the exact A(w),
+B(w) of a memory model; the scaled realisation the model integrates.
 
 Depends on: statics (mode names), radiation (fit, for `Hydrodynamics.from_database`).
 """
@@ -24,7 +24,8 @@ __all__ = ["StateSpace", "Hydrodynamics", "radiation_matrices"]
 class StateSpace:
     """A radiation memory model x' = a x + b qd, memory force c x on named basis modes.
 
-    `bagwec.radiation.RadiationStateSpace` has the same attributes; any such object works.
+    `bagwec.timedomain.radiation.RadiationStateSpace` has the same attributes; any such
+    object works.
     """
 
     a: np.ndarray

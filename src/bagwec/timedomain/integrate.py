@@ -1,11 +1,11 @@
-"""Time-domain runs of the nonlinear model (`bagwec.model`) with CasADi's CVODES.
+"""Time-domain runs of the nonlinear model (`bagwec.timedomain.model`) with CasADi's CVODES.
 
 One integrator with a grid of output times covers a chunk of the run (default 5 s); the
 chunks are chained from state to state, the output rate is free. BDF order is limited to 2
 (`max_order`): orders 3-5 are not A-stable and crawl on the bag's lightly damped fast modes
 (notes/nonlinear-model-spike.md; here orders 3-5 gave no fewer steps either). With
 ``compiled=True`` the right-hand side, its Jacobian d(ode)/dx and the outputs are compiled
-to C once and cached (`bagwec.model_codegen`).
+to C once and cached (`bagwec.timedomain.codegen`).
 
 Excitation: a regular wave enters through the model's parameters (amplitude, frequency,
 phase, ramp and X(w) at its frequency: exact in time); an irregular sea through the
@@ -13,13 +13,13 @@ integrator's piecewise input as a quintic Hermite polynomial per knot interval (
 0.25 s) matching the exact excitation and its first two derivatives (`irregular_input`).
 Each change of the input restarts the BDF history, hence knots coarser than the output.
 
-Validity limits (`bagwec.model.LIMIT_NAMES`) are checked on every output sample after each
-chunk; the first sample where one turns negative stops the run: the limit, the crossing time
-(linear interpolation between the last valid and the first invalid sample) and everything
-computed before are kept. An integration failure (CVODES error, too many steps per output
-interval, non-finite state) also stops the run; the chunk is then re-run one output interval
-at a time to keep what was valid. The result never holds NaN: the time axis ends at the last
-valid sample.
+Validity limits (`bagwec.timedomain.model.LIMIT_NAMES`) are checked on every output sample
+after each chunk; the first sample where one turns negative stops the run: the limit, the
+crossing time (linear interpolation between the last valid and the first invalid sample)
+and everything computed before are kept. An integration failure (CVODES error, too many
+steps per output interval, non-finite state) also stops the run; the chunk is then re-run
+one output interval at a time to keep what was valid. The result never holds NaN: the time
+axis ends at the last valid sample.
 
 Depends on: model, waves.
 """
@@ -109,7 +109,7 @@ def excitation_from_database(model: BagModel, ds) -> tuple[np.ndarray, np.ndarra
 
 
 def regular_wave_parameters(model: BagModel, wave, omega_db, excitation) -> dict:
-    """Keyword arguments of `BagModel.parameters` for a `bagwec.waves.RegularWave`."""
+    """Keyword arguments of `BagModel.parameters` for a `bagwec.timedomain.waves.RegularWave`."""
     from bagwec.timedomain.waves import interpolate_excitation
 
     x = interpolate_excitation(omega_db, excitation, [wave.omega])[0]
@@ -203,7 +203,7 @@ def jit_options(flags=("-O1",)) -> dict:
 
 
 def _compiled(model: BagModel) -> dict:
-    """The model's DAE and outputs as cached compiled libraries (`bagwec.model_codegen`)."""
+    """The model's DAE and outputs as cached compiled libraries (`bagwec.timedomain.codegen`)."""
     if "_compiled" not in model.__dict__:
         from bagwec.timedomain.codegen import compiled_dae, compiled_function
 
@@ -256,7 +256,7 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
     max_steps : int
         Largest number of CVODES steps per output interval (then: integration failure).
     compiled : bool
-        Compile the right-hand side and its Jacobian to C (`bagwec.codegen`).
+        Compile the right-hand side and its Jacobian to C (`bagwec.timedomain.codegen`).
     progress : bool
         tqdm progress bar over the chunks.
     ramp_duration : float, optional

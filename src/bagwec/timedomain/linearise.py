@@ -1,4 +1,4 @@
-"""Exact linearisation of the nonlinear model (`bagwec.model`) and its frequency response.
+"""Exact linearisation of the nonlinear model (`bagwec.timedomain.model`), frequency response.
 
 The Jacobians of the model's own expressions at the mean equilibrium (CasADi, exact), with
 the frequency-dependent A(w), B(w) of the database in place of A_inf and the radiation
@@ -13,7 +13,7 @@ air volume a1 [L]):
 with f the model's mechanical generalized force (chain potential, air pressure work;
 `BagModel.parts`), M_m = M_f e_d e_d^T + M_c J J^T, Q the PTO volume flow. The top
 tension adds the hydrodynamic part w_1^T (X - (-w^2 A + i w B) T0 S x_q). This is the
-check against `bagwec.frequency`, which is written independently in node coordinates: the
+check against `bagwec.frequency.linear`, which is written independently in node coordinates: the
 basis amplitudes are xi = T0 S x_q.
 
 Depends on: model.
@@ -107,7 +107,7 @@ def frequency_response(model: BagModel, omegas, added_mass, damping, excitation,
     Returns
     -------
     dict of ndarray
-        Keys as `bagwec.frequency.solve`: ``xi`` (n_w, 2N), ``p1``, ``p2`` [Pa/m],
+        Keys as `bagwec.frequency.linear.solve`: ``xi`` (n_w, 2N), ``p1``, ``p2`` [Pa/m],
         ``mass_flow`` [kg/s/m], ``power`` [W/m2], plus ``tension`` (n_w,) the top element
         [N/m], ``q`` (n_w, n_q) and ``lambda`` [N/m].
     """

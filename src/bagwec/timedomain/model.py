@@ -2,7 +2,7 @@
 
 Generalized coordinates and constraint
 --------------------------------------
-The coordinates are those of `bagwec.statics`, q = (d, theta_1..theta_N): d the draught of
+The coordinates are those of `bagwec.statics.chain`, q = (d, theta_1..theta_N): d the draught of
 the cone apex [m], theta_n the angle of tendon element n above the horizontal [rad]. The
 node positions follow from the chain recursion (statics eq (a)); the bottom node must stay on
 the cylinder's ring, a holonomic constraint
@@ -77,7 +77,7 @@ PTO volume flow Q from V1 to V2 (mass flow rho_0 Q, C = rho_0 / R for the capill
 
 g = 1/R the volume conductance (K = 0: linear law Q = g (p1 - p2)), a1' = -Q. The PTO power
 is (p1 - p2) Q. rho_0 = rho_atm ((p_atm + P)/p_atm)^(1/gamma) is the mean density (as in
-`bagwec.frequency`); it cancels from the motion (only the reported mass flow uses it).
+`bagwec.frequency.linear`); it cancels from the motion (only the reported mass flow uses it).
 
 Dynamic tension
 ---------------
@@ -97,12 +97,13 @@ Scaled states (CasADi's CVODES has one scalar absolute tolerance)
 x = (dd, h dtheta_1..h dtheta_N, dd', h dtheta_1'..h dtheta_N', a1 [L], x_r scaled): every
 position in metres, velocities in m/s, the air volume in litres, the radiation states
 scaled to the size of the displacement that drives them
-(`bagwec.model_hydro.radiation_matrices`).
+(`bagwec.timedomain.hydrodynamics.radiation_matrices`).
 
-Related modules: `bagwec.model_hydro` (A_inf and memory model on the basis modes),
-`bagwec.linearise` (exact linearisation, frequency response: the check against
-`bagwec.frequency`), `bagwec.model_codegen` (cached C build), `bagwec.simulate` (CVODES
-runs, limits, datasets), `bagwec.runs` (scenario-level runs, the CLI's library call).
+Related modules: `bagwec.timedomain.hydrodynamics` (A_inf and memory model on the basis
+modes), `bagwec.timedomain.linearise` (exact linearisation, frequency response: the check
+against `bagwec.frequency.linear`), `bagwec.timedomain.codegen` (cached C build),
+`bagwec.timedomain.integrate` (CVODES runs, limits, datasets), `bagwec.workflow.simulate`
+(scenario-level runs, the CLI's library call).
 
 Depends on: device, statics (chain expressions, Equilibrium), model_hydro.
 """
@@ -159,7 +160,7 @@ class BagModel:
     ode : casadi.Function
         (t, x, u, p) -> dx/dt, the right-hand side; u = 6 n_exc + 1: the coefficients
         c_0..c_5 (each n_exc) of the excitation polynomial in the local time tau = t - u[-1]
-        (`bagwec.simulate.irregular_input`).
+        (`bagwec.timedomain.integrate.irregular_input`).
     outputs : casadi.Function
         (t, x, u, p) -> the `OUTPUT_NAMES` values.
     limits : casadi.Function
@@ -170,7 +171,7 @@ class BagModel:
     parts : casadi.Function
         (x, qdd, lam, fb1, p) -> the same force, flow, p1, p2, top tension with free
         accelerations, multiplier and hydrodynamic part fb1 = w_1^T F_b, and G = dR/dq
-        (`bagwec.linearise`).
+        (`bagwec.timedomain.linearise`).
     dae : dict
         The SX expressions (t, x, u, p, ode) for `casadi.integrator`.
     state_scale : ndarray

@@ -531,7 +531,7 @@ def _report(cand, ss, a_inf_db, band, dofs, rank) -> FitReport:
 
 def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6,
                  **kwargs) -> RadiationFit:
-    """`fit_radiation` on an xarray database (paper convention, see `bagwec.hydro`).
+    """`fit_radiation` on an xarray database (paper convention, see `bagwec.hydro.bem`).
 
     Without ``transform``, modes whose added-mass diagonal max_w |A_ii| is below
     ``drop_negligible`` times the largest diagonal are dropped (they carry no radiation).

@@ -21,7 +21,7 @@ The exact mapping seed -> uint64 stream -> phases (all arithmetic modulo 2**64 o
 
 The k-th draw therefore only depends on the seed and k (state_k = seed + (k + 1) * golden),
 which lets Python evaluate the stream vectorised. Component k of an irregular sea (ordered by
-increasing frequency, see `bagwec.waves.irregular_wave`) takes phase k.
+increasing frequency, see `bagwec.timedomain.waves.irregular_wave`) takes phase k.
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
-"""Numerical core of `bagwec.radiation`: vector fitting, mode subspace, sections, passivity.
+"""Core of `bagwec.timedomain.radiation`: vector fitting, mode subspace, sections, passivity.
 
-Private: the public entry point is `bagwec.radiation.fit_radiation` (whose docstring states
-the model and why). Shapes: n_w frequencies, n modes, n_el = n (n + 1) / 2 upper-triangle
-pairs, n_sec sections (Gamma s + beta M) / (s^2 + alpha s + beta).
+Private: the public entry point is `bagwec.timedomain.radiation.fit_radiation` (whose
+docstring states the model and why). Shapes: n_w frequencies, n modes, n_el = n (n + 1) / 2
+upper-triangle pairs, n_sec sections (Gamma s + beta M) / (s^2 + alpha s + beta).
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ the excitation force on mode j is F_j(t) = Re(a X_j(w) e^{i(w t + phi)}), X_j th
 excitation force per unit amplitude in the e^{+iwt} convention.
 
 An irregular sea is a sum of components on the equally spaced grid w_k = k dw with amplitudes
-a_k = sqrt(2 S(w_k) dw) (deterministic amplitudes, random phases from `bagwec.rng`), so
+a_k = sqrt(2 S(w_k) dw) (deterministic amplitudes, random phases from `bagwec.timedomain.rng`), so
   eta(t) = sum_k a_k cos(w_k t + phi_k),
 which repeats after 2 pi / dw: dw is chosen so that this repeat period exceeds the simulation
 length.  Spectra follow DNV-RP-C205 (sec. 3.5.5): Pierson-Moskowitz
@@ -365,7 +365,7 @@ def irregular_wave(spectrum: Callable[[np.ndarray], np.ndarray] | tuple, *, dura
     Components w_k = k dw for k = ceil(omega_min / dw) .. floor(omega_max / dw), with
     dw = 2 pi / (repeat_factor * duration) so the repeat period 2 pi / dw exceeds the
     simulation length; a_k = sqrt(2 S(w_k) dw); phi_k = k-th phase of
-    `bagwec.rng.random_phases(seed, n)` in order of increasing frequency.
+    `bagwec.timedomain.rng.random_phases(seed, n)` in order of increasing frequency.
 
     Parameters
     ----------

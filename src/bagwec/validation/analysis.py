@@ -65,7 +65,7 @@ class LinearTransfer:
 
 
 def linear_transfer(linear_model, coefficients, omegas) -> LinearTransfer:
-    """Solve the linear model (`bagwec.frequency.solve`) at ``omegas`` [rad/s]."""
+    """Solve the linear model (`bagwec.frequency.linear.solve`) at ``omegas`` [rad/s]."""
     from bagwec.frequency.linear import solve
 
     w = np.atleast_1d(np.asarray(omegas, dtype=float))
@@ -172,7 +172,7 @@ def analyse_irregular(components, transfer: LinearTransfer, runs: dict, window: 
 
     Parameters
     ----------
-    components : bagwec.waves.WaveComponents
+    components : bagwec.timedomain.waves.WaveComponents
         The sea (repeat period = ``window``).
     transfer : LinearTransfer
         At ``components.omega``.

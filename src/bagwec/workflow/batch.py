@@ -1,6 +1,6 @@
 """``bagwec batch``: many scenarios in parallel processes, one summary table.
 
-Each scenario is one `bagwec.pipeline.run` in a worker process
+Each scenario is one `bagwec.workflow.run.run` in a worker process
 (`concurrent.futures.ProcessPoolExecutor`, ``spawn`` start method so that CasADi and the BLAS
 threads of the parent are not forked), written to ``<out>/<scenario stem>/``. `run_one` is a
 plain picklable function of plain arguments, so the same batch runs on a Dask cluster
@@ -30,7 +30,7 @@ __all__ = ["run_one", "run_batch", "summary_rows", "summary_markdown", "verdict"
 
 def run_one(scenario_path, out, shorten: bool = False, fmu: bool | None = None,
             max_seas: int | None = None) -> dict:
-    """Run one scenario (`bagwec.pipeline.run`, silent) and return its summary dict.
+    """Run one scenario (`bagwec.workflow.run.run`, silent) and return its summary dict.
 
     Never raises: a failure becomes ``{"error": message}`` so one bad scenario does not
     stop a batch. Sets one BLAS/OpenMP thread per process unless the caller set it.

@@ -40,7 +40,7 @@ def _err(row, which) -> str:
 
 
 def validation_markdown(rows) -> str:
-    """Markdown table of `bagwec.validation.Comparison` rows."""
+    """Markdown table of `bagwec.validation.analysis.Comparison` rows."""
     lines = ["| quantity | unit | linear | nonlinear | FMU | nonlinear vs linear | | "
              "FMU vs nonlinear | |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]

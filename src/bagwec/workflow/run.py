@@ -2,24 +2,24 @@
 
 Stages (each timed and reported on stderr as it finishes):
 
-1. statics: the case's mean equilibrium and the S trajectory (`bagwec.statics`,
-   `bagwec.trajectory`);
+1. statics: the case's mean equilibrium and the S trajectory (`bagwec.statics.chain`,
+   `bagwec.statics.trajectory`);
 2. hydrodynamics: the BEM database of that equilibrium: ``[run] database``, else the
    committed reference database ``tests/data/hydro_<case>.nc`` when its content hash
-   matches, else the cache (computed if missing: minutes of BEM) (`bagwec.hydro`);
-3. linear model: the frequency-domain model Y x = F and its RAOs (`bagwec.frequency`,
-   `bagwec.response`);
-4. radiation fit: the MIMO state space (`bagwec.radiation.fit_database`) and the nonlinear
-   CasADi model built on it (`bagwec.model.build_model`);
-5. time domain: one CVODES run of the nonlinear model per sea state (`bagwec.simulate`);
-6. FMU: export (`bagwec.fmu.export_fmu`) and a Co-Simulation run of the same seas with
+   matches, else the cache (computed if missing: minutes of BEM) (`bagwec.hydro.bem`);
+3. linear model: the frequency-domain model Y x = F and its RAOs (`bagwec.frequency.linear`,
+   `bagwec.frequency.response`);
+4. radiation fit: the MIMO state space (`bagwec.timedomain.radiation.fit_database`) and the
+   nonlinear CasADi model built on it (`bagwec.timedomain.model.build_model`);
+5. time domain: one CVODES run of the nonlinear model per sea state (`bagwec.timedomain.integrate`);
+6. FMU: export (`bagwec.fmu.export.export_fmu`) and a Co-Simulation run of the same seas with
    FMPy (the FMU draws the same JONSWAP realisation from the same seed);
-7. validation and output: `bagwec.validation`, ``timeseries.nc``, PNG plots
-   (`bagwec.runplots`), ``report.md`` (`bagwec.report`), ``summary.json``.
+7. validation and output: `bagwec.validation.analysis`, ``timeseries.nc``, PNG plots
+   (`bagwec.plotting.run`), ``report.md`` (`bagwec.workflow.report`), ``summary.json``.
 
-The irregular sea is the FMU's realisation (`bagwec.fmu.fmu_sea`) with a repeat period equal
+The irregular sea is the FMU's realisation (`bagwec.fmu.export.fmu_sea`) with a repeat period equal
 to the analysis window, so that the linear prediction of the window's mean power is the
-spectral sum over the components (`bagwec.validation`).
+spectral sum over the components (`bagwec.validation.analysis`).
 
 Depends on: scenario, runspec, statics, trajectory, hydro, frequency, response, radiation,
 model, simulate, waves, fmu, validation, runplots, report.
@@ -44,7 +44,7 @@ __all__ = ["RunOutcome", "SeaResult", "run", "resolve_database", "reference_data
 
 STAGES = ("statics", "hydrodynamics", "linear model", "radiation fit", "time domain", "FMU",
           "validation and output")
-_FMU_REPEAT_FACTOR = 1.05  # bagwec.fmu.fmu_sea: repeat period = 1.05 wave_duration
+_FMU_REPEAT_FACTOR = 1.05  # bagwec.fmu.export.fmu_sea: repeat period = 1.05 wave_duration
 
 
 @dataclass
@@ -179,7 +179,7 @@ def reference_database_dir() -> Path:
 def reference_database(case_name: str, eq) -> Path | None:
     """``tests/data/hydro_<case>.nc`` if it exists and its content hash is ``eq``'s, else None.
 
-    The hash (`bagwec.hydro.content_hash`) covers the equilibrium, the frequencies and the
+    The hash (`bagwec.hydro.bem.content_hash`) covers the equilibrium, the frequencies and the
     mesh resolution, so a stale reference database is never used.
     """
     from bagwec.hydro import bem as hydro
@@ -200,7 +200,7 @@ def resolve_database(scenario, eq, settings: RunSettings, *, progress: bool = Fa
 
     Order: ``[run] database`` (relative to the scenario file); the committed reference
     database ``tests/data/hydro_<case>.nc`` if its content hash equals the equilibrium's;
-    the cache (`bagwec.hydro.load_or_compute`, computed if missing).
+    the cache (`bagwec.hydro.bem.load_or_compute`, computed if missing).
 
     Returns
     -------
@@ -231,7 +231,7 @@ def resolve_database(scenario, eq, settings: RunSettings, *, progress: bool = Fa
 
 
 def _irregular_sea(sea: SeaState, omega_db, window: float):
-    """The FMU's JONSWAP realisation with repeat period = window (`bagwec.fmu.fmu_sea`)."""
+    """The FMU's JONSWAP realisation with repeat period = window (`bagwec.fmu.export.fmu_sea`)."""
     from bagwec.fmu.export import fmu_sea
 
     return fmu_sea(omega_db, hs=sea.hs, tp=sea.tp, gamma=sea.gamma, seed=sea.seed,
@@ -311,7 +311,7 @@ def run(scenario_path, out=None, *, shorten: bool = False, overrides: dict | Non
     Parameters
     ----------
     scenario_path : path
-        Case file with optional ``[sea]`` and ``[run]`` sections (`bagwec.runspec`).
+        Case file with optional ``[sea]`` and ``[run]`` sections (`bagwec.config.runspec`).
     out : path, optional
         Run folder (default ``runs/<scenario stem>``).
     shorten : bool

@@ -1,10 +1,10 @@
 """Scenario-level time-domain runs: hydrodynamics of a case, the sea, one call.
 
 `case_hydrodynamics` gives the BEM hydrodynamics of a case's mean equilibrium (database from
-the cache or computed, `bagwec.hydro.load_or_compute`, or a given file; radiation state
-space fitted by `bagwec.radiation.fit_database`) or, for development without BEM, the strip
-estimate with a Froude-Krylov excitation of the float's waterplane only. `run_scenario` is
-what ``bagwec simulate`` calls.
+the cache or computed, `bagwec.hydro.bem.load_or_compute`, or a given file; radiation state
+space fitted by `bagwec.timedomain.radiation.fit_database`) or, for development without
+BEM, the strip estimate with a Froude-Krylov excitation of the float's waterplane only.
+`run_scenario` is what ``bagwec simulate`` calls.
 
 Depends on: scenario, statics, hydro, radiation, waves, model, simulate.
 """
@@ -34,7 +34,8 @@ class CaseModel:
     ----------
     model : BagModel
     excitation : (omega, X) tuple
-        [rad/s], complex (n_w, n_exc) [N/m] (see `bagwec.simulate.excitation_from_database`).
+        [rad/s], complex (n_w, n_exc) [N/m] (see
+        `bagwec.timedomain.integrate.excitation_from_database`).
     fit_report : dict or None
         The radiation fit's report (BEM only).
     """
@@ -65,11 +66,11 @@ def case_model(scenario, *, hydro: str = "bem", database=None, progress: bool = 
 
     Parameters
     ----------
-    scenario : bagwec.scenario.Scenario
+    scenario : bagwec.config.scenario.Scenario
     hydro : {"bem", "strip"}
         BEM database and fitted radiation, or the crude strip estimate (no BEM).
     database : path, optional
-        A database file (paper or capytaine convention as written by `bagwec.hydro`);
+        A database file (paper or capytaine convention as written by `bagwec.hydro.bem`);
         default the cache (computed if missing: minutes of BEM).
     max_rel_error : float
         Target of the radiation fit over the wave band [-].

@@ -3,7 +3,7 @@
  * The model itself is CasADi-generated C (bag_model.c: bag_ode, bag_outputs, bag_limits and
  * their forward directional derivatives bag_ode_fwd, bag_out_fwd); model_data.h holds the
  * sizes, default parameters, excitation table and value-reference layout written by
- * bagwec.fmu. Variables: fmu/README.md. No global mutable state: every instance owns its
+ * bagwec.fmu.export. Variables: fmu/README.md. No global mutable state: every instance owns its
  * memory (several instances in one process are independent).
  */
 #include <float.h>
@@ -155,10 +155,10 @@ static long knot_of(inst_t *c, double t) {
     return n < 0 ? 0 : n;
 }
 
-/* input vector u(t) (quintic excitation coefficients in local time, see bagwec.model): the
- * sea's on the knot interval of t plus the external forces mapped to the model's
- * excitation components. Piecewise constant in t: rebuilt only when the knot interval or
- * an input changed (u_valid). */
+/* input vector u(t) (quintic excitation coefficients in local time, see
+ * bagwec.timedomain.model): the sea's on the knot interval of t plus the external forces
+ * mapped to the model's excitation components. Piecewise constant in t: rebuilt only when
+ * the knot interval or an input changed (u_valid). */
 static void make_input(inst_t *c, double t) {
     double eta;
     long n = knot_of(c, t);

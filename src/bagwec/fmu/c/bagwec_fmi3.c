@@ -4,7 +4,7 @@
  * library; its fmi2* symbols are hidden by the exporter's linker version script, so an FMI 3
  * FMU exports only fmi3*): every fmi3 call maps onto the fmi2 call with the same meaning,
  * with the FMI 3 logger behind an fmi2 logger and calloc/free as memory callbacks. Value
- * references are the same as in FMI 2 (bagwec.fmu_xml.VR); `time` (value reference 0) is
+ * references are the same as in FMI 2 (bagwec.fmu.description.VR); `time` (value reference 0) is
  * the independent variable. Not provided: event indicators (the validity limits stop Model
  * Exchange through fmi3CompletedIntegratorStep / fmi3UpdateDiscreteStates and Co-Simulation
  * through fmi3DoStep), Co-Simulation event mode, early return, clocks, Scheduled Execution,

@@ -1,6 +1,6 @@
 /* Irregular sea of the bagwec FMU (see bagwec_sea.h and fmu/README.md).
  *
- * Realisation (identical to bagwec.waves.irregular_wave with repeat_factor 1.05):
+ * Realisation (identical to bagwec.timedomain.waves.irregular_wave with repeat_factor 1.05):
  *   dw = 2 pi / (1.05 duration),  w_k = k dw for k = ceil(w_min / dw) .. floor(w_max / dw),
  *   a_k = sqrt(2 S_J(w_k) dw),  phi_j = 2 pi u_j (SplitMix64, j = k - k_min),
  *   eta(t) = r(t) Re sum_j a_j e^{i(w_j t + phi_j)},
@@ -116,7 +116,7 @@ int bagwec_sea_init(bagwec_sea *sea, double hs, double tp, double gamma, uint64_
     sea->dt = dt;
     sea->m_period = BAGWEC_TWO_PI / (d_omega * dt);
     /* a whole number of knots per repeat period (to 1e-9): exactly periodic, as the FFT
-     * path of bagwec.waves.WaveComponents assumes; the phases then reduce exactly */
+     * path of bagwec.timedomain.waves.WaveComponents assumes; the phases then reduce exactly */
     if (fabs(sea->m_period - floor(sea->m_period + 0.5)) <= 1e-9 * sea->m_period)
         sea->m_period = floor(sea->m_period + 0.5);
     sea->ramp = ramp;
@@ -247,7 +247,7 @@ static void fill_block(bagwec_sea *sea, long n0) {
                 out[m] = (re[m] * sea->post_re[m] - im[m] * sea->post_im[m]) * inv_l;
         }
     }
-    /* half-cosine ramp r(t), applied as in bagwec.simulate.irregular_input */
+    /* half-cosine ramp r(t), applied as in bagwec.timedomain.integrate.irregular_input */
     if (sea->ramp > 0.0) {
         for (m = 0; m <= B; m++) {
             double t = (double)(n0 + m) * sea->dt;

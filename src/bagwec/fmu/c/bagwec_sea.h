@@ -1,7 +1,8 @@
 /* Irregular sea of the bagwec FMU: SplitMix64 phases, JONSWAP amplitudes, excitation grid.
  *
- * The same realisation as bagwec.waves.jonswap_wave / bagwec.rng.random_phases (Python)
- * for the same parameters and seed; see fmu/README.md and bagwec.fmu.fmu_sea.
+ * The same realisation as bagwec.timedomain.waves.jonswap_wave /
+ * bagwec.timedomain.rng.random_phases (Python) for the same parameters and seed; see
+ * fmu/README.md and bagwec.fmu.export.fmu_sea.
  */
 #ifndef BAGWEC_SEA_H
 #define BAGWEC_SEA_H
@@ -13,7 +14,8 @@
 uint64_t bagwec_splitmix64(uint64_t seed, uint64_t k);
 /* Phase of component k in [0, 2 pi): 6.283185307179586 * ((z_k >> 11) * 2^-53). */
 double bagwec_phase(uint64_t seed, uint64_t k);
-/* JONSWAP density S(w) [m^2 s/rad] (DNV-RP-C205 3.5.5.4, as bagwec.waves.jonswap_spectrum). */
+/* JONSWAP density S(w) [m^2 s/rad] (DNV-RP-C205 3.5.5.4, as
+ * bagwec.timedomain.waves.jonswap_spectrum). */
 double bagwec_jonswap(double omega, double hs, double tp, double gamma);
 /* np.interp of one table column (xp increasing, x inside the table). */
 double bagwec_interp(double x, const double *xp, const double *fp, int n, int stride);
@@ -55,8 +57,9 @@ void bagwec_sea_free(bagwec_sea *sea, void (*release)(void *));
 /* Make the block hold samples n and n + 1 (n >= 0); returns the index m = n - n0. */
 long bagwec_sea_locate(bagwec_sea *sea, long n);
 /* Quintic Hermite coefficients (value, first and second derivative at both knots) of the
- * knot interval holding t >= 0, as bagwec.simulate.irregular_input: u[i + n_exc c] the c-th
- * coefficient of component i (c = 0..5), u[6 n_exc] = t_n; eta at t (same quintic). */
+ * knot interval holding t >= 0, as bagwec.timedomain.integrate.irregular_input:
+ * u[i + n_exc c] the c-th coefficient of component i (c = 0..5), u[6 n_exc] = t_n; eta at t
+ * (same quintic). */
 void bagwec_sea_input(bagwec_sea *sea, double t, double *u, double *eta);
 /* Size of bagwec_sea and the grid values at knot n (1 + n_exc each: eta, then the
  * excitation; ramp applied): for tests through ctypes. */
