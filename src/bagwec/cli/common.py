@@ -1,7 +1,4 @@
-"""Helpers shared by the CLI subcommands: scenario argument, JSON output.
-
-Depends on: nothing inside bagwec except `scenario` (for the scenario argument).
-"""
+"""Helpers shared by the CLI subcommands: scenario argument, JSON output."""
 
 from __future__ import annotations
 

@@ -9,8 +9,6 @@ given in the paper; they have no defaults and come from the calibrated `scenario
 
 Every constructor is keyword-only; bad input raises `FieldValueError` (a `ValueError`) with
 the message ``"<Class>.<field> = <value>: must be <allowed range> [unit]"``.
-
-Depends on: nothing inside bagwec.
 """
 
 from __future__ import annotations

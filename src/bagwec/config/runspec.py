@@ -41,8 +41,6 @@ Without ``[sea]`` the sea is a JONSWAP of Hs 0.02 m, Tp 1.6 s (small, linear reg
     tol_spectrum = 0.05     # relative tolerance on response variances, nonlinear vs linear
     tol_fmu = 0.02          # relative tolerance FMU vs nonlinear (amplitudes, power) [-],
                             # and [rad] on phases
-
-Depends on: scenario (ScenarioError).
 """
 
 from __future__ import annotations

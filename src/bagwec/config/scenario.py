@@ -9,8 +9,6 @@ water); inside bagwec everything is SI.
 Sections ``[sea]`` and ``[run]`` are known but their contents are checked by their owners
 (waves, the run command); they are handed on untouched in `Scenario.extras`. Any other
 top-level section or key, and any unknown key inside a device or case section, is an error.
-
-Depends on: device.
 """
 
 from __future__ import annotations

@@ -12,8 +12,6 @@ Value-reference layout (Real unless noted)::
     200          input pto_control
     201 ..       inputs excitation_<basis mode> (2N of them)
     1000 + i     state i (local), 2000 + i its derivative
-
-Depends on: statics (basis-mode names).
 """
 
 from __future__ import annotations

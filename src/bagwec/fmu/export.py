@@ -44,8 +44,6 @@ and second derivatives on the knots t_n = n wave_dt (a Bluestein transform in bl
 phases) and the quintic Hermite input in between that
 `bagwec.timedomain.integrate.irregular_input` builds with hold * dt = wave_dt.
 wave_mode 2: only the external inputs (added to the waves in the other modes).
-
-Depends on: model, waves, simulate (excitation helpers), fmu_xml.
 """
 
 from __future__ import annotations

@@ -10,8 +10,6 @@ upper bounds and the reference curves of the paper's figures 10-13:
 - a rigid body of the same mean geometry heaving against a fixed reference with a linear
   damper (PTO damping equal to its radiation damping at resonance, or optimal at every
   period).
-
-Depends on: nothing inside bagwec (pure numpy on arrays).
 """
 
 from __future__ import annotations

@@ -34,8 +34,6 @@ t_n . (E_{n+1} - E_n) of the linearised inextensibility, v = dV_bag/dxi,
 c_i = V_i / (gamma p_bar) the isentropic compliances and g = 1/R the PTO's volume
 conductance (`solve`). Y is complex symmetric when A and B are (they are symmetrised,
 reciprocity), which is what makes the energy balance exact.
-
-Depends on: device, statics (Equilibrium), bounds; reads hydro databases (paper convention).
 """
 
 from __future__ import annotations

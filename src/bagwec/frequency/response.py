@@ -6,8 +6,6 @@ the lambda/2pi and Budal bounds and the rigid-body reference of `bagwec.frequenc
 ``bagwec rao`` command prints). All variables carry ``long_name`` and ``units`` from
 `VARIABLE_ATTRS`; complex amplitudes are per unit incident wave amplitude A, in the paper's
 x(t) = Re(X e^{+i w t}), phase relative to the incident wave elevation at the device axis.
-
-Depends on: device, statics, bounds, frequency (reads hydro databases).
 """
 
 from __future__ import annotations

@@ -6,8 +6,6 @@ p2, power) with the nonlinear and FMU estimates of the runs on top; ``fit.png``:
 fit quality (`bagwec.timedomain.radiation.plot_fit`); ``timeseries.png``: wave, heaves, pressures,
 power; ``spectra.png``: response power spectra of top and bottom heave (and p1) against the
 linear prediction |H|^2 S.
-
-Depends on: pipeline results only (duck-typed), radiation (plot_fit), validation.
 """
 
 from __future__ import annotations

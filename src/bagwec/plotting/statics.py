@@ -1,6 +1,4 @@
 """Plots of the statics (paper figure 5 layout). matplotlib with the Agg backend.
-
-Depends on: device, scenario, statics, trajectory.
 """
 
 from __future__ import annotations

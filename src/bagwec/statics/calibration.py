@@ -13,8 +13,6 @@ period (1.17 s predicted in the paper, measured 1.19 s) pins down: `calibrate_fa
 the tables at fixed cone half-angles, and the hydrodynamics (`bagwec.hydro.bem`) give the
 natural period along that family; `scripts/calibrate.py` does both and writes
 `scenarios/device.toml`.
-
-Depends on: device, statics.
 """
 
 from __future__ import annotations

@@ -46,8 +46,6 @@ independent O(h^2) check.
 The S trajectory (continuation in volume, vertical tangents, the three equilibria at one
 pressure) is in `bagwec.statics.trajectory`; the paper's arc-element shooting in
 `bagwec.statics.paper_method`.
-
-Depends on: device.
 """
 
 from __future__ import annotations

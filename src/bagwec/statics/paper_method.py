@@ -2,8 +2,6 @@
 
 Kept as an independent check of the discrete chain model of `bagwec.statics.chain` (both
 converge to the same continuous solution, O(h^2) apart).
-
-Depends on: device, statics.
 """
 
 from __future__ import annotations

@@ -5,8 +5,6 @@ is traced by continuation in the bag volume, which is monotone; its two vertical
 are the zeros of dP/dV (computed by implicit differentiation of the equilibrium equations,
 J dy/dV = -dF/dV). Between their pressures there are three equilibria at one pressure
 (`equilibria_at_pressure`); a case picks one by its mean bag volume (`solve_case`).
-
-Depends on: device, statics.
 """
 
 from __future__ import annotations

@@ -11,8 +11,6 @@ declared structurally zero (no forward sensitivities are run with these function
 The libraries are cached under ``$BAGWEC_CACHE_DIR/codegen`` (default
 ``~/.cache/bagwec/codegen``), named by the SHA-256 of the generated C of the function, the
 CasADi version and the flags: the same model reuses its library across processes.
-
-Depends on: nothing inside bagwec (takes CasADi expressions).
 """
 
 from __future__ import annotations

@@ -4,8 +4,6 @@ A_inf and a radiation memory state space (x' = a x + b qd_basis, memory force c 
 2N basis modes of `docs/architecture.md`, from a BEM database and its fit
 (`bagwec.timedomain.radiation`), or crude stand-ins for tests without BEM; the exact A(w),
 B(w) of a memory model; the scaled realisation the model integrates.
-
-Depends on: statics (mode names), radiation (fit, for `Hydrodynamics.from_database`).
 """
 
 from __future__ import annotations

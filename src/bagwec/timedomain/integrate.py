@@ -20,8 +20,6 @@ and everything computed before are kept. An integration failure (CVODES error, t
 steps per output interval, non-finite state) also stops the run; the chunk is then re-run
 one output interval at a time to keep what was valid. The result never holds NaN: the time
 axis ends at the last valid sample.
-
-Depends on: model, waves.
 """
 
 from __future__ import annotations

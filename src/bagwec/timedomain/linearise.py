@@ -15,8 +15,6 @@ with f the model's mechanical generalized force (chain potential, air pressure w
 tension adds the hydrodynamic part w_1^T (X - (-w^2 A + i w B) T0 S x_q). This is the
 check against `bagwec.frequency.linear`, which is written independently in node coordinates: the
 basis amplitudes are xi = T0 S x_q.
-
-Depends on: model.
 """
 
 from __future__ import annotations

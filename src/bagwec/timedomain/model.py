@@ -104,8 +104,6 @@ modes), `bagwec.timedomain.linearise` (exact linearisation, frequency response: 
 against `bagwec.frequency.linear`), `bagwec.timedomain.codegen` (cached C build),
 `bagwec.timedomain.integrate` (CVODES runs, limits, datasets), `bagwec.workflow.simulate`
 (scenario-level runs, the CLI's library call).
-
-Depends on: device, statics (chain expressions, Equilibrium), model_hydro.
 """
 
 from __future__ import annotations

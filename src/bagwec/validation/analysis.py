@@ -25,8 +25,6 @@ system:
 At the spectral peak the transfer function estimate of a run is the least-squares ratio
 H_eff = sum conj(E_k) Y_k / sum |E_k|^2 over the components with S(w_k) >= S_max / 2
 (E_k = a_k e^{i phi_k}); the linear counterpart is the same weighted mean of H(w_k).
-
-Depends on: statics, frequency (linear transfer functions), waves.
 """
 
 from __future__ import annotations

@@ -11,8 +11,6 @@ unchanged (README, "Batch runs on a Dask cluster")::
     client = Client("tcp://scheduler:8786")
     futures = client.map(run_one, paths, [f"runs/batch/{p.stem}" for p in paths])
     print(summary_markdown(client.gather(futures)))
-
-Depends on: pipeline.
 """
 
 from __future__ import annotations

@@ -1,6 +1,4 @@
 """``report.md`` of a ``bagwec run`` folder: stages, model, validation tables, plots.
-
-Depends on: pipeline results only (duck-typed), validation (row type).
 """
 
 from __future__ import annotations

@@ -20,9 +20,6 @@ Stages (each timed and reported on stderr as it finishes):
 The irregular sea is the FMU's realisation (`bagwec.fmu.export.fmu_sea`) with a repeat period equal
 to the analysis window, so that the linear prediction of the window's mean power is the
 spectral sum over the components (`bagwec.validation.analysis`).
-
-Depends on: scenario, runspec, statics, trajectory, hydro, frequency, response, radiation,
-model, simulate, waves, fmu, validation, runplots, report.
 """
 
 from __future__ import annotations

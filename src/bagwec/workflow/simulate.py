@@ -5,8 +5,6 @@ the cache or computed, `bagwec.hydro.bem.load_or_compute`, or a given file; radi
 space fitted by `bagwec.timedomain.radiation.fit_database`) or, for development without
 BEM, the strip estimate with a Froude-Krylov excitation of the float's waterplane only.
 `run_scenario` is what ``bagwec simulate`` calls.
-
-Depends on: scenario, statics, hydro, radiation, waves, model, simulate.
 """
 
 from __future__ import annotations
