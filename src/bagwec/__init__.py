@@ -1,14 +1,11 @@
 """bagwec: a submerged air-bag wave energy converter, from statics to a validated FMU.
 
 Physics reference: Kurniawan, Chaplin, Hann, Greaves, Farley, "Wave energy absorption by a
-submerged air bag connected to a rigid float". Module dependencies are one-way (see
-``docs/architecture.md``)::
+submerged air bag connected to a rigid float". One subpackage per stage of the pipeline
+(see ``docs/architecture.md``)::
 
-    device -> scenario -> statics -> trajectory/paper_method -> calibration
-           -> mesh -> modes -> hydro -> frequency/bounds/response
-           -> radiation -> waves -> model_hydro -> model -> linearise/model_codegen
-           -> simulate -> runs -> fmu -> validation -> pipeline/report/batch
-           -> commands/* (cli)
+    config -> statics -> hydro -> frequency -> timedomain -> fmu -> validation
+           -> plotting -> workflow -> cli
 """
 
 from bagwec.config.device import (

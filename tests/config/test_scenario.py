@@ -44,7 +44,7 @@ def test_device_file_loads_with_si_conversions(scenario_dir):
     assert device.air.tank_volume == pytest.approx(raw["air"]["tank_volume_L"] * 1e-3, rel=1e-15)
     assert device.air.pipe_air_volume == pytest.approx(raw["air"]["pipe_air_volume_L"] * 1e-3,
                                                        rel=1e-15)
-    # a few litres of bottom cylinder (DESIGN.md trial calibration: about 4.1 L)
+    # a few litres of bottom cylinder (the design's trial calibration gave about 4.1 L)
     assert 3e-3 < device.cylinder.volume < 6e-3
 
 

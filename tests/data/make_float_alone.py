@@ -1,12 +1,12 @@
 """Regenerate tests/data/float_alone.nc: capytaine BEM database of the float alone in heave.
 
-Geometry (DESIGN.md trial calibration): a cone of half-angle 37.5 deg about the vertical axis,
+Geometry (the design's trial calibration): a cone of half-angle 37.5 deg about the vertical axis,
 apex at z = -0.65 m (waterline radius tan(37.5 deg) * 0.65 = 0.4988 m), a pipe of radius
 0.02 m and length 0.32 m below the apex (closed by a disc at z = -0.97 m), water depth 3 m,
 fresh water.  Axisymmetric mesh (RotationSymmetricMesh, 48 sectors) with a symmetric lid at
 z = 0 to remove irregular frequencies, fortran finite-depth Prony decomposition, frequencies
 0.3..25 rad/s.  A_inf is the deep-water infinite-frequency added mass (the finite-depth
-omega = inf solve needs the randomised python Prony; see notes/capytaine-3.0.md).
+omega = inf solve needs capytaine's randomised python Prony: 3.3 % scatter of A_inf).
 
 The file is written in the PAPER's time convention e^{+i w t}: the excitation force is the
 complex conjugate of capytaine's (A and B are real and convention-free).  Attribute

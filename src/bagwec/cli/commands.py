@@ -1,6 +1,6 @@
 """CLI subcommands, one module per command.
 
-Each module ``bagwec/commands/<name>.py`` defines ``register(subparsers)``, which adds its
+Each module ``bagwec/cli/<name>.py`` defines ``register(subparsers)``, which adds its
 parser with ``set_defaults(func=...)``; ``func(args)`` returns an exit code or None. The CLI
 (`bagwec.cli.main`) imports the modules listed in `COMMANDS`, in this order, and skips those that
 do not exist yet.

@@ -2,7 +2,7 @@
 
 Exports the case's nonlinear model as one FMI 2.0 (default) or 3.0 FMU with Model Exchange
 and Co-Simulation (`bagwec.fmu.export.export_scenario`): CasADi C code, the wrapper of
-``fmu/``, gcc. Prints the FMU path, its size, the number of states, the generated C size and
+``bagwec/fmu/c``, gcc. Prints the FMU path, its size, the number of states, the generated C size and
 the compile time. The hydrodynamics are the case's cached BEM database with its radiation
 fit (computed if missing) unless ``--database`` names one, as for ``bagwec simulate``;
 ``--hydro strip`` is simulate's no-BEM estimate; ``--hydro synthetic`` the made-up memory

@@ -1,7 +1,7 @@
 """Variables, value references and ``modelDescription.xml`` of the bagwec FMU (FMI 2.0, 3.0).
 
 One table (`fmu_variables`) drives the XML, the C value-reference macros of
-``model_data.h`` and the variable list of ``fmu/README.md``, so the three cannot disagree.
+``model_data.h`` and the variable list of ``fmu/c/README.md``, so the three cannot disagree.
 
 Value-reference layout (Real unless noted)::
 

@@ -1,16 +1,17 @@
-"""FMU export of the nonlinear model: CasADi C code + the FMI wrapper of ``fmu/`` + gcc.
+"""FMU export of the nonlinear model: CasADi C code + the FMI wrapper of ``fmu/c`` + gcc.
 
 What goes into the archive
 --------------------------
 - ``sources/bag_model.c/.h``: CasADi code generation of the model's right-hand side
   ``bag_ode``, outputs ``bag_outputs``, validity limits ``bag_limits`` and their forward
   directional derivatives ``bag_ode_fwd``, ``bag_out_fwd`` (SX ``jtimes``: no dense Jacobian
-  is generated, which keeps the C small; notes/nonlinear-model-spike.md).
+  is generated, which keeps the C small; a prototype's dense SX Jacobian was 3-36 MB of C
+  that took gcc -O2 from 77 s to over 7 minutes).
 - ``sources/model_data.h``: sizes, default parameters, the excitation table X(w) of the
   model's excitation components, the map of the 2N basis-mode input forces to them,
   value references (`bagwec.fmu.description.VR`), output selection and offsets.
 - ``sources/bagwec_fmi2.c``, ``bagwec_sea.c``, ``bagwec_solver.c`` (+ headers): the
-  hand-written wrapper from the repository's ``fmu/`` folder.
+  hand-written wrapper from the package's ``fmu/c`` folder (`fmu_source_dir`).
 - FMI 3.0 (``fmi_version=3``): also ``bagwec_fmi3.c``, the fmi3* adapter over the fmi2*
   functions (hidden by a linker version script), ``sources/buildDescription.xml``, the
   binary in ``binaries/x86_64-linux/`` and a 3.0 ``modelDescription.xml``.
@@ -76,7 +77,7 @@ __all__ = ["ExportResult", "fmu_source_dir", "fmi_header_dir", "fmu_sea",
            "synthetic_excitation", "generate_sources", "compile_binary", "export_fmu",
            "export_scenario", "WRAPPER_FILES"]
 
-#: The hand-written C files of ``fmu/`` copied into ``sources/`` (FMI 2.0).
+#: The hand-written C files of ``fmu/c`` copied into ``sources/`` (FMI 2.0).
 WRAPPER_FILES = ("bagwec_fmi2.c", "bagwec_sea.c", "bagwec_sea.h", "bagwec_solver.c",
                  "bagwec_solver.h")
 #: FMI 3.0 adds the adapter over the FMI 2.0 functions.
@@ -102,8 +103,8 @@ class ExportResult:
 def fmu_source_dir() -> Path:
     """The folder with the C wrapper templates.
 
-    Installed wheel: ``bagwec/_fmu`` inside the package (copied there by setup.py's build);
-    source checkout (editable install): the repository's top-level ``fmu/``.
+    ``bagwec/fmu/c`` next to this module: package data, the same in a source checkout and
+    in an installed wheel.
     """
     folder = Path(__file__).resolve().parent / "c"
     if not (folder / "bagwec_fmi2.c").is_file():

@@ -1,11 +1,12 @@
 """Capytaine BEM database of the device: A(w), B(w), X(w), A_inf, netCDF cache, convention.
 
-The wetted meshes (``bagwec.hydro.mesh``) of float, bag and cylinder share one rotation symmetry and
-are joined into one hull (what ``capytaine.Multibody`` would do) carrying the 2N basis modes of
-``bagwec.hydro.modes`` as generalized dofs on the whole hull; the waterplane lid is attached to
-that single body (the workaround for the 3.0.0 Multibody-with-one-lid bug, see
-``notes/capytaine-3.0.md``). Green function: Delhommeau with the deterministic "fortran"
-Prony decomposition in finite depth (3 m).
+The wetted meshes (``bagwec.hydro.mesh``) of float, bag and cylinder share one rotation
+symmetry and are joined into one hull (what ``capytaine.Multibody`` would do) carrying the
+2N basis modes of ``bagwec.hydro.modes`` as generalized dofs on the whole hull; the
+waterplane lid is attached to that single body (the workaround for the 3.0.0
+Multibody-with-one-lid bug: a Multibody where exactly one body has a symmetric lid raises a
+TypeError). Green function: Delhommeau with the deterministic "fortran" Prony decomposition
+in finite depth (3 m).
 
 Frequencies (``default_omegas``): 47 values from 0.3 rad/s (kh = 0.17 at 3 m; the fortran
 Prony fails at omega = 0) to 14 rad/s: step 0.3 rad/s to 3 rad/s, 0.2 rad/s over the float
@@ -23,7 +24,7 @@ depth omega = inf solve only works with capytaine's "python" Prony method, which
 randomised (3.3 % scatter of the float's A_inf between solver instances); the deep-water
 solve is deterministic, and at kh >= 5 the finite-depth and deep-water A(w) agree to about
 0.1 %: the seabed (more than 1 m below the device bottom) does not affect the high-frequency
-limit at the tolerance of the state-space fit. ``tests/test_hydro.py`` checks that the deep
+limit at the tolerance of the state-space fit. ``tests/hydro/test_bem.py`` checks that the deep
 cylinder's A(14 rad/s) equals the deep-water A_inf within 1 %; the float's A(w) approaches
 its A_inf only algebraically (A33(14) is about 17 % below A_inf), like its damping.
 

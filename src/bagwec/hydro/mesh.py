@@ -6,9 +6,9 @@ that the outward normal (from the device into the water) of the segment with dir
 (dr, dz) is (-dz, dr) / |(dr, dz)|. The polyline is revolved into one wedge of
 ``n_sectors`` quadrilaterals (triangles on the axis) and wrapped in a
 ``capytaine.RotationSymmetricMesh``: the BEM then uses the block-circulant solver (25-35 times
-faster than a merged mesh, see ``notes/capytaine-3.0.md``). The wedge is built here rather than
-with ``RotationSymmetricMesh.from_profile_points``, which sorts the points by z and inverts
-half of a top-to-bottom profile with flat parts.
+faster than a merged mesh, measured with capytaine 3.0.0 on 2 cores). The wedge is built here
+rather than with ``RotationSymmetricMesh.from_profile_points``, which sorts the points by z
+and inverts half of a top-to-bottom profile with flat parts.
 
 Geometry (z up, z = 0 at the mean waterline):
 

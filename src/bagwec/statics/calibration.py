@@ -7,9 +7,9 @@ the six (mean bag volume, mean pressure) pairs of Tables 1 and 2: the residual o
     r_k = P_model(V_k) / (rho g) - P_table,k     [m of water],
 
 the model pressure at the tabulated volume (volume fixes the case; pressure is ill-conditioned
-near the vertical tangents). The table fit leaves a one-parameter family (the trial fit of
-DESIGN.md reproduced all six pairs within 3e-4 m along it), which the deflated heave natural
-period (1.17 s predicted in the paper, measured 1.19 s) pins down: `calibrate_family` fits
+near the vertical tangents). The table fit leaves a one-parameter family (a trial fit made
+during the design reproduced all six pairs within 3e-4 m along it), which the deflated heave
+natural period (1.17 s predicted in the paper, measured 1.19 s) pins down: `calibrate_family` fits
 the tables at fixed cone half-angles, and the hydrodynamics (`bagwec.hydro.bem`) give the
 natural period along that family; `scripts/calibrate.py` does both and writes
 `scenarios/device.toml`.

@@ -3,7 +3,7 @@
 `compiled_dae` generates C (CasADi `CodeGenerator`) for the DAE function with CasADi's
 integrator signature (t, x, z, p, u) -> (ode, alg, quad, zero) and its Jacobian, builds a
 shared library with the system C compiler (gcc -O1: -O2 builds much slower for little
-gain, notes/nonlinear-model-spike.md) and loads it with `casadi.external`. Only the block
+gain) and loads it with `casadi.external`. Only the block
 d(ode)/dx that CVODES's Newton iterations use is computed; the other Jacobian blocks are
 declared structurally zero (no forward sensitivities are run with these functions).
 `compiled_function` does the same for a function without derivatives (the mapped outputs).

@@ -3,7 +3,8 @@
 One integrator with a grid of output times covers a chunk of the run (default 5 s); the
 chunks are chained from state to state, the output rate is free. BDF order is limited to 2
 (`max_order`): orders 3-5 are not A-stable and crawl on the bag's lightly damped fast modes
-(notes/nonlinear-model-spike.md; here orders 3-5 gave no fewer steps either). With
+(a prototype of the model ran at 4x real time with them, far faster with order 2; here
+orders 3-5 gave no fewer steps either). With
 ``compiled=True`` the right-hand side, its Jacobian d(ode)/dx and the outputs are compiled
 to C once and cached (`bagwec.timedomain.codegen`).
 
@@ -131,7 +132,7 @@ def irregular_input(model: BagModel, components, omega_db, excitation, dt: float
     with d0 = F1 - F0 - F0' D - F0'' D^2 / 2, d1 = F1' - F0' - F0'' D, d2 = F1'' - F0''.
     The error is of order (w D)^6 / 46080 per component (2e-6 at the JONSWAP peak of
     Tp = 1.6 s for D = 0.25 s); over the whole band up to 14 rad/s the largest error
-    measured is 3e-4 of the peak force (tests/test_simulate.py checks < 1e-3). The input
+    measured is 3e-4 of the peak force (tests/timedomain/test_integrate.py checks < 1e-3). The input
     changes only every D (each change restarts the BDF history).
 
     Returns
@@ -188,8 +189,7 @@ def jit_options(flags=("-O1",)) -> dict:
     """CasADi options that compile the integrator's right-hand side and Jacobian with gcc.
 
     CasADi generates C for the oracle functions and builds them with the system compiler
-    ("shell" JIT); -O1 because -O2 is much slower to build for little gain
-    (notes/nonlinear-model-spike.md).
+    ("shell" JIT); -O1 because -O2 is much slower to build for little gain.
     """
     import shutil
 

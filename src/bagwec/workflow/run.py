@@ -5,7 +5,7 @@ Stages (each timed and reported on stderr as it finishes):
 1. statics: the case's mean equilibrium and the S trajectory (`bagwec.statics.chain`,
    `bagwec.statics.trajectory`);
 2. hydrodynamics: the BEM database of that equilibrium: ``[run] database``, else the
-   committed reference database ``tests/data/hydro_<case>.nc`` when its content hash
+   committed reference database ``bagwec/hydro/data/hydro_<case>.nc`` when its content hash
    matches, else the cache (computed if missing: minutes of BEM) (`bagwec.hydro.bem`);
 3. linear model: the frequency-domain model Y x = F and its RAOs (`bagwec.frequency.linear`,
    `bagwec.frequency.response`);
@@ -167,14 +167,14 @@ class _Progress:
 
 
 def reference_database_dir() -> Path:
-    """``tests/data`` of the source checkout (the committed reference BEM databases)."""
+    """The folder of the committed reference BEM databases (`bagwec.hydro.bem.reference_dir`)."""
     from bagwec.hydro.bem import reference_database_dirs
 
     return reference_database_dirs()[-1]
 
 
 def reference_database(case_name: str, eq) -> Path | None:
-    """``tests/data/hydro_<case>.nc`` if it exists and its content hash is ``eq``'s, else None.
+    """``bagwec/hydro/data/hydro_<case>.nc`` if it exists and its hash is ``eq``'s, else None.
 
     The hash (`bagwec.hydro.bem.content_hash`) covers the equilibrium, the frequencies and the
     mesh resolution, so a stale reference database is never used.
@@ -196,7 +196,7 @@ def resolve_database(scenario, eq, settings: RunSettings, *, progress: bool = Fa
     """The BEM database of a scenario's equilibrium and where it came from.
 
     Order: ``[run] database`` (relative to the scenario file); the committed reference
-    database ``tests/data/hydro_<case>.nc`` if its content hash equals the equilibrium's;
+    database ``bagwec/hydro/data/hydro_<case>.nc`` if its content hash equals the equilibrium's;
     the cache (`bagwec.hydro.bem.load_or_compute`, computed if missing).
 
     Returns

@@ -3,8 +3,9 @@
  * The model itself is CasADi-generated C (bag_model.c: bag_ode, bag_outputs, bag_limits and
  * their forward directional derivatives bag_ode_fwd, bag_out_fwd); model_data.h holds the
  * sizes, default parameters, excitation table and value-reference layout written by
- * bagwec.fmu.export. Variables: fmu/README.md. No global mutable state: every instance owns its
- * memory (several instances in one process are independent).
+ * bagwec.fmu.export. Variables: bagwec/fmu/c/README.md (documentation/README.md in the FMU).
+ * No global mutable state: every instance owns its memory (several instances in one process
+ * are independent).
  */
 #include <float.h>
 #include <math.h>

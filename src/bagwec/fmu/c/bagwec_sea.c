@@ -1,4 +1,4 @@
-/* Irregular sea of the bagwec FMU (see bagwec_sea.h and fmu/README.md).
+/* Irregular sea of the bagwec FMU (see bagwec_sea.h and bagwec/fmu/c/README.md).
  *
  * Realisation (identical to bagwec.timedomain.waves.irregular_wave with repeat_factor 1.05):
  *   dw = 2 pi / (1.05 duration),  w_k = k dw for k = ceil(w_min / dw) .. floor(w_max / dw),

@@ -2,7 +2,7 @@
  *
  * The same realisation as bagwec.timedomain.waves.jonswap_wave /
  * bagwec.timedomain.rng.random_phases (Python) for the same parameters and seed; see
- * fmu/README.md and bagwec.fmu.export.fmu_sea.
+ * bagwec/fmu/c/README.md and bagwec.fmu.export.fmu_sea.
  */
 #ifndef BAGWEC_SEA_H
 #define BAGWEC_SEA_H
