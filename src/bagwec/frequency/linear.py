@@ -217,7 +217,7 @@ def static_node_residual(eq: Equilibrium) -> np.ndarray:
     Returns
     -------
     ndarray, shape (2N,)
-        Residual in the order of `statics.basis_mode_names` [N].
+        Residual in the order of `bagwec.statics.chain.basis_mode_names` [N].
     """
     device = eq.device
     fb, cyl, water = device.float_body, device.cylinder, device.water
@@ -329,7 +329,7 @@ def linear_model(eq: Equilibrium, case: Case | None = None) -> LinearModel:
     Parameters
     ----------
     eq : Equilibrium
-        Mean equilibrium (`statics.solve_case`).
+        Mean equilibrium (`bagwec.statics.chain.solve_case`).
     case : Case, optional
         Air system and PTO; default ``eq.case`` (same mean bag volume expected).
 

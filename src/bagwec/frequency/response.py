@@ -170,7 +170,7 @@ def response(model: LinearModel, coeffs: HydroCoefficients, omegas=None, *,
         [rad/s]; default the database frequencies.
     optimal_pto : bool
         Use the PTO conductance that maximises the power at every frequency
-        (`frequency.optimal_pto_conductance`) instead of the case's.
+        (`bagwec.frequency.linear.optimal_pto_conductance`) instead of the case's.
 
     Returns
     -------

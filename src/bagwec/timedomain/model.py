@@ -315,7 +315,7 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     hydro : Hydrodynamics, optional
         Basis-mode hydrodynamics; default `Hydrodynamics.strip_estimate` (no BEM, tests).
     equilibrium : Equilibrium, optional
-        The mean equilibrium (default `statics.solve_case`).
+        The mean equilibrium (default `bagwec.statics.chain.solve_case`).
     pto_law : {"linear", "quadratic"}, optional
         Default ``device.pto.law``. "quadratic" uses ``pto_quadratic`` K [Pa s2/m6]
         (R Q + K Q|Q| = dp); it is a parameter, so it can also be set per run.
