@@ -2,14 +2,13 @@
 validation reference forced by the time-domain runs' own excitation."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from bagwec.workflow.case import CaseAssembly, assemble
+from tests.conftest import REPO
 
-REPO = Path(__file__).resolve().parents[2]
 CASE_M = REPO / "scenarios" / "case_M.toml"
 
 

@@ -1,7 +1,4 @@
-"""Helpers shared by the CLI subcommands: scenario argument, JSON output.
-
-Depends on: config.jsonsafe (the one JSON conversion and its NaN policy).
-"""
+"""Helpers shared by the CLI subcommands: scenario argument, JSON output."""
 
 from __future__ import annotations
 

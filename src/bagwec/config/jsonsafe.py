@@ -5,8 +5,6 @@ Used for everything bagwec writes as JSON (the CLI's ``--json`` output, run summ
 NaN policy: every non-finite float (NaN, +inf, -inf; Python or numpy, alone or inside an
 array) becomes ``None``, i.e. JSON ``null``, "no value". The output therefore always passes
 ``json.dumps(..., allow_nan=False)``: strict JSON, readable by any parser.
-
-Depends on: nothing inside bagwec.
 """
 
 from __future__ import annotations

@@ -4,8 +4,6 @@
 else ``~/.cache/bagwec/<kind>``. The kinds are the BEM databases (``hydro``, by
 `bagwec.hydro.bem`) and the compiled model libraries (``codegen``, by
 `bagwec.timedomain.codegen`). The folder is not created here.
-
-Depends on: nothing inside bagwec.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The ``[sea]`` and ``[run]`` sections of a scenario file, validated for ``bagwec run``.
 
-`bagwec.scenario.load_scenario` hands these two sections on untouched in
+`bagwec.config.scenario.load_scenario` hands these two sections on untouched in
 ``Scenario.extras``; this module checks every key (unknown keys, types, ranges: a
 `ScenarioError` naming the file, the key, the value and the allowed range) and turns them
 into `SeaState` objects and one `RunSettings`.
@@ -41,8 +41,6 @@ Without ``[sea]`` the sea is a JONSWAP of Hs 0.02 m, Tp 1.6 s (small, linear reg
     tol_spectrum = 0.05     # relative tolerance on response variances, nonlinear vs linear
     tol_fmu = 0.02          # relative tolerance FMU vs nonlinear (amplitudes, power) [-],
                             # and [rad] on phases
-
-Depends on: scenario (ScenarioError).
 """
 
 from __future__ import annotations

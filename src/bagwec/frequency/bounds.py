@@ -1,6 +1,6 @@
 """Capture-width bounds and the rigid-body reference (finite-depth linear wave theory).
 
-Used by `bagwec.frequency` to turn absorbed power into capture width and to draw the two
+Used by `bagwec.frequency.linear` to turn absorbed power into capture width and to draw the two
 upper bounds and the reference curves of the paper's figures 10-13:
 
 - incident power per unit crest width J = 1/2 rho g A^2 v_g (finite-depth linear theory);
@@ -12,8 +12,6 @@ upper bounds and the reference curves of the paper's figures 10-13:
   period); its resonance is `bagwec.hydro.bem.rigid_heave_resonance`.
 
 The wave number and group velocity are `bagwec.hydro.dispersion`'s.
-
-Depends on: hydro.dispersion.
 """
 
 from __future__ import annotations

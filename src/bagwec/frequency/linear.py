@@ -4,7 +4,7 @@ Why node coordinates
 --------------------
 The paper's unknowns were the radial displacements of the arc-element midpoints, the
 cylinder heave xi3, the float-cylinder relative heave xi7 and one dynamic tension tau. Here
-the bag is the chain of N straight inextensible elements of `bagwec.statics` (one
+the bag is the chain of N straight inextensible elements of `bagwec.statics.chain` (one
 discretisation everywhere, docs/architecture.md), and the unknowns are the amplitudes of
 the BEM basis modes, which ARE node displacements:
 
@@ -34,8 +34,6 @@ t_n . (E_{n+1} - E_n) of the linearised inextensibility, v = dV_bag/dxi,
 c_i = V_i / (gamma p_bar) the isentropic compliances and g = 1/R the PTO's volume
 conductance (`solve`). Y is complex symmetric when A and B are (they are symmetrised,
 reciprocity), which is what makes the energy balance exact.
-
-Depends on: device, statics (Equilibrium), bounds; reads hydro databases (paper convention).
 """
 
 from __future__ import annotations
@@ -219,7 +217,7 @@ def static_node_residual(eq: Equilibrium) -> np.ndarray:
     Returns
     -------
     ndarray, shape (2N,)
-        Residual in the order of `statics.basis_mode_names` [N].
+        Residual in the order of `bagwec.statics.chain.basis_mode_names` [N].
     """
     device = eq.device
     fb, cyl, water = device.float_body, device.cylinder, device.water
@@ -445,7 +443,7 @@ def hydro_coefficients(ds, mode_names=None, equilibrium: Equilibrium | None = No
     Parameters
     ----------
     ds : xarray.Dataset
-        From `bagwec.hydro.load_database` (attribute time_convention must be the paper's).
+        From `bagwec.hydro.bem.load_database` (attribute time_convention must be the paper's).
     mode_names : list of str, optional
         Order of the model's coordinates; default the database order.
     equilibrium : Equilibrium, optional

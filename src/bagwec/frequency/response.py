@@ -7,9 +7,6 @@ scenario and a database in one call (what the ``bagwec rao`` command prints). Al
 variables carry ``long_name`` and ``units`` from `VARIABLE_ATTRS`; complex amplitudes are
 per unit incident wave amplitude A, in the paper's x(t) = Re(X e^{+i w t}), phase relative
 to the incident wave elevation at the device axis.
-
-Depends on: config, statics, hydro (dispersion, resonance, modes), frequency.linear,
-frequency.bounds.
 """
 
 from __future__ import annotations
@@ -126,7 +123,7 @@ def rigid_reference(model: LinearModel, coeffs: HydroCoefficients, omegas) -> di
     reference (paper figures 11-13, grey lines).
 
     Rigid heave = float_heave + cylinder_heave + sum(bag_z) of the same database
-    (c = `bagwec.modes.rigid_heave_combination`): A_r = c^T A c, B_r = c^T B c,
+    (c = `bagwec.hydro.modes.rigid_heave_combination`): A_r = c^T A c, B_r = c^T B c,
     X_r = c^T X; mass M_float + M_cyl (= rho times the displaced volume, eq 2), stiffness
     C = rho g pi R_w^2. PTO damping B_r(w_0) at the undamped resonance
     C = w_0^2 (M + A_r(w_0)), and the optimum at every period (`bounds.rigid_heave_capture`).
@@ -181,7 +178,7 @@ def response_dataset(model: LinearModel, coeffs: HydroCoefficients, omegas=None,
         [rad/s]; default the database frequencies.
     optimal_pto : bool
         Use the PTO conductance that maximises the power at every frequency
-        (`frequency.optimal_pto_conductance`) instead of the case's.
+        (`bagwec.frequency.linear.optimal_pto_conductance`) instead of the case's.
 
     Returns
     -------
@@ -283,10 +280,10 @@ def scenario_response(scenario, database, omegas=None, *, tanks: str | None = No
 
     Parameters
     ----------
-    scenario : bagwec.scenario.Scenario
+    scenario : bagwec.config.scenario.Scenario
     database : xarray.Dataset
         Paper-convention database of the scenario's mean equilibrium
-        (`bagwec.hydro.load_database` / `load_or_compute`); its bag nodes are checked
+        (`bagwec.hydro.bem.load_database` / `load_or_compute`); its bag nodes are checked
         against the statics.
     omegas : array_like, optional
         [rad/s]; default the database frequencies.

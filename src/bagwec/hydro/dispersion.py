@@ -2,8 +2,6 @@
 
 The one place bagwec solves w^2 = g k tanh(k h); the frequency-domain bounds and
 responses (`bagwec.frequency`), the seas (`bagwec.timedomain.waves`) and the runs import it.
-
-Depends on: config.device (the default gravity).
 """
 
 from __future__ import annotations

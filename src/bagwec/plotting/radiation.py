@@ -1,7 +1,4 @@
-"""Plot of a radiation state-space fit against its BEM data (`bagwec.timedomain.radiation`).
-
-Depends on: timedomain.radiation (the fit), plotting.save.
-"""
+"""Plot of a radiation state-space fit against its BEM data (`bagwec.timedomain.radiation`)."""
 
 from __future__ import annotations
 

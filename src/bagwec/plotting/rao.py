@@ -1,7 +1,4 @@
-"""The paper's figure 10 layout of linear responses (``bagwec rao --plot``).
-
-Depends on: plotting.save (takes `bagwec.frequency.response` Datasets).
-"""
+"""The paper's figure 10 layout of linear responses (``bagwec rao --plot``)."""
 
 from __future__ import annotations
 

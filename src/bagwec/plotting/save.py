@@ -3,8 +3,6 @@
 Every plot (`bagwec.plotting.statics`, `.run`, `.radiation`, `.rao`, the scenario scripts)
 gets pyplot from `pyplot()` and writes through `save_figure`, which creates the folder,
 closes the figure and returns the path of the file.
-
-Depends on: nothing inside bagwec.
 """
 
 from __future__ import annotations

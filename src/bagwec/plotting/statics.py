@@ -1,7 +1,4 @@
-"""Plots of the statics (paper figure 5 layout), written by `bagwec.plotting.save`.
-
-Depends on: config.scenario, statics, plotting.save.
-"""
+"""Plots of the statics (paper figure 5 layout), written by `bagwec.plotting.save`."""
 
 from __future__ import annotations
 

@@ -47,8 +47,6 @@ The S trajectory (continuation in volume, vertical tangents, the three equilibri
 pressure) and the mean equilibrium of an operating case (`solve_case`, which needs the
 trajectory's branch labels) are in `bagwec.statics.trajectory`, built on this module's state
 solvers (`solve_state`, `continue_state`, `dp_dv`, `equilibrium_from_state`).
-
-Depends on: config.device.
 """
 
 from __future__ import annotations

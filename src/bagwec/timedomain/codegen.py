@@ -1,9 +1,9 @@
-"""C code of the nonlinear model for CVODES, compiled once and cached (`bagwec.model`).
+"""C code of the nonlinear model for CVODES, compiled once and cached (`bagwec.timedomain.model`).
 
 `compiled_dae` generates C (CasADi `CodeGenerator`) for the DAE function with CasADi's
 integrator signature (t, x, z, p, u) -> (ode, alg, quad, zero) and its Jacobian, builds a
 shared library with the system C compiler (gcc -O1: -O2 builds much slower for little
-gain, notes/nonlinear-model-spike.md) and loads it with `casadi.external`. Only the block
+gain) and loads it with `casadi.external`. Only the block
 d(ode)/dx that CVODES's Newton iterations use is computed; the other Jacobian blocks are
 declared structurally zero (no forward sensitivities are run with these functions).
 `compiled_function` does the same for a function without derivatives (the mapped outputs).
@@ -12,8 +12,6 @@ The libraries are cached under ``bagwec.config.paths.cache_dir("codegen")``
 (``$BAGWEC_CACHE_DIR/codegen``, default ``~/.cache/bagwec/codegen``), named by the SHA-256
 of the generated C of the function, the CasADi version and the flags: the same model reuses
 its library across processes.
-
-Depends on: config.paths (takes CasADi expressions).
 """
 
 from __future__ import annotations

@@ -1,11 +1,12 @@
-"""Time-domain runs of the nonlinear model (`bagwec.model`) with CasADi's CVODES.
+"""Time-domain runs of the nonlinear model (`bagwec.timedomain.model`) with CasADi's CVODES.
 
 One integrator with a grid of output times covers a chunk of the run (default 5 s); the
 chunks are chained from state to state, the output rate is free. BDF order is limited to 2
 (`max_order`): orders 3-5 are not A-stable and crawl on the bag's lightly damped fast modes
-(notes/nonlinear-model-spike.md; here orders 3-5 gave no fewer steps either). With
+(a prototype of the model ran at 4x real time with them, far faster with order 2; here
+orders 3-5 gave no fewer steps either). With
 ``compiled=True`` the right-hand side, its Jacobian d(ode)/dx and the outputs are compiled
-to C once and cached (`bagwec.model_codegen`).
+to C once and cached (`bagwec.timedomain.codegen`).
 
 Excitation: a regular wave enters through the model's parameters (amplitude, frequency,
 phase, ramp and X(w) at its frequency: exact in time); an irregular sea through the
@@ -13,15 +14,13 @@ integrator's piecewise input as a quintic Hermite polynomial per knot interval (
 0.25 s) matching the exact excitation and its first two derivatives (`irregular_input`).
 Each change of the input restarts the BDF history, hence knots coarser than the output.
 
-Validity limits (`bagwec.model.LIMIT_NAMES`) are checked on every output sample after each
-chunk; the first sample where one turns negative stops the run: the limit, the crossing time
-(linear interpolation between the last valid and the first invalid sample) and everything
-computed before are kept. An integration failure (CVODES error, too many steps per output
-interval, non-finite state) also stops the run; the chunk is then re-run one output interval
-at a time to keep what was valid. The result never holds NaN: the time axis ends at the last
-valid sample.
-
-Depends on: model, waves.
+Validity limits (`bagwec.timedomain.model.LIMIT_NAMES`) are checked on every output sample
+after each chunk; the first sample where one turns negative stops the run: the limit, the
+crossing time (linear interpolation between the last valid and the first invalid sample)
+and everything computed before are kept. An integration failure (CVODES error, too many
+steps per output interval, non-finite state) also stops the run; the chunk is then re-run
+one output interval at a time to keep what was valid. The result never holds NaN: the time
+axis ends at the last valid sample.
 """
 
 from __future__ import annotations
@@ -140,7 +139,7 @@ def irregular_input(model: BagModel, components, dt: float, n_samples: int,
     with d0 = F1 - F0 - F0' D - F0'' D^2 / 2, d1 = F1' - F0' - F0'' D, d2 = F1'' - F0''.
     The error is of order (w D)^6 / 46080 per component (2e-6 at the JONSWAP peak of
     Tp = 1.6 s for D = 0.25 s); over the whole band up to 14 rad/s the largest error
-    measured is 3e-4 of the peak force (tests/test_simulate.py checks < 1e-3). The input
+    measured is 3e-4 of the peak force (tests/timedomain/test_integrate.py checks < 1e-3). The input
     changes only every D (each change restarts the BDF history).
 
     Returns
@@ -198,8 +197,7 @@ def jit_options(flags=("-O1",)) -> dict:
     """CasADi options that compile the integrator's right-hand side and Jacobian with gcc.
 
     CasADi generates C for the oracle functions and builds them with the system compiler
-    ("shell" JIT); -O1 because -O2 is much slower to build for little gain
-    (notes/nonlinear-model-spike.md).
+    ("shell" JIT); -O1 because -O2 is much slower to build for little gain.
     """
     import shutil
 
@@ -211,7 +209,7 @@ def jit_options(flags=("-O1",)) -> dict:
 
 
 def _compiled(model: BagModel) -> dict:
-    """The model's DAE and outputs as cached compiled libraries (`bagwec.model_codegen`)."""
+    """The model's DAE and outputs as cached compiled libraries (`bagwec.timedomain.codegen`)."""
     if "_compiled" not in model.__dict__:
         from bagwec.timedomain.codegen import compiled_dae, compiled_function
 
@@ -263,7 +261,7 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
     max_steps : int
         Largest number of CVODES steps per output interval (then: integration failure).
     compiled : bool
-        Compile the right-hand side and its Jacobian to C (`bagwec.codegen`).
+        Compile the right-hand side and its Jacobian to C (`bagwec.timedomain.codegen`).
     progress : bool
         tqdm progress bar over the chunks.
     ramp_duration : float, optional

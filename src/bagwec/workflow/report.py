@@ -1,7 +1,4 @@
-"""``report.md`` of a ``bagwec run`` folder: stages, model, validation tables, plots.
-
-Depends on: pipeline results only (duck-typed), validation (row type).
-"""
+"""``report.md`` of a ``bagwec run`` folder: stages, model, validation tables, plots."""
 
 from __future__ import annotations
 
@@ -40,7 +37,7 @@ def _err(row, which) -> str:
 
 
 def validation_markdown(rows) -> str:
-    """Markdown table of `bagwec.validation.Comparison` rows."""
+    """Markdown table of `bagwec.validation.analysis.Comparison` rows."""
     lines = ["| quantity | unit | linear | nonlinear | FMU | nonlinear vs linear | | "
              "FMU vs nonlinear | |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]

@@ -300,7 +300,7 @@ def run(scenario_path, out=None, *, shorten: bool = False, overrides: dict | Non
     Parameters
     ----------
     scenario_path : path
-        Case file with optional ``[sea]`` and ``[run]`` sections (`bagwec.runspec`).
+        Case file with optional ``[sea]`` and ``[run]`` sections (`bagwec.config.runspec`).
     out : path, optional
         Run folder (default ``runs/<scenario stem>``).
     shorten : bool

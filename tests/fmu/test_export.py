@@ -1,10 +1,10 @@
-"""FMU export (bagwec.fmu): standards, same sea in C, agreement with simulate and the RAOs.
+"""FMU export (bagwec.fmu.export): standards, same sea in C, agreement with simulate and the RAOs.
 
 One FMU is built per session (case M with its committed BEM database bagwec/hydro/data/hydro_M.nc
 and the fitted radiation model, as `bagwec export-fmu scenarios/case_M.toml` builds it) and
 shared by the tests. Reference figures come from the Python model itself:
-`bagwec.simulate` (CVODES), a Python ROS2 with the same algorithm as the C step, and the
-frequency-domain model `bagwec.frequency`.
+`bagwec.timedomain.integrate` (CVODES), a Python ROS2 with the same algorithm as the C step, and the
+frequency-domain model `bagwec.frequency.linear`.
 """
 
 import ctypes
@@ -18,14 +18,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.conftest import REPO, reference_database, reference_path, scenario_path
+
 pytest.importorskip("fmpy")
 if shutil.which("gcc") is None and shutil.which("cc") is None:
     pytest.skip("no C compiler", allow_module_level=True)
 
 from fmpy import simulate_fmu  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
-DATABASE_M = REPO / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc"
+# every test here builds C (the session FMU, or the sea library) with gcc
+pytestmark = pytest.mark.integration
 
 
 @pytest.fixture(scope="session")
@@ -33,10 +35,7 @@ def built(tmp_path_factory):
     from bagwec.fmu.export import export_fmu
     from bagwec.workflow.case import assemble
 
-    if not DATABASE_M.exists():
-        pytest.fail(f"no committed BEM database {DATABASE_M}")
-    model = assemble(REPO / "scenarios" / "case_M.toml", hydro="bem",
-                     database=DATABASE_M).nonlinear
+    model = assemble(scenario_path("M"), hydro="bem", database=reference_path("M")).nonlinear
     path = tmp_path_factory.mktemp("fmu") / "case_M.fmu"
     result = export_fmu(model, path, model_identifier="bagwec_M")
     # (omega, X) arrays of the model's own table, for the reference computations below
@@ -324,16 +323,15 @@ def test_jonswap_equals_simulate(built):
 
 
 def test_small_regular_waves_reproduce_raos(built):
-    """Steady-state harmonics at 6 periods (a = 1 mm) within 2 % of bagwec.frequency with
+    """Steady-state harmonics at 6 periods (a = 1 mm) within 2 % of bagwec.frequency.linear with
     the same BEM database (its tabulated A, B, X; the FMU carries the fitted memory model)."""
     from bagwec.frequency import linear as frequency
-    from bagwec.hydro import bem as hydro
 
     model = built["model"]
     periods = np.linspace(0.8, 2.5, 6)[::-1]  # omega increasing
     omegas = 2 * np.pi / periods
     lin = frequency.linear_model(model.equilibrium, model.case)
-    coeffs = frequency.hydro_coefficients(hydro.load_database(DATABASE_M), lin.mode_names,
+    coeffs = frequency.hydro_coefficients(reference_database("M"), lin.mode_names,
                                           model.equilibrium)
     ref = frequency.solve(lin, coeffs, omegas)
     amp, n_fit = 0.001, 10
@@ -555,7 +553,7 @@ def test_cli_export_and_wheel(tmp_path):
     from bagwec.cli.main import main
 
     out = tmp_path / "case_M.fmu"
-    assert main(["export-fmu", str(REPO / "scenarios" / "case_M.toml"), "-o", str(out),
+    assert main(["export-fmu", str(scenario_path("M")), "-o", str(out),
                  "--optimisation=-O1"]) == 0
     assert validate_fmu(str(out)) == []
     with pytest.raises(ValueError, match="fmi"):
@@ -580,8 +578,7 @@ def _raise_fmi4(out):
     from bagwec.workflow.case import assemble
     from bagwec.workflow.export import export_case
 
-    export_case(assemble(REPO / "scenarios" / "case_M.toml", hydro="strip"), out,
-                fmi_version=4)
+    export_case(assemble(scenario_path("M"), hydro="strip"), out, fmi_version=4)
 
 
 @pytest.mark.slow

@@ -1,20 +1,17 @@
-"""Tests of bagwec.radiation: impulse responses, Ogilvie relations, MIMO state-space fit.
+"""Tests of bagwec.timedomain.radiation: impulse responses, Ogilvie relations, MIMO state-space fit.
 
 Tier 1: synthetic passive kernels K(s) = sum_k Gamma_k s / (s^2 + alpha_k s + beta_k) with PSD
 Gamma_k, whose impulse responses and state spaces are known in closed form.
 Tier 2: the float-alone capytaine database tests/data/float_alone.nc (make_float_alone.py).
 """
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from bagwec.timedomain import radiation as rad
 from bagwec.timedomain.vectorfit import section_impulse, section_response
+from tests.conftest import DATA, reference_path, scenario_path
 
-DATA = Path(__file__).parent / "data"
-REFERENCE = __import__("bagwec.hydro.bem").hydro.bem.reference_dir()
 OMEGA = np.concatenate([np.arange(0.3, 12.0, 0.15), np.arange(12.5, 25.01, 0.5)])
 
 
@@ -237,6 +234,7 @@ def _harmonic(t, z, omega):
     return c[0] + 1j * c[1]
 
 
+@pytest.mark.integration
 def test_cummins_regular_waves_reproduce_the_rao(float_fit):
     from scipy.integrate import solve_ivp
 
@@ -290,6 +288,7 @@ def _convolution_heave(t, force, kernel, mass, a_inf, c33):
     return z
 
 
+@pytest.mark.integration
 def test_state_space_matches_direct_convolution_in_irregular_sea(float_fit):
     from scipy.integrate import solve_ivp
 
@@ -325,13 +324,10 @@ def test_device_fit_acceptance(case, capsys):
     """`bagwec fit --json` on the committed database: stable, passive, max_rel_error <= 2 %."""
     import json
 
-    path = REFERENCE / f"hydro_{case}.nc"
-    if not path.exists():
-        pytest.fail(f"{path.name} not committed yet")
     from bagwec.cli.main import main
 
-    scenario = Path(__file__).parents[1] / "scenarios" / f"case_{case}.toml"
-    assert main(["fit", str(scenario), "--database", str(path), "--json"]) == 0
+    assert main(["fit", str(scenario_path(case)), "--database", str(reference_path(case)),
+                 "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["stable"] is True
     assert out["passivity_margin"] >= 0
