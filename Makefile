@@ -22,7 +22,9 @@ $(STAMP): pyproject.toml
 #   test-slow  -m slow        tests of more than about 20 s each (full BEM, long runs)
 #   test       test-fast, then test-slow (CI)
 # Every tier must collect tests: pytest's exit status 5 (none collected) fails the target.
-test: test-fast test-slow
+test: venv
+	$(MAKE) test-fast
+	$(MAKE) test-slow
 
 test-unit: venv
 	$(PY) -m pytest -q -m "not slow and not integration"

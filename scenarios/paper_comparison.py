@@ -29,12 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-from bagwec.config.scenario import load_scenario
 from bagwec.frequency import response
 from bagwec.hydro import bem as hydro
 from bagwec.plotting.rao import plot_figure10
 from bagwec.plotting.save import pyplot, save_figure
-from bagwec.statics.trajectory import solve_case
+from bagwec.workflow.case import assemble
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -42,14 +41,14 @@ PERIODS = np.linspace(0.6, 3.0, 400)  # [s]
 QUICK_PERIODS = np.linspace(0.6, 3.0, 60)  # [s] --quick
 
 
-def database_for(name: str, directory: Path, compute: bool):
+def case_for(name: str, directory: Path, compute: bool):
+    """Case ``name`` (`bagwec.workflow.case.assemble`) with ``directory/hydro_<name>.nc`` as
+    its database, else (``compute``) its own (cache, shipped reference, or BEM)."""
     path = directory / f"hydro_{name}.nc"
-    if path.exists():
-        return hydro.load_database(path)
-    if not compute:
+    if not path.exists() and not compute:
         raise SystemExit(f"{path} missing: commit the database or pass --compute")
-    scenario = load_scenario(HERE / f"case_{name}.toml")
-    return hydro.load_or_compute(solve_case(scenario.device, scenario.case))
+    scenario = HERE / ("deflated.toml" if name == "deflated" else f"case_{name}.toml")
+    return assemble(scenario, database=path if path.exists() else None)
 
 
 def peaks(period, values, rel_prominence: float = 0.05) -> list[float]:
@@ -103,16 +102,19 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     periods = QUICK_PERIODS if args.quick else PERIODS
 
-    databases = {}
+    cases = {}
+
+    def case(name):
+        if name not in cases:
+            cases[name] = case_for(name, args.database_dir, args.compute)
+        return cases[name]
 
     def run(name, **kw):
-        if name not in databases:
-            databases[name] = database_for(name, args.database_dir, args.compute)
-        scenario = load_scenario(HERE / f"case_{name}.toml")
-        w_db = databases[name]["omega"].values
+        database = case(name).database.dataset
+        w_db = database["omega"].values
         w = 2 * math.pi / periods
         w = w[(w >= w_db.min()) & (w <= w_db.max())]
-        return response.scenario_response(scenario, databases[name], w, **kw)
+        return response.scenario_response(case(name).scenario, database, w, **kw)
 
     rows = []
     print("1. Regular-wave response, cases U, M, L (case tanks and PTO tubes)")
@@ -143,9 +145,8 @@ def main(argv=None) -> None:
                      f"{near - 1.32:+.3f} s"))
     deflated = args.database_dir / "hydro_deflated.nc"
     if deflated.exists():
-        sc = load_scenario(HERE / "deflated.toml")
-        period = hydro.rigid_device_heave_period(solve_case(sc.device, sc.case),
-                                                 hydro.load_database(deflated))
+        period = hydro.rigid_device_heave_period(case("deflated").equilibrium,
+                                                 case("deflated").database.dataset)
         rows.append(("deflated heave natural period [s] (predicted)", "1.17", f"{period:.3f}",
                      f"{period - 1.17:+.3f} s; measured 1.19: {period - 1.19:+.3f} s"))
 
@@ -219,8 +220,7 @@ def main(argv=None) -> None:
           "exerts no mean vertical force on the float)")
     best = {}
     for name in ("M1", "M2", "M3", "M"):
-        sc = load_scenario(HERE / f"case_{name}.toml")
-        force = solve_case(sc.device, sc.case).vertical_force
+        force = case(name).equilibrium.vertical_force
         const = float(run(name)["capture_width"].max())
         opt = float(run(name, optimal_pto=True)["capture_width"].max())
         best[name] = (const, opt)

@@ -1,1 +1,2 @@
-"""plotting."""
+"""Layer 8, plotting: every figure, written through `bagwec.plotting.save.save_figure`.
+"""

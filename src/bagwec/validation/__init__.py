@@ -1,1 +1,2 @@
-"""validation."""
+"""Layer 7, validation: harmonic and spectral analysis of linear vs nonlinear vs FMU runs.
+"""

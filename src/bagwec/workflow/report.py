@@ -77,8 +77,8 @@ def _model_lines(outcome) -> list[str]:
                      f"margin {r.passivity_margin:.2g}")
     m = outcome.model
     if m is not None:
-        lines.append(f"- nonlinear model: {m.n_x} states ({getattr(m, 'n_r', '?')} radiation),"
-                     f" PTO law {m.pto_law}")
+        lines.append(f"- nonlinear model: {m.n_x} states ({m.n_r} radiation), PTO law "
+                     f"{m.pto_law}; CVODES with the right-hand side compiled to C")
     if outcome.response is not None and outcome.linear.model.has_air:
         resp = outcome.response
         i = int(resp["power"].values.argmax())

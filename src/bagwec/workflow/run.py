@@ -46,8 +46,8 @@ if TYPE_CHECKING:
 
 __all__ = ["RunOutcome", "SeaResult", "run", "fmu_run", "STAGES"]
 
-STAGES = ("statics", "hydrodynamics", "linear model", "radiation fit", "time domain", "FMU",
-          "validation and output")
+STAGES = ("statics", "hydrodynamics", "linear model", "radiation fit",
+          "time domain (compiled)", "FMU", "validation and output")
 
 
 @dataclass
@@ -341,7 +341,7 @@ def run(scenario_path, out=None, *, shorten: bool = False, overrides: dict | Non
         _stage_linear(outcome)
     with prog.stage("radiation fit"):
         _stage_fit(outcome)
-    with prog.stage("time domain"):
+    with prog.stage("time domain (compiled)"):
         if outcome.model is not None:
             for sea in seas:
                 outcome.seas.append(_stage_time_domain(outcome, sea, stream))
