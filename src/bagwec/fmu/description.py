@@ -1,7 +1,8 @@
 """Variables, value references and ``modelDescription.xml`` of the bagwec FMU (FMI 2.0, 3.0).
 
-One table (`fmu_variables`) drives the XML, the C value-reference macros of
-``model_data.h`` and the variable list of ``fmu/README.md``, so the three cannot disagree.
+One variable list (`fmu_variables`, built from the parameter and input table of
+`bagwec.fmu.parameters` and `OUTPUTS`) drives the XML of both versions; the same `VR`
+gives the C value-reference macros of ``model_data.h``.
 
 Value-reference layout (Real unless noted)::
 
@@ -13,7 +14,7 @@ Value-reference layout (Real unless noted)::
     201 ..       inputs excitation_<basis mode> (2N of them)
     1000 + i     state i (local), 2000 + i its derivative
 
-Depends on: statics (basis-mode names).
+Depends on: fmu.parameters.
 """
 
 from __future__ import annotations
@@ -21,6 +22,13 @@ from __future__ import annotations
 import datetime
 from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
+
+from bagwec.fmu.parameters import (
+    EXCITATION_INPUT,
+    INTEGER_PARAMETERS,
+    PTO_CONTROL,
+    REAL_PARAMETERS,
+)
 
 __all__ = ["REAL_PARAMETERS", "INTEGER_PARAMETERS", "OUTPUTS", "UNITS", "FmuVariable",
            "fmu_variables", "model_description", "model_description_fmi3",
@@ -30,30 +38,6 @@ __all__ = ["REAL_PARAMETERS", "INTEGER_PARAMETERS", "OUTPUTS", "UNITS", "FmuVari
 VR = {"time": 0, "par0": 1, "wave_mode": 20, "seed": 21, "out0": 100, "pto_control": 200,
       "exc0": 201, "x0": 1000, "dx0": 2000}
 
-#: (name, unit, default, lower, upper, description); the pto_conductance default is the case's.
-REAL_PARAMETERS = (
-    ("wave_amplitude", "m", 0.03, 0.0, 1.0, "regular wave amplitude (wave_mode 0)"),
-    ("wave_period", "s", 1.5, 0.1, 100.0, "regular wave period (wave_mode 0)"),
-    ("hs", "m", 0.05, 1e-6, 2.0, "JONSWAP significant wave height (wave_mode 1)"),
-    ("tp", "s", 1.5, 0.1, 100.0, "JONSWAP peak period (wave_mode 1)"),
-    ("gamma", "1", 3.3, 1.0, 10.0, "JONSWAP peak enhancement factor (wave_mode 1)"),
-    ("ramp_time", "s", 10.0, 0.0, 1e6, "half-cosine start-up ramp of the waves"),
-    ("pto_conductance", "m3/(s.Pa)", None, 0.0, 1.0,
-     "PTO volume conductance 1/R (capillary tubes), multiplied by the input pto_control"),
-    ("wave_duration", "s", 10800.0, 1.0, 1e7,
-     "length of the JONSWAP realisation: repeat period 1.05 wave_duration sets the frequency "
-     "step (as bagwec.waves.irregular_wave)"),
-    ("wave_dt", "s", 0.25, 1e-3, 2.0,
-     "knot spacing of the JONSWAP excitation: quintic Hermite in between, as bagwec "
-     "simulate's input (hold x dt = 5 x 0.05 s)"),
-    ("step_size", "s", 0.025, 1e-5, 1.0,
-     "largest internal step of Co-Simulation (exponential integrator ETD2RK)"),
-)
-#: (name, default, description)
-INTEGER_PARAMETERS = (
-    ("wave_mode", 0, "0 regular wave, 1 JONSWAP sea, 2 external excitation inputs only"),
-    ("seed", 1, "SplitMix64 seed of the JONSWAP phases (0 .. 2^31-1)"),
-)
 #: (name, unit, description): eta then the bagwec simulate time-series names.
 OUTPUTS = (
     ("eta", "m", "incident wave elevation at the device axis (0 in wave_mode 2)"),
@@ -110,21 +94,25 @@ def fmu_variables(basis_names, n_states: int, pto_conductance: float,
     # no "time" variable: optional in FMI 2, and FMI Library (libcosim) rejects one without
     # a start value, which the standard forbids for the independent variable
     out = []
-    for i, (name, unit, default, lo, hi, desc) in enumerate(REAL_PARAMETERS):
-        start = pto_conductance if default is None else default
-        out.append(FmuVariable(name, VR["par0"] + i, "Real", "parameter", "fixed", unit, desc,
-                               start=float(start), initial="exact", minimum=lo, maximum=hi))
-    for name, default, desc in INTEGER_PARAMETERS:
-        lo, hi = (0, 2) if name == "wave_mode" else (0, 2**31 - 1)
-        out.append(FmuVariable(name, VR[name], "Integer", "parameter", "fixed", None, desc,
-                               start=default, initial="exact", minimum=lo, maximum=hi))
-    out.append(FmuVariable("pto_control", VR["pto_control"], "Real", "input", "continuous", "1",
-                           "PTO conductance factor (control input): effective conductance = "
-                           "pto_conductance * pto_control", start=1.0, minimum=0.0))
+    for i, p in enumerate(REAL_PARAMETERS):
+        start = pto_conductance if p.default is None else p.default
+        out.append(FmuVariable(p.name, VR["par0"] + i, "Real", p.causality, p.variability,
+                               p.unit, p.description, start=float(start), initial="exact",
+                               minimum=float(p.minimum), maximum=float(p.maximum)))
+    for p in INTEGER_PARAMETERS:
+        out.append(FmuVariable(p.name, VR[p.name], "Integer", p.causality, p.variability,
+                               p.unit, p.description, start=int(p.default), initial="exact",
+                               minimum=int(p.minimum), maximum=int(p.maximum)))
+    c = PTO_CONTROL
+    out.append(FmuVariable(c.name, VR["pto_control"], "Real", c.causality, c.variability,
+                           c.unit, c.description, start=float(c.default),
+                           minimum=float(c.minimum), maximum=float(c.maximum)))
+    e = EXCITATION_INPUT
     for b, name in enumerate(basis_names):
-        out.append(FmuVariable(f"excitation_{name}", VR["exc0"] + b, "Real", "input",
-                               "continuous", "N", f"external excitation force on the BEM basis "
-                               f"mode {name}, added to the wave excitation", start=0.0))
+        out.append(FmuVariable(e.name.format(mode=name), VR["exc0"] + b, "Real", e.causality,
+                               e.variability, e.unit, e.description.format(mode=name),
+                               start=float(e.default), minimum=float(e.minimum),
+                               maximum=float(e.maximum)))
     for i, (name, unit, desc) in enumerate(OUTPUTS):
         out.append(FmuVariable(name, VR["out0"] + i, "Real", "output", "continuous", unit, desc))
     first_state = len(out) + 1
@@ -259,7 +247,7 @@ def model_description_fmi3(variables, *, model_identifier: str, token: str, desc
 
     The same variables and value references as `model_description`, plus ``time`` (value
     reference 0) as the independent variable; FMI 3 refers to states, outputs and
-    derivatives by value reference. No event indicators (see fmu/bagwec_fmi3.c).
+    derivatives by value reference. No event indicators (see bagwec/fmu/c/bagwec_fmi3.c).
     """
     caps = ('canGetAndSetFMUState="true" canSerializeFMUState="true" '
             'providesDirectionalDerivatives="true"')

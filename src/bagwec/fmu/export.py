@@ -242,8 +242,8 @@ def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}
     mean_p = model.equilibrium.pressure
     out_offset = [mean_p if n in ("p1", "p2") else 0.0 for n in fmu_out]
     basis_map = np.vstack([model.basis_jacobian.T, model.tension_basis[None, :]])
-    real_defaults = [model.defaults["pto_conductance"] if d is None else d
-                     for _, _, d, _, _, _ in REAL_PARAMETERS]
+    real_defaults = [model.defaults["pto_conductance"] if p.default is None else p.default
+                     for p in REAL_PARAMETERS]
     sizes = {k: max(getattr(f, f"sz_{k}")() for f in functions) for k in ("arg", "res", "iw",
                                                                            "w")}
     n_p = len(PARAMETER_NAMES)

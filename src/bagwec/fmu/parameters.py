@@ -1,0 +1,93 @@
+"""The FMU's parameters and inputs, written once: defaults, ranges, units, descriptions.
+
+This table generates the ``<ModelVariables>`` entries of both FMI versions
+(`bagwec.fmu.description.fmu_variables`) and the defaults of ``model_data.h``. The sea
+defaults are the project's
+(`bagwec.config.runspec.SEA_DEFAULTS`); ``wave_mode`` defaults to the regular wave and
+``wave_duration`` (3 h) to the length of a standard sea state.
+
+Value references: the real parameters are ``VR["par0"] + i`` in `REAL_PARAMETERS` order,
+the integer ones ``VR[name]`` (`bagwec.fmu.description.VR`).
+
+Depends on: config.runspec (SEA_DEFAULTS).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from bagwec.config.runspec import SEA_DEFAULTS
+
+__all__ = ["Parameter", "REAL_PARAMETERS", "INTEGER_PARAMETERS", "PARAMETERS", "PTO_CONTROL",
+           "EXCITATION_INPUT", "INPUTS"]
+
+
+class Parameter(NamedTuple):
+    """One row of the table: a parameter, or an input (causality "input")."""
+
+    name: str
+    unit: str | None
+    default: float | int | None  # None: the case's value (pto_conductance)
+    minimum: float | int
+    maximum: float | int
+    description: str
+    type: str = "Real"  # "Real" (FMI 3 Float64) or "Integer" (Int32)
+    causality: str = "parameter"
+    variability: str = "fixed"
+
+
+def _sea_default(key: str, unit: str):
+    """`SEA_DEFAULTS[key]`, checking that its unit is the FMU variable's ("" is "1")."""
+    value, sea_unit = SEA_DEFAULTS[key]
+    if (sea_unit or "1") != unit:
+        raise ValueError(f"SEA_DEFAULTS[{key!r}] is in {sea_unit!r}, the FMU uses {unit!r}")
+    return value
+
+
+#: Real parameters in value-reference order (VR["par0"] + i).
+REAL_PARAMETERS = (
+    Parameter("wave_amplitude", "m", _sea_default("amplitude_m", "m"), 0.0, 1.0,
+              "regular wave amplitude (wave_mode 0)"),
+    Parameter("wave_period", "s", _sea_default("period_s", "s"), 0.1, 100.0,
+              "regular wave period (wave_mode 0)"),
+    Parameter("hs", "m", _sea_default("hs_m", "m"), 1e-6, 2.0,
+              "JONSWAP significant wave height (wave_mode 1)"),
+    Parameter("tp", "s", _sea_default("tp_s", "s"), 0.1, 100.0,
+              "JONSWAP peak period (wave_mode 1)"),
+    Parameter("gamma", "1", _sea_default("gamma", "1"), 1.0, 10.0,
+              "JONSWAP peak enhancement factor (wave_mode 1)"),
+    Parameter("ramp_time", "s", _sea_default("ramp_s", "s"), 0.0, 1e6,
+              "half-cosine start-up ramp of the waves"),
+    Parameter("pto_conductance", "m3/(s.Pa)", None, 0.0, 1.0,
+              "PTO volume conductance 1/R (capillary tubes), multiplied by the input "
+              "pto_control"),
+    Parameter("wave_duration", "s", 10800.0, 1.0, 1e7,
+              "length of the JONSWAP realisation: repeat period 1.05 wave_duration sets the "
+              "frequency step (as bagwec.waves.irregular_wave)"),
+    Parameter("wave_dt", "s", 0.25, 1e-3, 2.0,
+              "knot spacing of the JONSWAP excitation: quintic Hermite in between, as bagwec "
+              "simulate's input (hold x dt = 5 x 0.05 s)"),
+    Parameter("step_size", "s", 0.025, 1e-5, 1.0,
+              "largest internal step of Co-Simulation (exponential integrator ETD2RK)"),
+)
+#: Integer parameters (value references VR[name]).
+INTEGER_PARAMETERS = (
+    Parameter("wave_mode", None, 0, 0, 2,
+              "0 regular wave, 1 JONSWAP sea, 2 external excitation inputs only",
+              type="Integer"),
+    Parameter("seed", None, _sea_default("seed", "1"), 0, 2**31 - 1,
+              "SplitMix64 seed of the JONSWAP phases (0 .. 2^31-1)", type="Integer"),
+)
+PARAMETERS = REAL_PARAMETERS + INTEGER_PARAMETERS
+#: The control input (VR["pto_control"]).
+PTO_CONTROL = Parameter("pto_control", "1", 1.0, 0.0, 1e6,
+                        "PTO conductance factor (control input): effective conductance = "
+                        "pto_conductance * pto_control", causality="input",
+                        variability="continuous")
+#: The external forces, one input per BEM basis mode (VR["exc0"] + b): the name and the
+#: description are templates of the mode's name.
+EXCITATION_INPUT = Parameter("excitation_{mode}", "N", 0.0, -1e9, 1e9,
+                             "external excitation force on the BEM basis mode {mode}, added "
+                             "to the wave excitation", causality="input",
+                             variability="continuous")
+INPUTS = (PTO_CONTROL, EXCITATION_INPUT)
