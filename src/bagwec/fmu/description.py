@@ -2,7 +2,8 @@
 
 One variable list (`fmu_variables`, built from the parameter and input table of
 `bagwec.fmu.parameters` and `OUTPUTS`) drives the XML of both versions; the same `VR`
-gives the C value-reference macros of ``model_data.h``.
+gives the C value-reference macros of ``model_data.h``, and `bagwec.fmu.parameters.c_header`
+the C ranges, so the XML and the C cannot disagree.
 
 Value-reference layout (Real unless noted)::
 

@@ -1,4 +1,4 @@
-"""FMU export of the nonlinear model: CasADi C code + the FMI wrapper of ``fmu/`` + gcc.
+"""FMU export of the nonlinear model: CasADi C code + the FMI wrapper of ``fmu/c`` + gcc.
 
 What goes into the archive
 --------------------------
@@ -6,17 +6,21 @@ What goes into the archive
   ``bag_ode``, outputs ``bag_outputs``, validity limits ``bag_limits`` and their forward
   directional derivatives ``bag_ode_fwd``, ``bag_out_fwd`` (SX ``jtimes``: no dense Jacobian
   is generated, which keeps the C small; notes/nonlinear-model-spike.md).
-- ``sources/model_data.h``: sizes, default parameters, the excitation table X(w) of the
-  model's excitation components, the map of the 2N basis-mode input forces to them,
-  value references (`bagwec.fmu_xml.VR`), output selection and offsets.
-- ``sources/bagwec_fmi2.c``, ``bagwec_sea.c``, ``bagwec_solver.c`` (+ headers): the
-  hand-written wrapper from the repository's ``fmu/`` folder.
-- FMI 3.0 (``fmi_version=3``): also ``bagwec_fmi3.c``, the fmi3* adapter over the fmi2*
-  functions (hidden by a linker version script), ``sources/buildDescription.xml``, the
-  binary in ``binaries/x86_64-linux/`` and a 3.0 ``modelDescription.xml``.
-- ``binaries/linux64/<id>.so``: gcc ``-shared -fPIC -O2 -std=c99 -fvisibility=hidden -lm``
-  (needs only libc and libm), FMI headers from fmpy's installed package.
-- ``modelDescription.xml`` (`bagwec.fmu_xml`), ``documentation/README.md``.
+- ``sources/model_data.h``: sizes, default model parameters, the excitation table X(w) of
+  the model's excitation components, the map of the 2N basis-mode input forces to them,
+  value references (`bagwec.fmu.description.VR`), output selection and offsets.
+- ``sources/bagwec_parameters.h``: defaults and limits of the FMU's parameters and inputs
+  (`bagwec.fmu.parameters.c_header`, the table the XML is written from).
+- The hand-written wrapper from ``bagwec/fmu/c`` (`WRAPPER_FILES`): ``bagwec_model.c/.h``
+  (instance data, variables, calls into the CasADi functions, checks, FMU state),
+  ``bagwec_step.c/.h`` (the ETD2RK Co-Simulation step), ``bagwec_solver.c/.h`` (its matrix
+  functions), ``bagwec_sea.c/.h`` (the JONSWAP sea) and the front-end of the FMI version,
+  ``bagwec_fmi2.c`` or ``bagwec_fmi3.c`` (state machine, argument checks). FMI 3.0 adds
+  ``sources/buildDescription.xml``.
+- ``binaries/linux64/<id>.so`` (FMI 2.0) or ``binaries/x86_64-linux/<id>.so`` (FMI 3.0): gcc
+  ``-shared -fPIC -O2 -std=c99 -fvisibility=hidden -lm`` (needs only libc and libm; only the
+  fmi2* or fmi3* functions are exported), FMI headers from fmpy's installed package.
+- ``modelDescription.xml`` (`bagwec.fmu.description`), ``documentation/README.md``.
 
 Co-Simulation integrates with ETD2RK (Cox & Matthews 2002), an exponential integrator of
 order 2 built on L, the Jacobian of the right-hand side at the static equilibrium (zero
@@ -44,7 +48,7 @@ t_n = n wave_dt (a Bluestein transform in blocks, exact phases) and the quintic 
 in between that `bagwec.simulate.irregular_input` builds with hold * dt = wave_dt.
 wave_mode 2: only the external inputs (added to the waves in the other modes).
 
-Depends on: model, waves, simulate (excitation helpers), fmu_xml.
+Depends on: timedomain (model, waves), fmu.description, fmu.parameters.
 """
 
 from __future__ import annotations
@@ -64,24 +68,26 @@ import numpy as np
 
 from bagwec.fmu.description import (
     OUTPUTS,
-    REAL_PARAMETERS,
     VR,
     build_description_fmi3,
     fmu_variables,
     model_description,
     model_description_fmi3,
 )
+from bagwec.fmu.parameters import EXCITATION_INPUT, c_header
 from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, PARAMETER_NAMES, BagModel
 
 __all__ = ["ExportResult", "fmu_source_dir", "fmi_header_dir", "fmu_sea",
            "synthetic_excitation", "generate_sources", "compile_binary", "export_fmu",
            "export_scenario", "WRAPPER_FILES"]
 
-#: The hand-written C files of ``fmu/`` copied into ``sources/`` (FMI 2.0).
-WRAPPER_FILES = ("bagwec_fmi2.c", "bagwec_sea.c", "bagwec_sea.h", "bagwec_solver.c",
-                 "bagwec_solver.h")
-#: FMI 3.0 adds the adapter over the FMI 2.0 functions.
-WRAPPER_FILES_FMI3 = (*WRAPPER_FILES, "bagwec_fmi3.c")
+#: The hand-written C files of ``fmu/c`` common to both FMI versions: the model, the
+#: Co-Simulation step and its matrix functions, the sea.
+WRAPPER_COMMON = ("bagwec_model.c", "bagwec_model.h", "bagwec_step.c", "bagwec_step.h",
+                  "bagwec_solver.c", "bagwec_solver.h", "bagwec_sea.c", "bagwec_sea.h")
+#: The wrapper files copied into ``sources/`` per FMI version: the common ones and the
+#: version's front-end.
+WRAPPER_FILES = {2: (*WRAPPER_COMMON, "bagwec_fmi2.c"), 3: (*WRAPPER_COMMON, "bagwec_fmi3.c")}
 #: Platform folder of the binary per FMI version.
 PLATFORM_DIR = {2: "linux64", 3: "x86_64-linux"}
 _STATE_TAG = 0xBA6EC002
@@ -101,11 +107,8 @@ class ExportResult:
 
 
 def fmu_source_dir() -> Path:
-    """The folder with the C wrapper templates.
-
-    Installed wheel: ``bagwec/_fmu`` inside the package (copied there by setup.py's build);
-    source checkout (editable install): the repository's top-level ``fmu/``.
-    """
+    """The folder with the hand-written C of the wrapper: ``bagwec/fmu/c`` (package data,
+    in a source checkout and in an installed wheel alike)."""
     folder = Path(__file__).resolve().parent / "c"
     if not (folder / "bagwec_fmi2.c").is_file():
         raise FileNotFoundError(f"bagwec FMU wrapper sources not found in {folder}")
@@ -206,7 +209,7 @@ def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}
     guid : str
         Written into model_data.h.
     fmi_version : int
-        2, or 3 (adds the FMI 3.0 adapter ``bagwec_fmi3.c``).
+        2 or 3: the front-end copied, ``bagwec_fmi2.c`` or ``bagwec_fmi3.c``.
 
     Returns
     -------
@@ -217,6 +220,8 @@ def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}
 
     from bagwec.statics.chain import basis_mode_names
 
+    if fmi_version not in WRAPPER_FILES:
+        raise ValueError(f"fmi_version = {fmi_version!r}: must be 2 or 3")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     omega_db, x_model = (np.asarray(v) for v in excitation)
@@ -232,7 +237,7 @@ def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}
     gen.generate(str(folder) + "/")
     c_bytes = (folder / "bag_model.c").stat().st_size
     src = fmu_source_dir()
-    wrapper = WRAPPER_FILES_FMI3 if fmi_version == 3 else WRAPPER_FILES
+    wrapper = WRAPPER_FILES[fmi_version]
     for name in wrapper:
         shutil.copyfile(src / name, folder / name)
     basis = basis_mode_names(model.equilibrium.n_elements)
@@ -242,8 +247,6 @@ def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}
     mean_p = model.equilibrium.pressure
     out_offset = [mean_p if n in ("p1", "p2") else 0.0 for n in fmu_out]
     basis_map = np.vstack([model.basis_jacobian.T, model.tension_basis[None, :]])
-    real_defaults = [model.defaults["pto_conductance"] if p.default is None else p.default
-                     for p in REAL_PARAMETERS]
     sizes = {k: max(getattr(f, f"sz_{k}")() for f in functions) for k in ("arg", "res", "iw",
                                                                            "w")}
     n_p = len(PARAMETER_NAMES)
@@ -262,7 +265,6 @@ def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}
         f"#define BW_IP_OMEGA {PARAMETER_NAMES.index('wave_omega')}",
         f"#define BW_IP_AMPLITUDE {PARAMETER_NAMES.index('wave_amplitude')}",
         f"#define BW_IP_EXC {n_p}",
-        f"#define BW_WAVE_MODE_DEFAULT {0}", f"#define BW_SEED_DEFAULT {1}",
         f"#define BW_STATE_TAG {_STATE_TAG}u",
         f"#define BW_VR_TIME {VR['time']}", f"#define BW_VR_PAR0 {VR['par0']}",
         f"#define BW_VR_WAVE_MODE {VR['wave_mode']}", f"#define BW_VR_SEED {VR['seed']}",
@@ -270,28 +272,28 @@ def generate_sources(model: BagModel, excitation, folder, *, guid: str = "{GUID}
         f"#define BW_VR_EXC0 {VR['exc0']}", f"#define BW_VR_X0 {VR['x0']}",
         f"#define BW_VR_DX0 {VR['dx0']}", "",
         _c_array("bw_p_default", p_default), _c_array("bw_x0", model.initial_state()),
-        _c_array("bw_real_par_default", real_defaults),
         _c_array("bw_omega_db", omega_db.astype(float)),
         _c_array("bw_x_re", x_model.real), _c_array("bw_x_im", x_model.imag),
         _c_array("bw_basis_map", basis_map),
         _c_array("bw_out_index", out_index, "int"), _c_array("bw_out_offset", out_offset),
-        "static const char *bw_limit_names[BW_NLIM] = {"
+        "static const char *const bw_limit_names[BW_NLIM] = {"
         + ", ".join(f'"{n}"' for n in LIMIT_NAMES) + "};",
-        "static const char *bw_basis_names[BW_NBASIS] = {"
-        + ", ".join(f'"excitation_{n}"' for n in basis) + "};",
+        "static const char *const bw_basis_names[BW_NBASIS] = {"
+        + ", ".join(f'"{EXCITATION_INPUT.name.format(mode=n)}"' for n in basis) + "};",
         "#endif", ""]
     (folder / "model_data.h").write_text("\n".join(lines))
-    files = ["bag_model.c", "bag_model.h", "model_data.h", *wrapper]
+    (folder / "bagwec_parameters.h").write_text(c_header(model.defaults["pto_conductance"]))
+    files = ["bag_model.c", "bag_model.h", "model_data.h", "bagwec_parameters.h", *wrapper]
     return {"files": files, "generated_c_bytes": c_bytes}
 
 
-def compile_binary(folder, output, *, optimisation: str = "-O2", compiler: str | None = None,
-                   export_prefix: str | None = None) -> float:
+def compile_binary(folder, output, *, optimisation: str = "-O2",
+                   compiler: str | None = None) -> float:
     """Compile the C sources of ``folder`` into the shared library ``output``; seconds taken.
 
-    gcc -shared -fPIC <opt> -std=c99 -fvisibility=hidden -I<fmpy headers> *.c -lm; with
-    ``export_prefix`` (e.g. "fmi3") a linker version script keeps only the symbols starting
-    with it global (the FMI 3.0 binary hides the fmi2* functions it is built on).
+    gcc -shared -fPIC <opt> -std=c99 -fvisibility=hidden -I<fmpy headers> *.c -lm: only the
+    functions the FMI header declares (fmi2* or fmi3*, whichever front-end is in ``folder``)
+    are exported.
     """
     cc = compiler or shutil.which("gcc") or shutil.which("cc")
     if cc is None:
@@ -302,15 +304,9 @@ def compile_binary(folder, output, *, optimisation: str = "-O2", compiler: str |
     sources = sorted(str(p) for p in folder.glob("*.c"))
     cmd = [cc, "-shared", "-fPIC", optimisation, "-std=c99", "-fvisibility=hidden",
            f"-I{folder}", f"-I{fmi_header_dir()}", *sources, "-o", str(output), "-lm"]
-    if export_prefix is not None:
-        script = output.parent / f".{output.stem}.map"
-        script.write_text(f"{{ global: {export_prefix}*; local: *; }};\n")
-        cmd.append(f"-Wl,--version-script={script}")
     start = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     elapsed = time.perf_counter() - start
-    if export_prefix is not None:
-        script.unlink()
     if proc.returncode != 0:
         raise RuntimeError(f"FMU compilation failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
     return elapsed
@@ -340,8 +336,8 @@ def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
     path : path
         The .fmu file written.
     fmi_version : int
-        2 or 3 (the FMI 3.0 interface is an adapter over the FMI 2.0 functions, same
-        variables and value references plus ``time``; ``binaries/x86_64-linux``).
+        2 or 3 (the same model and variables behind the front-end of the version; FMI 3.0
+        adds ``time`` as the independent variable, ``binaries/x86_64-linux``).
     model_identifier : str
         C identifier: the binary's name.
     optimisation : str
@@ -388,8 +384,7 @@ def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
         (tmp / "modelDescription.xml").write_text(xml)
         platform = PLATFORM_DIR[fmi_version]
         binary = tmp / "binaries" / platform / f"{model_identifier}.so"
-        seconds = compile_binary(src, binary, optimisation=optimisation,
-                                 export_prefix="fmi3" if fmi_version == 3 else None)
+        seconds = compile_binary(src, binary, optimisation=optimisation)
         readme = fmu_source_dir() / "README.md"
         path.parent.mkdir(parents=True, exist_ok=True)
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:

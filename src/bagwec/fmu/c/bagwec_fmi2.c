@@ -1,648 +1,422 @@
-/* FMI 2.0 Model Exchange + Co-Simulation wrapper of the bagwec device model.
+/* FMI 2.0 Model Exchange + Co-Simulation front-end of the bagwec device model.
  *
- * The model itself is CasADi-generated C (bag_model.c: bag_ode, bag_outputs, bag_limits and
- * their forward directional derivatives bag_ode_fwd, bag_out_fwd); model_data.h holds the
- * sizes, default parameters, excitation table and value-reference layout written by
- * bagwec.fmu. Variables: fmu/README.md. No global mutable state: every instance owns its
- * memory (several instances in one process are independent).
+ * Thin: every function checks the FMI 2.0 state machine first (the table `allowed` below,
+ * from the state tables of the standard, sections 3.2.3 and 4.2.4), then calls the model
+ * (bagwec_model.h) or the Co-Simulation step (bagwec_step.h). An illegal call returns
+ * fmi2Error with a logged message naming the function and the state. Variables:
+ * README.md. No global mutable state: every instance owns its memory.
  */
-#include <float.h>
-#include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
-#include "bag_model.h"
-#include "bagwec_sea.h"
-#include "bagwec_solver.h"
-#include "model_data.h"
+#include "bagwec_model.h"
+#include "bagwec_step.h"
 
-#define PI_D 3.141592653589793
+/* Source-code FMUs compiled together with others are built with FMI2_FUNCTION_PREFIX
+ * (e.g. -DFMI2_FUNCTION_PREFIX=bagwec_M_): the functions are then named
+ * bagwec_M_fmi2GetReal etc. The standard fmi2Functions.h does this through fmi2FullName;
+ * the copy shipped with fmpy always uses the plain names. Redefine fmi2FullName as the
+ * standard does (the fmi2* name macros expand it where they are used, so they follow) and
+ * declare the prefixed functions with their standard types. */
+#ifdef FMI2_FUNCTION_PREFIX
+#undef fmi2FullName
+#define bw2_paste(a, b) a##b
+#define bw2_paste_expanded(a, b) bw2_paste(a, b)
+#define fmi2FullName(name) bw2_paste_expanded(FMI2_FUNCTION_PREFIX, name)
+#define BW2_DECLARE(f) f##TYPE f;
+BW2_DECLARE(fmi2GetTypesPlatform) BW2_DECLARE(fmi2GetVersion)
+BW2_DECLARE(fmi2SetDebugLogging) BW2_DECLARE(fmi2Instantiate) BW2_DECLARE(fmi2FreeInstance)
+BW2_DECLARE(fmi2SetupExperiment) BW2_DECLARE(fmi2EnterInitializationMode)
+BW2_DECLARE(fmi2ExitInitializationMode) BW2_DECLARE(fmi2Terminate) BW2_DECLARE(fmi2Reset)
+BW2_DECLARE(fmi2GetReal) BW2_DECLARE(fmi2GetInteger) BW2_DECLARE(fmi2GetBoolean)
+BW2_DECLARE(fmi2GetString) BW2_DECLARE(fmi2SetReal) BW2_DECLARE(fmi2SetInteger)
+BW2_DECLARE(fmi2SetBoolean) BW2_DECLARE(fmi2SetString) BW2_DECLARE(fmi2GetFMUstate)
+BW2_DECLARE(fmi2SetFMUstate) BW2_DECLARE(fmi2FreeFMUstate)
+BW2_DECLARE(fmi2SerializedFMUstateSize) BW2_DECLARE(fmi2SerializeFMUstate)
+BW2_DECLARE(fmi2DeSerializeFMUstate) BW2_DECLARE(fmi2GetDirectionalDerivative)
+BW2_DECLARE(fmi2EnterEventMode) BW2_DECLARE(fmi2NewDiscreteStates)
+BW2_DECLARE(fmi2EnterContinuousTimeMode) BW2_DECLARE(fmi2CompletedIntegratorStep)
+BW2_DECLARE(fmi2SetTime) BW2_DECLARE(fmi2SetContinuousStates) BW2_DECLARE(fmi2GetDerivatives)
+BW2_DECLARE(fmi2GetEventIndicators) BW2_DECLARE(fmi2GetContinuousStates)
+BW2_DECLARE(fmi2GetNominalsOfContinuousStates) BW2_DECLARE(fmi2SetRealInputDerivatives)
+BW2_DECLARE(fmi2GetRealOutputDerivatives) BW2_DECLARE(fmi2DoStep) BW2_DECLARE(fmi2CancelStep)
+BW2_DECLARE(fmi2GetStatus) BW2_DECLARE(fmi2GetRealStatus) BW2_DECLARE(fmi2GetIntegerStatus)
+BW2_DECLARE(fmi2GetBooleanStatus) BW2_DECLARE(fmi2GetStringStatus)
+#endif
 
-typedef enum { ST_INSTANTIATED, ST_INIT, ST_RUN, ST_EVENT, ST_TERMINATED, ST_ERROR } phase_t;
+/* ---------------------------------------------------------------- state machine */
+/* The states of FMI 2.0 this FMU can be in, one bit each (stepInProgress and stepCanceled
+ * never occur: fmi2DoStep is synchronous). Model Exchange goes through instantiated,
+ * initializationMode, eventMode and continuousTimeMode, Co-Simulation through instantiated,
+ * initializationMode, stepComplete and stepFailed (after fmi2DoStep returned fmi2Discard).
+ * error follows a failed fmi2ExitInitializationMode; an invalid value refused by a setter
+ * leaves the state as it is. */
+enum {
+    ST_INSTANTIATED = 1 << 0,
+    ST_INIT = 1 << 1,
+    ST_EVENT = 1 << 2,
+    ST_CONTINUOUS = 1 << 3,
+    ST_STEP_COMPLETE = 1 << 4,
+    ST_STEP_FAILED = 1 << 5,
+    ST_TERMINATED = 1 << 6,
+    ST_ERROR = 1 << 7
+};
 
-/* Real parameters in value-reference order (VR_PAR0 + i). */
-enum { P_WAVE_AMPLITUDE, P_WAVE_PERIOD, P_HS, P_TP, P_GAMMA, P_RAMP_TIME, P_PTO_CONDUCTANCE,
-       P_WAVE_DURATION, P_WAVE_DT, P_STEP_SIZE, N_REAL_PAR };
-static const char *real_par_names[N_REAL_PAR] = {
-    "wave_amplitude", "wave_period", "hs", "tp", "gamma", "ramp_time", "pto_conductance",
-    "wave_duration", "wave_dt", "step_size"};
-static const double real_par_lo[N_REAL_PAR] = {0.0, 0.1, 1e-6, 0.1, 1.0, 0.0, 0.0, 1.0, 1e-3,
-                                               1e-5};
-static const double real_par_hi[N_REAL_PAR] = {1.0, 100.0, 2.0, 100.0, 10.0, 1e6, 1.0, 1e7,
-                                               2.0, 1.0};
+static const char *state_name(int state) {
+    switch (state) {
+        case ST_INSTANTIATED: return "instantiated";
+        case ST_INIT: return "initializationMode";
+        case ST_EVENT: return "eventMode";
+        case ST_CONTINUOUS: return "continuousTimeMode";
+        case ST_STEP_COMPLETE: return "stepComplete";
+        case ST_STEP_FAILED: return "stepFailed";
+        case ST_TERMINATED: return "terminated";
+        case ST_ERROR: return "error";
+        default: return "unknown";
+    }
+}
+
+/* every state of an instance */
+#define ME_ANY (ST_INSTANTIATED | ST_INIT | ST_EVENT | ST_CONTINUOUS | ST_TERMINATED | ST_ERROR)
+#define CS_ANY (ST_INSTANTIATED | ST_INIT | ST_STEP_COMPLETE | ST_STEP_FAILED | ST_TERMINATED \
+                | ST_ERROR)
+/* variables readable (in the error state for debugging) */
+#define ME_GET (ST_INIT | ST_EVENT | ST_CONTINUOUS | ST_TERMINATED | ST_ERROR)
+#define CS_GET (ST_INIT | ST_STEP_COMPLETE | ST_STEP_FAILED | ST_TERMINATED | ST_ERROR)
+
+typedef enum {
+    F_SetDebugLogging, F_FreeInstance, F_SetupExperiment, F_EnterInitializationMode,
+    F_ExitInitializationMode, F_Terminate, F_Reset, F_GetReal, F_GetInteger, F_GetBoolean,
+    F_GetString, F_SetReal, F_SetInteger, F_SetBoolean, F_SetString, F_GetFMUstate,
+    F_SetFMUstate, F_FreeFMUstate, F_SerializedFMUstateSize, F_SerializeFMUstate,
+    F_DeSerializeFMUstate, F_GetDirectionalDerivative, F_EnterEventMode, F_NewDiscreteStates,
+    F_EnterContinuousTimeMode, F_CompletedIntegratorStep, F_SetTime, F_SetContinuousStates,
+    F_GetDerivatives, F_GetEventIndicators, F_GetContinuousStates,
+    F_GetNominalsOfContinuousStates, F_SetRealInputDerivatives, F_GetRealOutputDerivatives,
+    F_DoStep, F_CancelStep, F_GetStatus, F_GetRealStatus, F_GetIntegerStatus,
+    F_GetBooleanStatus, F_GetStringStatus, N_FUNCTIONS
+} function_t;
+
+/* The states in which each function may be called, for a Model Exchange and for a
+ * Co-Simulation instance (0: never). fmi2GetTypesPlatform, fmi2GetVersion and
+ * fmi2Instantiate take no instance: they are allowed before any instance exists. */
+static const struct {
+    const char *name;
+    int me, cs;
+} allowed[N_FUNCTIONS] = {
+    [F_SetDebugLogging] = {"fmi2SetDebugLogging", ME_ANY, CS_ANY},
+    [F_FreeInstance] = {"fmi2FreeInstance", ME_ANY, CS_ANY},
+    [F_SetupExperiment] = {"fmi2SetupExperiment", ST_INSTANTIATED, ST_INSTANTIATED},
+    [F_EnterInitializationMode] = {"fmi2EnterInitializationMode", ST_INSTANTIATED,
+                                   ST_INSTANTIATED},
+    [F_ExitInitializationMode] = {"fmi2ExitInitializationMode", ST_INIT, ST_INIT},
+    [F_Terminate] = {"fmi2Terminate", ST_EVENT | ST_CONTINUOUS,
+                     ST_STEP_COMPLETE | ST_STEP_FAILED},
+    [F_Reset] = {"fmi2Reset", ME_ANY, CS_ANY},
+    [F_GetReal] = {"fmi2GetReal", ME_GET, CS_GET},
+    [F_GetInteger] = {"fmi2GetInteger", ME_GET, CS_GET},
+    [F_GetBoolean] = {"fmi2GetBoolean", ME_GET, CS_GET},
+    [F_GetString] = {"fmi2GetString", ME_GET, CS_GET},
+    /* parameters before the end of initialisation, inputs also later (the model checks
+     * which variable may be set when) */
+    [F_SetReal] = {"fmi2SetReal", ST_INSTANTIATED | ST_INIT | ST_EVENT | ST_CONTINUOUS,
+                   ST_INSTANTIATED | ST_INIT | ST_STEP_COMPLETE},
+    [F_SetInteger] = {"fmi2SetInteger", ST_INSTANTIATED | ST_INIT | ST_EVENT,
+                      ST_INSTANTIATED | ST_INIT | ST_STEP_COMPLETE},
+    [F_SetBoolean] = {"fmi2SetBoolean", ST_INSTANTIATED | ST_INIT | ST_EVENT,
+                      ST_INSTANTIATED | ST_INIT | ST_STEP_COMPLETE},
+    [F_SetString] = {"fmi2SetString", ST_INSTANTIATED | ST_INIT | ST_EVENT,
+                     ST_INSTANTIATED | ST_INIT | ST_STEP_COMPLETE},
+    [F_GetFMUstate] = {"fmi2GetFMUstate", ME_ANY, CS_ANY},
+    [F_SetFMUstate] = {"fmi2SetFMUstate", ME_ANY, CS_ANY},
+    [F_FreeFMUstate] = {"fmi2FreeFMUstate", ME_ANY, CS_ANY},
+    [F_SerializedFMUstateSize] = {"fmi2SerializedFMUstateSize", ME_ANY, CS_ANY},
+    [F_SerializeFMUstate] = {"fmi2SerializeFMUstate", ME_ANY, CS_ANY},
+    [F_DeSerializeFMUstate] = {"fmi2DeSerializeFMUstate", ME_ANY, CS_ANY},
+    [F_GetDirectionalDerivative] = {"fmi2GetDirectionalDerivative", ME_GET, CS_GET},
+    /* Model Exchange only */
+    [F_EnterEventMode] = {"fmi2EnterEventMode", ST_EVENT | ST_CONTINUOUS, 0},
+    [F_NewDiscreteStates] = {"fmi2NewDiscreteStates", ST_EVENT, 0},
+    [F_EnterContinuousTimeMode] = {"fmi2EnterContinuousTimeMode", ST_EVENT, 0},
+    [F_CompletedIntegratorStep] = {"fmi2CompletedIntegratorStep", ST_CONTINUOUS, 0},
+    [F_SetTime] = {"fmi2SetTime", ST_EVENT | ST_CONTINUOUS, 0},
+    [F_SetContinuousStates] = {"fmi2SetContinuousStates", ST_CONTINUOUS, 0},
+    [F_GetDerivatives] = {"fmi2GetDerivatives", ME_GET, 0},
+    [F_GetEventIndicators] = {"fmi2GetEventIndicators", ME_GET, 0},
+    [F_GetContinuousStates] = {"fmi2GetContinuousStates", ME_GET, 0},
+    [F_GetNominalsOfContinuousStates] = {"fmi2GetNominalsOfContinuousStates",
+                                         ST_INSTANTIATED | ST_EVENT | ST_CONTINUOUS
+                                         | ST_TERMINATED | ST_ERROR, 0},
+    /* Co-Simulation only */
+    [F_SetRealInputDerivatives] = {"fmi2SetRealInputDerivatives", 0,
+                                   ST_INSTANTIATED | ST_INIT | ST_STEP_COMPLETE},
+    [F_GetRealOutputDerivatives] = {"fmi2GetRealOutputDerivatives", 0,
+                                    ST_STEP_COMPLETE | ST_STEP_FAILED | ST_TERMINATED
+                                    | ST_ERROR},
+    [F_DoStep] = {"fmi2DoStep", 0, ST_STEP_COMPLETE},
+    [F_CancelStep] = {"fmi2CancelStep", 0, 0},  /* only during an asynchronous step */
+    [F_GetStatus] = {"fmi2GetStatus", 0, ST_STEP_COMPLETE | ST_STEP_FAILED | ST_TERMINATED},
+    [F_GetRealStatus] = {"fmi2GetRealStatus", 0,
+                         ST_STEP_COMPLETE | ST_STEP_FAILED | ST_TERMINATED},
+    [F_GetIntegerStatus] = {"fmi2GetIntegerStatus", 0,
+                            ST_STEP_COMPLETE | ST_STEP_FAILED | ST_TERMINATED},
+    [F_GetBooleanStatus] = {"fmi2GetBooleanStatus", 0,
+                            ST_STEP_COMPLETE | ST_STEP_FAILED | ST_TERMINATED},
+    [F_GetStringStatus] = {"fmi2GetStringStatus", 0,
+                           ST_STEP_COMPLETE | ST_STEP_FAILED | ST_TERMINATED},
+};
 
 typedef struct {
-    double time, last_time;
-    double x[BW_NX];
-    double exc_in[BW_NBASIS];
-    double pto_control;
-    double g_lin;        /* PTO conductance of the linearisation L in use (< 0: none yet) */
-    int terminated;
-    phase_t phase;
-} snapshot_t;
-
-/* the matrices of the exponential step for one step size (bagwec_solver.h), stored by
- * columns padded to BW_NXP rows: the products are axpy loops of fixed length that the
- * compiler vectorises */
-#define BW_NXP (((BW_NX) + 3) / 4 * 4)
-typedef struct {
-    double h;            /* <= 0: empty */
-    unsigned long used;  /* last use (least recently used slot is replaced) */
-    double a1[BW_NX * BW_NXP], a2[BW_NX * BW_NXP], b0[BW_NX * BW_NXP];
-} etd_slot_t;
-#define N_ETD_SLOTS 2
-
-typedef struct {
+    bw_model m;  /* m.s.phase holds the state (saved and restored with the FMU state) */
     fmi2CallbackFunctions cb;
     char name[128];
     fmi2Type type;
-    int logging;
-    snapshot_t s;
-    double par[N_REAL_PAR];
-    int wave_mode, seed;
-    double p[BW_NP];
-    double xdot[BW_NX];
-    /* solver: L = d f / d x at the equilibrium for the conductance jac_g (< 0: none) */
-    double jac[BW_NX * BW_NX], jac_g;
-    etd_slot_t slot[N_ETD_SLOTS];
-    unsigned long slot_clock;
-    double hl[BW_NX * BW_NX], phi_work[BAGWEC_PHI_WORK(BW_NX)], phi_e[BW_NX * BW_NX], phi_1[BW_NX * BW_NX],
-        phi_2[BW_NX * BW_NX];
-    double f0[BW_NX], f1[BW_NX], xa[BW_NXP], dx[BW_NXP];
-    /* input cache: u is constant over a knot interval (wave_mode 1) or a communication step */
-    int u_valid;
-    long u_knot;
-    /* CasADi work */
-    const casadi_real *arg[BW_SZ_ARG];
-    casadi_real *res[BW_SZ_RES];
-    casadi_int iw[BW_SZ_IW];
-    casadi_real w[BW_SZ_W];
-    double u[BW_NU], y[BW_NY], g[BW_NLIM];
-    int sea_ok;
-    bagwec_sea sea;
-} inst_t;
+} instance_t;
 
-/* ---------------------------------------------------------------- logging */
-static void logmsg(inst_t *c, fmi2Status st, const char *cat, const char *fmt, ...) {
-    char buf[512], msg[1024];
+/* model messages -> the fmi2 logger, whose message argument is a format string: '%'
+ * doubled (importers may or may not format it) */
+static void log_sink(void *env, bw_status status, const char *category, const char *message) {
+    instance_t *c = (instance_t *)env;
+    char msg[1024];
     size_t i, j = 0;
-    va_list ap;
-    if (!c->cb.logger) return;
-    if (st == fmi2OK && !c->logging) return;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof(buf), fmt, ap);
-    va_end(ap);
-    /* the message is the format string: escape '%' (importers may or may not format it) */
-    for (i = 0; buf[i] && j + 2 < sizeof(msg); i++) {
-        if (buf[i] == '%') msg[j++] = '%';
-        msg[j++] = buf[i];
+    for (i = 0; message[i] && j + 2 < sizeof(msg); i++) {
+        if (message[i] == '%') msg[j++] = '%';
+        msg[j++] = message[i];
     }
     msg[j] = 0;
-    c->cb.logger(c->cb.componentEnvironment, c->name, st, cat, msg);
+    c->cb.logger(c->cb.componentEnvironment, c->name, (fmi2Status)status, category, msg);
 }
 
-static fmi2Status fail(inst_t *c, const char *fmt, const char *what) {
-    logmsg(c, fmi2Error, "logStatusError", fmt, what);
-    return fmi2Error;
-}
-
-/* ---------------------------------------------------------------- model calls */
-static void call_ode(inst_t *c, double t, const double *x, double *xdot) {
-    c->arg[0] = &t; c->arg[1] = x; c->arg[2] = c->u; c->arg[3] = c->p;
-    c->res[0] = xdot;
-    bag_ode(c->arg, c->res, c->iw, c->w, 0);
-}
-
-static void call_outputs(inst_t *c, double t, const double *x) {
-    c->arg[0] = &t; c->arg[1] = x; c->arg[2] = c->u; c->arg[3] = c->p;
-    c->res[0] = c->y;
-    bag_outputs(c->arg, c->res, c->iw, c->w, 0);
-}
-
-static void call_limits(inst_t *c, double t, const double *x) {
-    c->arg[0] = &t; c->arg[1] = x; c->arg[2] = c->u; c->arg[3] = c->p;
-    c->res[0] = c->g;
-    bag_limits(c->arg, c->res, c->iw, c->w, 0);
-}
-
-/* model parameter vector from the FMU parameters and the PTO control input */
-static void make_parameters(inst_t *c) {
-    int i;
-    double omega = 2.0 * PI_D / c->par[P_WAVE_PERIOD];
-    memcpy(c->p, bw_p_default, sizeof(c->p));
-    c->p[BW_IP_PTO] = c->par[P_PTO_CONDUCTANCE] * c->s.pto_control;
-    c->p[BW_IP_RAMP] = c->par[P_RAMP_TIME];
-    c->p[BW_IP_OMEGA] = omega;
-    c->p[BW_IP_AMPLITUDE] = c->wave_mode == 0 ? c->par[P_WAVE_AMPLITUDE] : 0.0;
-    for (i = 0; i < BW_NEXC; i++) {
-        double re = 0.0, im = 0.0;
-        if (c->wave_mode == 0) {
-            re = bagwec_interp(omega, bw_omega_db, bw_x_re + i, BW_NW, BW_NEXC);
-            im = bagwec_interp(omega, bw_omega_db, bw_x_im + i, BW_NW, BW_NEXC);
-        }
-        c->p[BW_IP_EXC + i] = re;
-        c->p[BW_IP_EXC + BW_NEXC + i] = im;
+static fmi2Status status2(bw_status s) {
+    switch (s) {
+        case BW_OK: return fmi2OK;
+        case BW_WARNING: return fmi2Warning;
+        case BW_DISCARD: return fmi2Discard;
+        case BW_ERROR: return fmi2Error;
+        default: return fmi2Fatal;
     }
 }
 
-/* knot interval of t in the JONSWAP grid (as bagwec_sea_input) */
-static long knot_of(inst_t *c, double t) {
-    long n;
-    if (c->wave_mode != 1 || !c->sea_ok) return 0;
-    n = (long)floor(t / c->sea.dt);
-    return n < 0 ? 0 : n;
-}
-
-/* input vector u(t) (quintic excitation coefficients in local time, see bagwec.model): the
- * sea's on the knot interval of t plus the external forces mapped to the model's
- * excitation components. Piecewise constant in t: rebuilt only when the knot interval or
- * an input changed (u_valid). */
-static void make_input(inst_t *c, double t) {
-    double eta;
-    long n = knot_of(c, t);
-    int i, b;
-    if (c->u_valid && n == c->u_knot) return;
-    memset(c->u, 0, sizeof(c->u));
-    if (c->wave_mode == 1 && c->sea_ok) bagwec_sea_input(&c->sea, t, c->u, &eta);
-    for (i = 0; i < BW_NEXC; i++) {
-        double s = 0.0;
-        for (b = 0; b < BW_NBASIS; b++) s += bw_basis_map[i * BW_NBASIS + b] * c->s.exc_in[b];
-        c->u[i] += s;
-    }
-    c->u_knot = n;
-    c->u_valid = 1;
-}
-
-/* incident wave elevation eta(t) at the device axis [m] */
-static double elevation(inst_t *c, double t) {
-    if (c->wave_mode == 1 && c->sea_ok) {
-        double u[BW_NU], eta;
-        bagwec_sea_input(&c->sea, t, u, &eta);
-        return eta;
-    }
-    if (c->wave_mode == 0) {
-        double tr = c->par[P_RAMP_TIME], r;
-        double xr = t / (tr > 1e-9 ? tr : 1e-9);
-        r = t <= 0 ? 0.0 : 0.5 * (1.0 - cos(PI_D * (xr < 1.0 ? xr : 1.0)));
-        return r * c->par[P_WAVE_AMPLITUDE] * cos(2.0 * PI_D / c->par[P_WAVE_PERIOD] * t);
-    }
-    return 0.0;
-}
-
-static void rhs(inst_t *c, double t, const double *x, double *xdot) {
-    make_input(c, t);
-    call_ode(c, t, x, xdot);
-}
-
-static int all_finite(const double *v, int n) {
-    int i;
-    for (i = 0; i < n; i++) if (!(fabs(v[i]) <= DBL_MAX)) return 0;
-    return 1;
-}
-
-/* L = d f / d x at the static equilibrium bw_x0, t = 0, zero input, with the current model
- * parameters (PTO conductance c->p[BW_IP_PTO]): BW_NX forward directional derivatives */
-static int linearise(inst_t *c) {
-    static const double zero_u[BW_NU] = {0}, zero_p[BW_NP] = {0};
-    double dx[BW_NX], col[BW_NX], t = 0.0;
-    int i, j, k;
-    memset(dx, 0, sizeof(dx));
-    for (j = 0; j < BW_NX; j++) {
-        dx[j] = 1.0;
-        c->arg[0] = &t; c->arg[1] = bw_x0; c->arg[2] = zero_u; c->arg[3] = c->p;
-        c->arg[4] = dx; c->arg[5] = zero_u; c->arg[6] = zero_p;
-        c->res[0] = col;
-        bag_ode_fwd(c->arg, c->res, c->iw, c->w, 0);
-        for (i = 0; i < BW_NX; i++) c->jac[i * BW_NX + j] = col[i];
-        dx[j] = 0.0;
-    }
-    c->jac_g = c->p[BW_IP_PTO];
-    for (k = 0; k < N_ETD_SLOTS; k++) c->slot[k].h = -1.0;
-    return all_finite(c->jac, BW_NX * BW_NX) ? 0 : -1;
-}
-
-/* the step matrices A1, A2, B0 for step h (cached in the least recently used slot) */
-static etd_slot_t *etd_matrices(inst_t *c, double h) {
-    etd_slot_t *sl = &c->slot[0];
-    int k, q, i, j, m;
-    for (k = 0; k < N_ETD_SLOTS; k++) {
-        if (c->slot[k].h == h) { c->slot[k].used = ++c->slot_clock; return &c->slot[k]; }
-        if (c->slot[k].used < sl->used) sl = &c->slot[k];
-    }
-    for (q = 0; q < BW_NX * BW_NX; q++) c->hl[q] = h * c->jac[q];
-    if (bagwec_phi_functions(c->hl, BW_NX, c->phi_e, c->phi_1, c->phi_2, c->phi_work) != 0)
-        return NULL;
-    memset(sl->a1, 0, sizeof(sl->a1));
-    memset(sl->a2, 0, sizeof(sl->a2));
-    memset(sl->b0, 0, sizeof(sl->b0));
-    for (i = 0; i < BW_NX; i++)
-        for (j = 0; j < BW_NX; j++) {
-            double b0 = h * c->phi_1[i * BW_NX + j];
-            for (m = 0; m < BW_NX; m++)  /* B0 = h phi_1 - h phi_2 e^{hL} */
-                b0 -= h * c->phi_2[i * BW_NX + m] * c->phi_e[m * BW_NX + j];
-            sl->a1[j * BW_NXP + i] = h * c->phi_1[i * BW_NX + j];
-            sl->a2[j * BW_NXP + i] = h * c->phi_2[i * BW_NX + j];
-            sl->b0[j * BW_NXP + i] = b0;
-        }
-    sl->h = h;
-    sl->used = ++c->slot_clock;
-    return sl;
-}
-
-/* y += M x for a column-stored padded matrix (etd_slot_t) */
-static void col_matvec_add(const double *restrict m, const double *restrict x,
-                           double *restrict y) {
-    int i, j;
-    for (j = 0; j < BW_NX; j++) {
-        const double *restrict col = m + j * BW_NXP;
-        double xj = x[j];
-        for (i = 0; i < BW_NXP; i++) y[i] += col[i] * xj;
-    }
-}
-
-/* one ETD2RK step of size h from (t, x) in place (bagwec_solver.h); 0 ok */
-static int etd2_step(inst_t *c, const etd_slot_t *m, double t, double *x, double h) {
-    int i;
-    rhs(c, t, x, c->f0);
-    memset(c->xa, 0, sizeof(c->xa));
-    memcpy(c->xa, x, sizeof(double) * BW_NX);
-    col_matvec_add(m->a1, c->f0, c->xa);
-    rhs(c, t + h, c->xa, c->f1);
-    memset(c->dx, 0, sizeof(c->dx));
-    col_matvec_add(m->b0, c->f0, c->dx);
-    col_matvec_add(m->a2, c->f1, c->dx);
-    for (i = 0; i < BW_NX; i++) x[i] += c->dx[i];
-    for (i = 0; i < BW_NX; i++) if (!(fabs(x[i]) <= DBL_MAX)) return -2;
+/* may function f be called now? If not, log why. */
+static int allowed_now(instance_t *c, function_t f) {
+    int mask;
+    if (!c) return 0;
+    mask = c->type == fmi2ModelExchange ? allowed[f].me : allowed[f].cs;
+    if (c->m.s.phase & mask) return 1;
+    bw_model_error(&c->m, "%s: not allowed in state %s of a %s instance", allowed[f].name,
+                   state_name(c->m.s.phase),
+                   c->type == fmi2ModelExchange ? "Model Exchange" : "Co-Simulation");
     return 0;
 }
 
-/* first violated validity limit at (t, x) or -1 */
-static int violated_limit(inst_t *c, double t, const double *x) {
-    int i;
-    make_input(c, t);
-    call_limits(c, t, x);
-    for (i = 0; i < BW_NLIM; i++) if (!(c->g[i] >= 0.0)) return i;
-    return -1;
+#define BEGIN(F)                                                                           \
+    instance_t *c = (instance_t *)comp;                                                    \
+    if (!allowed_now(c, F_##F)) return fmi2Error
+
+/* the arrays of n > 0 values must be given */
+#define NEED(ok, F)                                                                        \
+    if (n > 0 && !(ok)) return status2(bw_model_error(&c->m, "%s: NULL array argument", #F))
+
+static fmi2Status no_variables(instance_t *c, size_t n, const char *fn, const char *kind) {
+    if (n == 0) return fmi2OK;
+    return status2(bw_model_error(&c->m, "%s: the FMU has no %s variables", fn, kind));
 }
 
-/* ---------------------------------------------------------------- defaults, checks */
-/* forget the cached input, linearisation and step matrices (parameters changed) */
-static void invalidate(inst_t *c) {
-    int k;
-    c->u_valid = 0;
-    c->jac_g = -1.0;
-    for (k = 0; k < N_ETD_SLOTS; k++) { c->slot[k].h = -1.0; c->slot[k].used = 0; }
+static int parameters_tunable(const instance_t *c) {
+    return (c->m.s.phase & (ST_INSTANTIATED | ST_INIT)) != 0;
 }
 
-static void set_defaults(inst_t *c) {
-    memset(&c->s, 0, sizeof(c->s));
-    c->s.pto_control = 1.0;
-    c->s.phase = ST_INSTANTIATED;
-    memcpy(c->s.x, bw_x0, sizeof(c->s.x));
-    memcpy(c->par, bw_real_par_default, sizeof(c->par));
-    c->wave_mode = BW_WAVE_MODE_DEFAULT;
-    c->seed = BW_SEED_DEFAULT;
-    c->s.g_lin = -1.0;
-    invalidate(c);
-}
-
-static fmi2Status check_real_par(inst_t *c, int i, double v) {
-    if (!(v >= real_par_lo[i] && v <= real_par_hi[i])) {
-        logmsg(c, fmi2Error, "logStatusError",
-               "parameter %s = %g: must be in [%g, %g]", real_par_names[i], v, real_par_lo[i],
-               real_par_hi[i]);
-        return fmi2Error;
-    }
-    return fmi2OK;
-}
-
-static fmi2Status initialise(inst_t *c) {
-    double omega = 2.0 * PI_D / c->par[P_WAVE_PERIOD];
-    int i;
-    for (i = 0; i < N_REAL_PAR; i++) if (check_real_par(c, i, c->par[i]) != fmi2OK) return fmi2Error;
-    if (c->wave_mode < 0 || c->wave_mode > 2) {
-        logmsg(c, fmi2Error, "logStatusError", "parameter wave_mode = %d: must be 0 (regular), "
-               "1 (JONSWAP) or 2 (external excitation input)", c->wave_mode);
-        return fmi2Error;
-    }
-    if (c->seed < 0) {
-        logmsg(c, fmi2Error, "logStatusError", "parameter seed = %d: must be >= 0", c->seed);
-        return fmi2Error;
-    }
-    if (c->wave_mode == 0 && (omega < bw_omega_db[0] * (1 - 1e-12)
-                              || omega > bw_omega_db[BW_NW - 1] * (1 + 1e-12))) {
-        logmsg(c, fmi2Error, "logStatusError", "parameter wave_period = %g s: the frequency "
-               "%g rad/s must lie in the hydrodynamic table [%g, %g] rad/s",
-               c->par[P_WAVE_PERIOD], omega, bw_omega_db[0], bw_omega_db[BW_NW - 1]);
-        return fmi2Error;
-    }
-    if (c->wave_mode == 1) {
-        int rc;
-        if (c->sea_ok) { bagwec_sea_free(&c->sea, c->cb.freeMemory); c->sea_ok = 0; }
-        rc = bagwec_sea_init(&c->sea, c->par[P_HS], c->par[P_TP], c->par[P_GAMMA],
-                             (uint64_t)c->seed, c->par[P_WAVE_DURATION], c->par[P_WAVE_DT],
-                             c->par[P_RAMP_TIME], bw_omega_db, bw_x_re, bw_x_im, BW_NW, BW_NEXC,
-                             c->cb.allocateMemory);
-        if (rc != 0) {
-            bagwec_sea_free(&c->sea, c->cb.freeMemory);
-            logmsg(c, fmi2Error, "logStatusError", rc == -1 ? "JONSWAP sea: out of memory" :
-                   "JONSWAP sea (hs, tp, wave_duration): no wave component in the band "
-                   "[0.5, 5] 2 pi / tp within the hydrodynamic table, or too many (code %d)", rc);
-            return fmi2Error;
-        }
-        c->sea_ok = 1;
-    }
-    make_parameters(c);
-    invalidate(c);
-    return fmi2OK;
-}
-
-/* number of continuous states (for the FMI 3 adapter bagwec_fmi3.c; not exported) */
-int bagwec_n_states(void);
-int bagwec_n_states(void) { return BW_NX; }
-
-/* ---------------------------------------------------------------- FMI: common */
+/* ---------------------------------------------------------------- common functions */
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean on, size_t n,
-                               const fmi2String cats[]) {
-    (void)n; (void)cats;
-    ((inst_t *)comp)->logging = on ? 1 : 0;
+                               const fmi2String categories[]) {
+    BEGIN(SetDebugLogging);
+    (void)n; (void)categories;  /* categories: all or none */
+    c->m.logging = on ? 1 : 0;
     return fmi2OK;
 }
 
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                               fmi2String location, const fmi2CallbackFunctions *cb,
                               fmi2Boolean visible, fmi2Boolean logging) {
-    inst_t *c;
+    instance_t *c;
+    const char *who = name ? name : "bagwec";
     (void)location; (void)visible;
     if (!cb || !cb->allocateMemory || !cb->freeMemory) return NULL;
-    if (!guid || strcmp(guid, BW_GUID) != 0) {
-        if (cb->logger) cb->logger(cb->componentEnvironment, name ? name : "?", fmi2Error,
-                                   "logStatusError", "GUID does not match " BW_GUID);
+    if (type != fmi2ModelExchange && type != fmi2CoSimulation) {
+        if (cb->logger) cb->logger(cb->componentEnvironment, who, fmi2Error, "logStatusError",
+                                   "fmi2Instantiate: unknown fmuType");
         return NULL;
     }
-    c = (inst_t *)cb->allocateMemory(1, sizeof(inst_t));
+    if (!bw_model_token_matches(guid)) {
+        if (cb->logger) cb->logger(cb->componentEnvironment, who, fmi2Error, "logStatusError",
+                                   "fmi2Instantiate: GUID does not match " BW_GUID);
+        return NULL;
+    }
+    c = (instance_t *)cb->allocateMemory(1, sizeof(instance_t));
     if (!c) return NULL;
     memset(c, 0, sizeof(*c));
     c->cb = *cb;
-    snprintf(c->name, sizeof(c->name), "%s", name ? name : "bagwec");
+    snprintf(c->name, sizeof(c->name), "%s", who);
     c->type = type;
-    c->logging = logging ? 1 : 0;
-    set_defaults(c);
+    bw_model_init(&c->m, cb->allocateMemory, cb->freeMemory, cb->logger ? log_sink : NULL, c,
+                  logging ? 1 : 0);
+    c->m.s.phase = ST_INSTANTIATED;
     return c;
 }
 
 void fmi2FreeInstance(fmi2Component comp) {
-    inst_t *c = (inst_t *)comp;
+    instance_t *c = (instance_t *)comp;
     fmi2CallbackFreeMemory release;
-    if (!c) return;
-    if (c->sea_ok) bagwec_sea_free(&c->sea, c->cb.freeMemory);
+    if (!c || !allowed_now(c, F_FreeInstance)) return;
+    bw_model_release(&c->m);
     release = c->cb.freeMemory;
     release(c);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean tol_defined, fmi2Real tol,
                                fmi2Real start, fmi2Boolean stop_defined, fmi2Real stop) {
-    inst_t *c = (inst_t *)comp;
-    (void)tol_defined; (void)tol; (void)stop_defined; (void)stop;
-    if (c->s.phase != ST_INSTANTIATED) return fail(c, "%s: only after fmi2Instantiate",
-                                                   "fmi2SetupExperiment");
-    c->s.time = start;
-    c->s.last_time = start;
+    BEGIN(SetupExperiment);
+    (void)tol_defined; (void)tol; (void)stop_defined; (void)stop;  /* fixed-step / importer */
+    bw_model_set_start_time(&c->m, start);
     return fmi2OK;
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component comp) {
-    inst_t *c = (inst_t *)comp;
-    if (c->s.phase != ST_INSTANTIATED) return fail(c, "%s: wrong state", "fmi2EnterInitializationMode");
-    c->s.phase = ST_INIT;
+    BEGIN(EnterInitializationMode);
+    c->m.s.phase = ST_INIT;
     return fmi2OK;
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
-    inst_t *c = (inst_t *)comp;
-    if (c->s.phase != ST_INIT) return fail(c, "%s: wrong state", "fmi2ExitInitializationMode");
-    if (initialise(c) != fmi2OK) { c->s.phase = ST_ERROR; return fmi2Error; }
-    c->s.phase = c->type == fmi2ModelExchange ? ST_EVENT : ST_RUN;
+    BEGIN(ExitInitializationMode);
+    if (bw_model_initialise(&c->m) != BW_OK) {
+        c->m.s.phase = ST_ERROR;
+        return fmi2Error;
+    }
+    c->m.s.phase = c->type == fmi2ModelExchange ? ST_EVENT : ST_STEP_COMPLETE;
     return fmi2OK;
 }
 
 fmi2Status fmi2Terminate(fmi2Component comp) {
-    ((inst_t *)comp)->s.phase = ST_TERMINATED;
+    BEGIN(Terminate);
+    c->m.s.phase = ST_TERMINATED;
     return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component comp) {
-    inst_t *c = (inst_t *)comp;
-    if (c->sea_ok) { bagwec_sea_free(&c->sea, c->cb.freeMemory); c->sea_ok = 0; }
-    set_defaults(c);
+    BEGIN(Reset);
+    bw_model_reset(&c->m);
+    c->m.s.phase = ST_INSTANTIATED;
     return fmi2OK;
 }
 
 /* ---------------------------------------------------------------- get / set */
-static int is_tunable_phase(inst_t *c) {
-    return c->s.phase == ST_INSTANTIATED || c->s.phase == ST_INIT;
-}
-
-static fmi2Status outputs_now(inst_t *c, double *out) {
-    double eta = elevation(c, c->s.time);
-    int i;
-    make_input(c, c->s.time);
-    call_outputs(c, c->s.time, c->s.x);
-    out[0] = eta;
-    for (i = 0; i < BW_NOUT_FMU - 1; i++) out[i + 1] = c->y[bw_out_index[i]] - bw_out_offset[i];
-    return fmi2OK;
-}
-
 fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
                        fmi2Real value[]) {
-    inst_t *c = (inst_t *)comp;
-    double out[BW_NOUT_FMU];
-    int have_out = 0;
-    size_t k;
-    for (k = 0; k < n; k++) {
-        fmi2ValueReference r = vr[k];
-        if (r == BW_VR_TIME) value[k] = c->s.time;
-        else if (r >= BW_VR_PAR0 && r < BW_VR_PAR0 + N_REAL_PAR) value[k] = c->par[r - BW_VR_PAR0];
-        else if (r >= BW_VR_OUT0 && r < BW_VR_OUT0 + BW_NOUT_FMU) {
-            if (!have_out) { outputs_now(c, out); have_out = 1; }
-            value[k] = out[r - BW_VR_OUT0];
-        } else if (r == BW_VR_PTO_CONTROL) value[k] = c->s.pto_control;
-        else if (r >= BW_VR_EXC0 && r < BW_VR_EXC0 + BW_NBASIS) value[k] = c->s.exc_in[r - BW_VR_EXC0];
-        else if (r >= BW_VR_X0 && r < BW_VR_X0 + BW_NX) value[k] = c->s.x[r - BW_VR_X0];
-        else if (r >= BW_VR_DX0 && r < BW_VR_DX0 + BW_NX) {
-            rhs(c, c->s.time, c->s.x, c->xdot);
-            value[k] = c->xdot[r - BW_VR_DX0];
-        } else {
-            logmsg(c, fmi2Error, "logStatusError", "fmi2GetReal: unknown value reference %u",
-                   (unsigned)r);
-            return fmi2Error;
-        }
-    }
-    return fmi2OK;
+    BEGIN(GetReal);
+    NEED(vr && value, fmi2GetReal);
+    return status2(bw_model_get_real(&c->m, vr, n, value, "fmi2GetReal"));
 }
 
 fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
                        const fmi2Real value[]) {
-    inst_t *c = (inst_t *)comp;
-    size_t k;
-    for (k = 0; k < n; k++) {
-        fmi2ValueReference r = vr[k];
-        double v = value[k];
-        if (r >= BW_VR_PAR0 && r < BW_VR_PAR0 + N_REAL_PAR) {
-            int i = (int)(r - BW_VR_PAR0);
-            if (!is_tunable_phase(c)) {
-                logmsg(c, fmi2Error, "logStatusError", "parameter %s is fixed after "
-                       "initialisation", real_par_names[i]);
-                return fmi2Error;
-            }
-            if (check_real_par(c, i, v) != fmi2OK) return fmi2Error;
-            c->par[i] = v;
-        } else if (r == BW_VR_PTO_CONTROL) {
-            if (!(v >= 0.0 && v <= 1e6)) {
-                logmsg(c, fmi2Error, "logStatusError", "input pto_control = %g: must be in "
-                       "[0, 1e6]", v);
-                return fmi2Error;
-            }
-            c->s.pto_control = v;
-            c->p[BW_IP_PTO] = c->par[P_PTO_CONDUCTANCE] * v;
-        } else if (r >= BW_VR_EXC0 && r < BW_VR_EXC0 + BW_NBASIS) {
-            if (!(fabs(v) <= 1e9)) {
-                logmsg(c, fmi2Error, "logStatusError", "input %s = %g: must be finite, |F| <= "
-                       "1e9 N", bw_basis_names[r - BW_VR_EXC0], v);
-                return fmi2Error;
-            }
-            c->s.exc_in[r - BW_VR_EXC0] = v;
-            c->u_valid = 0;
-        } else if (r >= BW_VR_X0 && r < BW_VR_X0 + BW_NX) {
-            if (!(fabs(v) <= DBL_MAX)) return fail(c, "%s: non-finite state", "fmi2SetReal");
-            c->s.x[r - BW_VR_X0] = v;
-        } else {
-            logmsg(c, fmi2Error, "logStatusError", "fmi2SetReal: value reference %u is not "
-                   "settable", (unsigned)r);
-            return fmi2Error;
-        }
-    }
-    return fmi2OK;
+    BEGIN(SetReal);
+    NEED(vr && value, fmi2SetReal);
+    return status2(bw_model_set_real(&c->m, vr, n, value, parameters_tunable(c),
+                                     "fmi2SetReal"));
 }
 
 fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
                           fmi2Integer value[]) {
-    inst_t *c = (inst_t *)comp;
-    size_t k;
-    for (k = 0; k < n; k++) {
-        if (vr[k] == BW_VR_WAVE_MODE) value[k] = c->wave_mode;
-        else if (vr[k] == BW_VR_SEED) value[k] = c->seed;
-        else return fail(c, "%s: unknown value reference", "fmi2GetInteger");
-    }
-    return fmi2OK;
+    BEGIN(GetInteger);
+    NEED(vr && value, fmi2GetInteger);
+    return status2(bw_model_get_integer(&c->m, vr, n, value, "fmi2GetInteger"));
 }
 
 fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
                           const fmi2Integer value[]) {
-    inst_t *c = (inst_t *)comp;
-    size_t k;
-    for (k = 0; k < n; k++) {
-        if (!is_tunable_phase(c)) return fail(c, "%s: parameters are fixed after "
-                                              "initialisation", "fmi2SetInteger");
-        if (vr[k] == BW_VR_WAVE_MODE) {
-            if (value[k] < 0 || value[k] > 2) {
-                logmsg(c, fmi2Error, "logStatusError", "parameter wave_mode = %d: must be 0 "
-                       "(regular), 1 (JONSWAP) or 2 (external excitation input)", value[k]);
-                return fmi2Error;
-            }
-            c->wave_mode = value[k];
-        } else if (vr[k] == BW_VR_SEED) {
-            if (value[k] < 0) {
-                logmsg(c, fmi2Error, "logStatusError", "parameter seed = %d: must be >= 0",
-                       value[k]);
-                return fmi2Error;
-            }
-            c->seed = value[k];
-        } else return fail(c, "%s: unknown value reference", "fmi2SetInteger");
-    }
-    return fmi2OK;
+    BEGIN(SetInteger);
+    NEED(vr && value, fmi2SetInteger);
+    return status2(bw_model_set_integer(&c->m, vr, n, value, parameters_tunable(c),
+                                        "fmi2SetInteger"));
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
                           fmi2Boolean value[]) {
+    BEGIN(GetBoolean);
     (void)vr; (void)value;
-    return n ? fail((inst_t *)comp, "%s: no Boolean variables", "fmi2GetBoolean") : fmi2OK;
+    return no_variables(c, n, "fmi2GetBoolean", "Boolean");
 }
+
 fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
                           const fmi2Boolean value[]) {
+    BEGIN(SetBoolean);
     (void)vr; (void)value;
-    return n ? fail((inst_t *)comp, "%s: no Boolean variables", "fmi2SetBoolean") : fmi2OK;
+    return no_variables(c, n, "fmi2SetBoolean", "Boolean");
 }
+
 fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
                          fmi2String value[]) {
+    BEGIN(GetString);
     (void)vr; (void)value;
-    return n ? fail((inst_t *)comp, "%s: no String variables", "fmi2GetString") : fmi2OK;
+    return no_variables(c, n, "fmi2GetString", "String");
 }
+
 fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
                          const fmi2String value[]) {
+    BEGIN(SetString);
     (void)vr; (void)value;
-    return n ? fail((inst_t *)comp, "%s: no String variables", "fmi2SetString") : fmi2OK;
+    return no_variables(c, n, "fmi2SetString", "String");
 }
 
 /* ---------------------------------------------------------------- FMU state */
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state) {
-    inst_t *c = (inst_t *)comp;
-    snapshot_t *s = *state ? (snapshot_t *)*state
-                           : (snapshot_t *)c->cb.allocateMemory(1, sizeof(snapshot_t));
-    if (!s) return fail(c, "%s: out of memory", "fmi2GetFMUstate");
-    *s = c->s;
-    *state = s;
-    return fmi2OK;
+    BEGIN(GetFMUstate);
+    if (!state) return status2(bw_model_error(&c->m, "fmi2GetFMUstate: state is NULL"));
+    return status2(bw_model_get_fmu_state(&c->m, state, "fmi2GetFMUstate"));
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
-    inst_t *c = (inst_t *)comp;
-    if (!state) return fail(c, "%s: null state", "fmi2SetFMUstate");
-    c->s = *(snapshot_t *)state;
-    make_parameters(c);
-    c->u_valid = 0;
-    return fmi2OK;
+    BEGIN(SetFMUstate);
+    /* the state holds the interface state: it must be one of this kind of instance */
+    if (state && !(((const bw_snapshot *)state)->phase
+                   & (c->type == fmi2ModelExchange ? ME_ANY : CS_ANY)))
+        return status2(bw_model_error(&c->m, "fmi2SetFMUstate: the state is one of a %s "
+                                      "instance", c->type == fmi2ModelExchange
+                                      ? "Co-Simulation" : "Model Exchange"));
+    return status2(bw_model_set_fmu_state(&c->m, state, "fmi2SetFMUstate"));
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state) {
-    inst_t *c = (inst_t *)comp;
-    if (state && *state) { c->cb.freeMemory(*state); *state = NULL; }
+    BEGIN(FreeFMUstate);
+    bw_model_free_fmu_state(&c->m, state);
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate state, size_t *size) {
-    (void)comp; (void)state;
-    *size = sizeof(snapshot_t) + sizeof(unsigned);
+    BEGIN(SerializedFMUstateSize);
+    (void)state;  /* every state has the same size */
+    if (!size) return status2(bw_model_error(&c->m, "fmi2SerializedFMUstateSize: size is NULL"));
+    *size = bw_model_serialized_size();
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byte bytes[],
                                  size_t size) {
-    unsigned tag = BW_STATE_TAG;
-    if (size < sizeof(snapshot_t) + sizeof(unsigned))
-        return fail((inst_t *)comp, "%s: buffer too small", "fmi2SerializeFMUstate");
-    memcpy(bytes, &tag, sizeof(tag));
-    memcpy(bytes + sizeof(tag), state, sizeof(snapshot_t));
-    return fmi2OK;
+    BEGIN(SerializeFMUstate);
+    return status2(bw_model_serialize(&c->m, state, bytes, size, "fmi2SerializeFMUstate"));
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte bytes[], size_t size,
                                    fmi2FMUstate *state) {
-    inst_t *c = (inst_t *)comp;
-    unsigned tag;
-    if (size != sizeof(snapshot_t) + sizeof(unsigned))
-        return fail(c, "%s: wrong size", "fmi2DeSerializeFMUstate");
-    memcpy(&tag, bytes, sizeof(tag));
-    if (tag != BW_STATE_TAG) return fail(c, "%s: not a state of this FMU", "fmi2DeSerializeFMUstate");
-    if (!*state) *state = c->cb.allocateMemory(1, sizeof(snapshot_t));
-    if (!*state) return fail(c, "%s: out of memory", "fmi2DeSerializeFMUstate");
-    memcpy(*state, bytes + sizeof(tag), sizeof(snapshot_t));
-    return fmi2OK;
+    BEGIN(DeSerializeFMUstate);
+    if (!bytes || !state)
+        return status2(bw_model_error(&c->m, "fmi2DeSerializeFMUstate: NULL argument"));
+    return status2(bw_model_deserialize(&c->m, bytes, size, state, "fmi2DeSerializeFMUstate"));
 }
 
 /* ---------------------------------------------------------------- derivatives */
@@ -650,241 +424,154 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueRefer
                                         size_t n_unk, const fmi2ValueReference known[],
                                         size_t n_known, const fmi2Real dv_known[],
                                         fmi2Real dv_unknown[]) {
-    inst_t *c = (inst_t *)comp;
-    double dx[BW_NX], du[BW_NU], dp[BW_NP], dxdot[BW_NX], dy[BW_NY];
-    double t = c->s.time;
-    size_t k;
-    memset(dx, 0, sizeof(dx)); memset(du, 0, sizeof(du)); memset(dp, 0, sizeof(dp));
-    for (k = 0; k < n_known; k++) {
-        fmi2ValueReference r = known[k];
-        if (r >= BW_VR_X0 && r < BW_VR_X0 + BW_NX) dx[r - BW_VR_X0] += dv_known[k];
-        else if (r == BW_VR_PTO_CONTROL) dp[BW_IP_PTO] += c->par[P_PTO_CONDUCTANCE] * dv_known[k];
-        else if (r >= BW_VR_EXC0 && r < BW_VR_EXC0 + BW_NBASIS) {
-            int i;
-            for (i = 0; i < BW_NEXC; i++)
-                du[i] += bw_basis_map[i * BW_NBASIS + (r - BW_VR_EXC0)] * dv_known[k];
-        } else return fail(c, "%s: knowns must be states or inputs",
-                           "fmi2GetDirectionalDerivative");
-    }
-    make_input(c, t);
-    c->arg[0] = &t; c->arg[1] = c->s.x; c->arg[2] = c->u; c->arg[3] = c->p;
-    c->arg[4] = dx; c->arg[5] = du; c->arg[6] = dp;
-    c->res[0] = dxdot;
-    bag_ode_fwd(c->arg, c->res, c->iw, c->w, 0);
-    c->res[0] = dy;
-    bag_out_fwd(c->arg, c->res, c->iw, c->w, 0);
-    for (k = 0; k < n_unk; k++) {
-        fmi2ValueReference r = unk[k];
-        if (r >= BW_VR_DX0 && r < BW_VR_DX0 + BW_NX) dv_unknown[k] = dxdot[r - BW_VR_DX0];
-        else if (r == BW_VR_OUT0) dv_unknown[k] = 0.0;  /* eta does not depend on them */
-        else if (r > BW_VR_OUT0 && r < BW_VR_OUT0 + BW_NOUT_FMU)
-            dv_unknown[k] = dy[bw_out_index[r - BW_VR_OUT0 - 1]];
-        else if (r >= BW_VR_X0 && r < BW_VR_X0 + BW_NX) dv_unknown[k] = dx[r - BW_VR_X0];
-        else return fail(c, "%s: unknowns must be derivatives or outputs",
-                         "fmi2GetDirectionalDerivative");
-    }
-    return fmi2OK;
+    BEGIN(GetDirectionalDerivative);
+    if ((n_unk > 0 && (!unk || !dv_unknown)) || (n_known > 0 && (!known || !dv_known)))
+        return status2(bw_model_error(&c->m, "fmi2GetDirectionalDerivative: NULL argument"));
+    return status2(bw_model_directional_derivative(&c->m, unk, n_unk, known, n_known, dv_known,
+                                                   dv_unknown, "fmi2GetDirectionalDerivative"));
 }
 
 /* ---------------------------------------------------------------- Model Exchange */
 fmi2Status fmi2EnterEventMode(fmi2Component comp) {
-    ((inst_t *)comp)->s.phase = ST_EVENT;
+    BEGIN(EnterEventMode);
+    c->m.s.phase = ST_EVENT;
     return fmi2OK;
 }
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info) {
-    inst_t *c = (inst_t *)comp;
-    int lim = violated_limit(c, c->s.time, c->s.x);
+    bw_status st;
+    BEGIN(NewDiscreteStates);
+    if (!info) return status2(bw_model_error(&c->m, "fmi2NewDiscreteStates: info is NULL"));
+    st = bw_model_check_limits(&c->m);  /* no discrete states: only the validity limits */
     info->newDiscreteStatesNeeded = fmi2False;
-    info->terminateSimulation = fmi2False;
+    info->terminateSimulation = st == BW_WARNING ? fmi2True : fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
     info->valuesOfContinuousStatesChanged = fmi2False;
     info->nextEventTimeDefined = fmi2False;
     info->nextEventTime = 0.0;
-    if (lim >= 0) {
-        logmsg(c, fmi2Warning, "logLimits", "validity limit %s left at t = %.9g s: simulation "
-               "terminated", bw_limit_names[lim], c->s.time);
-        info->terminateSimulation = fmi2True;
-        c->s.terminated = 1;
-        return fmi2Warning;
-    }
-    return fmi2OK;
+    return status2(st);
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp) {
-    ((inst_t *)comp)->s.phase = ST_RUN;
+    BEGIN(EnterContinuousTimeMode);
+    c->m.s.phase = ST_CONTINUOUS;
     return fmi2OK;
 }
 
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean no_set_prior,
                                        fmi2Boolean *enter_event, fmi2Boolean *terminate) {
-    inst_t *c = (inst_t *)comp;
-    int lim = violated_limit(c, c->s.time, c->s.x);
+    bw_status st;
+    BEGIN(CompletedIntegratorStep);
     (void)no_set_prior;
+    if (!enter_event || !terminate)
+        return status2(bw_model_error(&c->m, "fmi2CompletedIntegratorStep: NULL argument"));
+    st = bw_model_check_limits(&c->m);
     *enter_event = fmi2False;
-    *terminate = fmi2False;
-    if (lim >= 0) {
-        logmsg(c, fmi2Warning, "logLimits", "validity limit %s left at t = %.9g s: simulation "
-               "terminated", bw_limit_names[lim], c->s.time);
-        *terminate = fmi2True;
-        c->s.terminated = 1;
-        return fmi2Warning;
-    }
-    return fmi2OK;
+    *terminate = st == BW_WARNING ? fmi2True : fmi2False;
+    return status2(st);
 }
 
 fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real t) {
-    ((inst_t *)comp)->s.time = t;
+    BEGIN(SetTime);
+    bw_model_set_time(&c->m, t);
     return fmi2OK;
 }
 
-fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t nx) {
-    inst_t *c = (inst_t *)comp;
-    if (nx != BW_NX) return fail(c, "%s: wrong number of states", "fmi2SetContinuousStates");
-    if (!all_finite(x, BW_NX)) return fail(c, "%s: non-finite state", "fmi2SetContinuousStates");
-    memcpy(c->s.x, x, sizeof(c->s.x));
-    return fmi2OK;
+fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t n) {
+    BEGIN(SetContinuousStates);
+    NEED(x, fmi2SetContinuousStates);
+    return status2(bw_model_set_states(&c->m, x, n, "fmi2SetContinuousStates"));
 }
 
-fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real dx[], size_t nx) {
-    inst_t *c = (inst_t *)comp;
-    if (nx != BW_NX) return fail(c, "%s: wrong number of states", "fmi2GetDerivatives");
-    rhs(c, c->s.time, c->s.x, dx);
-    if (!all_finite(dx, BW_NX)) {
-        logmsg(c, fmi2Error, "logStatusError", "non-finite derivative at t = %g s (state outside "
-               "the model's domain)", c->s.time);
-        return fmi2Error;
-    }
-    return fmi2OK;
+fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real dx[], size_t n) {
+    BEGIN(GetDerivatives);
+    NEED(dx, fmi2GetDerivatives);
+    return status2(bw_model_get_derivatives(&c->m, dx, n, "fmi2GetDerivatives"));
 }
 
-fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real ind[], size_t ni) {
-    inst_t *c = (inst_t *)comp;
-    if (ni != BW_NLIM) return fail(c, "%s: wrong number of indicators", "fmi2GetEventIndicators");
-    make_input(c, c->s.time);
-    call_limits(c, c->s.time, c->s.x);
-    memcpy(ind, c->g, sizeof(c->g));
-    return fmi2OK;
+fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real g[], size_t n) {
+    BEGIN(GetEventIndicators);
+    NEED(g, fmi2GetEventIndicators);
+    return status2(bw_model_get_event_indicators(&c->m, g, n, "fmi2GetEventIndicators"));
 }
 
-fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) {
-    inst_t *c = (inst_t *)comp;
-    if (nx != BW_NX) return fail(c, "%s: wrong number of states", "fmi2GetContinuousStates");
-    memcpy(x, c->s.x, sizeof(c->s.x));
-    return fmi2OK;
+fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t n) {
+    BEGIN(GetContinuousStates);
+    NEED(x, fmi2GetContinuousStates);
+    return status2(bw_model_get_states(&c->m, x, n, "fmi2GetContinuousStates"));
 }
 
-fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) {
-    int i;
-    (void)comp;
-    for (i = 0; i < (int)nx; i++) x[i] = 1.0;
-    return fmi2OK;
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x[], size_t n) {
+    BEGIN(GetNominalsOfContinuousStates);
+    NEED(x, fmi2GetNominalsOfContinuousStates);
+    return status2(bw_model_get_nominals(&c->m, x, n, "fmi2GetNominalsOfContinuousStates"));
 }
 
 /* ---------------------------------------------------------------- Co-Simulation */
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueReference vr[],
                                        size_t n, const fmi2Integer order[],
                                        const fmi2Real value[]) {
+    BEGIN(SetRealInputDerivatives);
     (void)vr; (void)order; (void)value;
-    return n ? fail((inst_t *)comp, "%s: not supported", "fmi2SetRealInputDerivatives") : fmi2OK;
+    if (n == 0) return fmi2OK;
+    return status2(bw_model_error(&c->m, "fmi2SetRealInputDerivatives: not supported (inputs "
+                                  "are held constant over a communication step)"));
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueReference vr[],
                                         size_t n, const fmi2Integer order[], fmi2Real value[]) {
+    BEGIN(GetRealOutputDerivatives);
     (void)vr; (void)order; (void)value;
-    return n ? fail((inst_t *)comp, "%s: not supported", "fmi2GetRealOutputDerivatives")
-             : fmi2OK;
+    if (n == 0) return fmi2OK;
+    return status2(bw_model_error(&c->m, "fmi2GetRealOutputDerivatives: not supported"));
 }
 
-fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real H, fmi2Boolean no_prior) {
-    inst_t *c = (inst_t *)comp;
-    double x_save[BW_NX];
-    double h_max = c->par[P_STEP_SIZE], h, g;
-    const etd_slot_t *m;
-    long n, i;
-    int lim;
-    (void)no_prior;
-    if (c->s.phase != ST_RUN) return fail(c, "%s: not in step mode", "fmi2DoStep");
-    if (c->s.terminated) return fail(c, "%s: simulation was terminated", "fmi2DoStep");
-    if (!(H > 0.0)) return fail(c, "%s: communication step must be > 0", "fmi2DoStep");
-    if (fabs(t - c->s.time) > 1e-9 * (1.0 + fabs(t))) {
-        logmsg(c, fmi2Error, "logStatusError", "fmi2DoStep: currentCommunicationPoint %.12g "
-               "differs from the FMU time %.12g", t, c->s.time);
-        return fmi2Error;
-    }
-    memcpy(x_save, c->s.x, sizeof(x_save));
-    /* linearisation: at the conductance in use unless pto_control moved it by more than
-     * max(g_lin, nominal conductance) (explicit treatment of a large change is unstable) */
-    g = c->p[BW_IP_PTO];
-    if (c->s.g_lin < 0.0 || fabs(g - c->s.g_lin) > fmax(c->s.g_lin, c->par[P_PTO_CONDUCTANCE]))
-        c->s.g_lin = g;
-    if (c->jac_g != c->s.g_lin) {
-        int rc;
-        c->p[BW_IP_PTO] = c->s.g_lin;
-        rc = linearise(c);
-        c->p[BW_IP_PTO] = g;
-        if (rc != 0) return fail(c, "%s: non-finite Jacobian at the equilibrium", "fmi2DoStep");
-    }
-    n = (long)ceil(H / h_max - 1e-9);
-    if (n < 1) n = 1;
-    h = H / (double)n;
-    m = etd_matrices(c, h);
-    if (!m) return fail(c, "%s: matrix exponential of h L not finite", "fmi2DoStep");
-    for (i = 0; i < n; i++) {
-        if (etd2_step(c, m, t + (double)i * h, c->s.x, h) != 0) {
-            memcpy(c->s.x, x_save, sizeof(x_save));
-            c->s.terminated = 1;
-            c->s.last_time = t;
-            logmsg(c, fmi2Warning, "logLimits", "integration failed (non-finite state) in "
-                   "[%.9g, %.9g] s: the state left the model's domain", t, t + H);
-            return fmi2Discard;
-        }
-    }
-    lim = violated_limit(c, t + H, c->s.x);
-    if (lim >= 0) {
-        memcpy(c->s.x, x_save, sizeof(x_save));
-        c->s.terminated = 1;
-        c->s.last_time = t;
-        logmsg(c, fmi2Warning, "logLimits", "validity limit %s left in [%.9g, %.9g] s: "
-               "simulation terminated at %.9g s", bw_limit_names[lim], t, t + H, t);
-        return fmi2Discard;
-    }
-    c->s.time = t + H;
-    c->s.last_time = c->s.time;
-    return fmi2OK;
+fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no_prior) {
+    bw_status st;
+    BEGIN(DoStep);
+    (void)no_prior;  /* the FMU state is kept anyway */
+    st = bw_do_step(&c->m, t, h, "fmi2DoStep");
+    if (st == BW_DISCARD) c->m.s.phase = ST_STEP_FAILED;
+    return status2(st);
 }
 
 fmi2Status fmi2CancelStep(fmi2Component comp) {
-    return fail((inst_t *)comp, "%s: doStep is synchronous", "fmi2CancelStep");
+    BEGIN(CancelStep);
+    return fmi2Error;  /* unreachable: no state allows it (fmi2DoStep is synchronous) */
 }
 
 fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status *value) {
+    BEGIN(GetStatus);
     (void)s;
-    *value = ((inst_t *)comp)->s.terminated ? fmi2Discard : fmi2OK;
+    if (!value) return status2(bw_model_error(&c->m, "fmi2GetStatus: value is NULL"));
+    *value = c->m.s.terminated ? fmi2Discard : fmi2OK;
     return fmi2OK;
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Real *value) {
-    inst_t *c = (inst_t *)comp;
-    if (s != fmi2LastSuccessfulTime) return fail(c, "%s: only fmi2LastSuccessfulTime",
-                                                 "fmi2GetRealStatus");
-    *value = c->s.last_time;
+    BEGIN(GetRealStatus);
+    if (s != fmi2LastSuccessfulTime || !value)
+        return status2(bw_model_error(&c->m, "fmi2GetRealStatus: only fmi2LastSuccessfulTime"));
+    *value = c->m.s.last_time;
     return fmi2OK;
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Integer *v) {
+    BEGIN(GetIntegerStatus);
     (void)s; (void)v;
-    return fail((inst_t *)comp, "%s: not supported", "fmi2GetIntegerStatus");
+    return status2(bw_model_error(&c->m, "fmi2GetIntegerStatus: not supported"));
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *v) {
-    inst_t *c = (inst_t *)comp;
-    if (s != fmi2Terminated) return fail(c, "%s: only fmi2Terminated", "fmi2GetBooleanStatus");
-    *v = c->s.terminated ? fmi2True : fmi2False;
+    BEGIN(GetBooleanStatus);
+    if (s != fmi2Terminated || !v)
+        return status2(bw_model_error(&c->m, "fmi2GetBooleanStatus: only fmi2Terminated"));
+    *v = c->m.s.terminated ? fmi2True : fmi2False;
     return fmi2OK;
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2String *v) {
+    BEGIN(GetStringStatus);
     (void)s; (void)v;
-    return fail((inst_t *)comp, "%s: not supported", "fmi2GetStringStatus");
+    return status2(bw_model_error(&c->m, "fmi2GetStringStatus: not supported"));
 }

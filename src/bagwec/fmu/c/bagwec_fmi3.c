@@ -1,93 +1,242 @@
-/* FMI 3.0 Model Exchange + Co-Simulation interface of the bagwec device model.
+/* FMI 3.0 Model Exchange + Co-Simulation front-end of the bagwec device model.
  *
- * A thin adapter over the FMI 2.0 implementation of bagwec_fmi2.c (compiled into the same
- * library; its fmi2* symbols are hidden by the exporter's linker version script, so an FMI 3
- * FMU exports only fmi3*): every fmi3 call maps onto the fmi2 call with the same meaning,
- * with the FMI 3 logger behind an fmi2 logger and calloc/free as memory callbacks. Value
- * references are the same as in FMI 2 (bagwec.fmu_xml.VR); `time` (value reference 0) is
- * the independent variable. Not provided: event indicators (the validity limits stop Model
- * Exchange through fmi3CompletedIntegratorStep / fmi3UpdateDiscreteStates and Co-Simulation
- * through fmi3DoStep), Co-Simulation event mode, early return, clocks, Scheduled Execution,
- * adjoint derivatives, variable types other than Float64 and Int32.
+ * Thin, like bagwec_fmi2.c and written over the same model interface (bagwec_model.h,
+ * bagwec_step.h): every function checks the FMI 3.0 state machine first (the table
+ * `allowed` below) and returns fmi3Error with a logged message naming the function and the
+ * state if the call is illegal. Value references are those of FMI 2 (bagwec.fmu.description
+ * .VR); `time` (value reference 0) is the independent variable. Memory: calloc and free
+ * (FMI 3 has no memory callbacks). Source-code FMUs may be built with FMI3_FUNCTION_PREFIX
+ * (fmi3Functions.h prefixes the names). Not provided: event indicators (the validity limits
+ * stop Model Exchange through fmi3CompletedIntegratorStep / fmi3UpdateDiscreteStates and
+ * Co-Simulation through fmi3DoStep), Co-Simulation event mode, early return, clocks,
+ * Scheduled Execution, adjoint derivatives, variable types other than Float64 and Int32.
  */
-#include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2Functions.h"
 #include "fmi3Functions.h"
+#include "bagwec_model.h"
+#include "bagwec_step.h"
 
-int bagwec_n_states(void);  /* bagwec_fmi2.c */
+/* ---------------------------------------------------------------- state machine */
+/* The states of FMI 3.0 this FMU can be in, one bit each: Model Exchange goes through
+ * Instantiated, InitializationMode, EventMode and ContinuousTimeMode, Co-Simulation (without
+ * event mode) through Instantiated, InitializationMode and StepMode. ERROR follows a failed
+ * fmi3ExitInitializationMode (only the getters, the FMU state functions, fmi3Reset and
+ * fmi3FreeInstance are left); an invalid value refused by a setter leaves the state as it is.
+ * ConfigurationMode, ClockActivationMode, StepDiscarded and IntermediateUpdateMode never
+ * occur (no structural parameters, clocks, discarded steps or early return). */
+enum {
+    ST_INSTANTIATED = 1 << 0,
+    ST_INIT = 1 << 1,
+    ST_EVENT = 1 << 2,
+    ST_CONTINUOUS = 1 << 3,
+    ST_STEP = 1 << 4,
+    ST_TERMINATED = 1 << 5,
+    ST_ERROR = 1 << 6
+};
+
+static const char *state_name(int state) {
+    switch (state) {
+        case ST_INSTANTIATED: return "Instantiated";
+        case ST_INIT: return "InitializationMode";
+        case ST_EVENT: return "EventMode";
+        case ST_CONTINUOUS: return "ContinuousTimeMode";
+        case ST_STEP: return "StepMode";
+        case ST_TERMINATED: return "Terminated";
+        case ST_ERROR: return "error (failed initialisation)";
+        default: return "unknown";
+    }
+}
+
+#define ME_ANY (ST_INSTANTIATED | ST_INIT | ST_EVENT | ST_CONTINUOUS | ST_TERMINATED | ST_ERROR)
+#define CS_ANY (ST_INSTANTIATED | ST_INIT | ST_STEP | ST_TERMINATED | ST_ERROR)
+/* variables readable (in the error state for debugging) */
+#define ME_GET (ST_INIT | ST_EVENT | ST_CONTINUOUS | ST_TERMINATED | ST_ERROR)
+#define CS_GET (ST_INIT | ST_STEP | ST_TERMINATED | ST_ERROR)
+/* Float64 may be set (parameters before the end of initialisation, continuous inputs and
+ * states also later: the model checks which variable when); other types: discrete inputs,
+ * not in ContinuousTimeMode */
+#define ME_SET_FLOAT (ST_INSTANTIATED | ST_INIT | ST_EVENT | ST_CONTINUOUS)
+#define CS_SET_FLOAT (ST_INSTANTIATED | ST_INIT | ST_STEP)
+#define ME_SET (ST_INSTANTIATED | ST_INIT | ST_EVENT)
+#define CS_SET CS_SET_FLOAT
+
+typedef enum {
+    F_SetDebugLogging, F_FreeInstance, F_EnterInitializationMode, F_ExitInitializationMode,
+    F_EnterEventMode, F_Terminate, F_Reset, F_GetFloat64, F_SetFloat64, F_GetInt32, F_SetInt32,
+    F_GetOther, F_SetOther, F_GetBinary, F_SetBinary, F_GetClock, F_SetClock, F_Intervals,
+    F_GetNumberOfVariableDependencies, F_GetVariableDependencies, F_GetFMUState,
+    F_SetFMUState, F_FreeFMUState, F_SerializedFMUStateSize, F_SerializeFMUState,
+    F_DeserializeFMUState, F_GetDirectionalDerivative, F_GetAdjointDerivative,
+    F_EnterConfigurationMode, F_ExitConfigurationMode, F_EvaluateDiscreteStates,
+    F_UpdateDiscreteStates, F_EnterContinuousTimeMode, F_CompletedIntegratorStep, F_SetTime,
+    F_SetContinuousStates, F_GetContinuousStateDerivatives, F_GetEventIndicators,
+    F_GetContinuousStates, F_GetNominalsOfContinuousStates, F_GetNumberOfEventIndicators,
+    F_GetNumberOfContinuousStates, F_EnterStepMode, F_GetOutputDerivatives, F_DoStep,
+    F_ActivateModelPartition, N_FUNCTIONS
+} function_t;
+
+/* The states in which each function may be called, for a Model Exchange and for a
+ * Co-Simulation instance (0: never). fmi3GetVersion and the fmi3Instantiate* functions
+ * take no instance: they are allowed before any instance exists. Functions the FMU does
+ * not support are allowed where the standard allows them and then refuse the call
+ * themselves. The row of the getters and setters of the other types (Float32, Int8 ...,
+ * Boolean, String) is shared; their names come from the caller. */
+static const struct {
+    const char *name;
+    int me, cs;
+} allowed[N_FUNCTIONS] = {
+    [F_SetDebugLogging] = {"fmi3SetDebugLogging", ME_ANY, CS_ANY},
+    [F_FreeInstance] = {"fmi3FreeInstance", ME_ANY, CS_ANY},
+    [F_EnterInitializationMode] = {"fmi3EnterInitializationMode", ST_INSTANTIATED,
+                                   ST_INSTANTIATED},
+    [F_ExitInitializationMode] = {"fmi3ExitInitializationMode", ST_INIT, ST_INIT},
+    [F_EnterEventMode] = {"fmi3EnterEventMode", ST_CONTINUOUS, 0},  /* CS: no event mode */
+    [F_Terminate] = {"fmi3Terminate", ST_EVENT | ST_CONTINUOUS, ST_STEP},
+    [F_Reset] = {"fmi3Reset", ME_ANY, CS_ANY},
+    [F_GetFloat64] = {"fmi3GetFloat64", ME_GET, CS_GET},
+    [F_SetFloat64] = {"fmi3SetFloat64", ME_SET_FLOAT, CS_SET_FLOAT},
+    [F_GetInt32] = {"fmi3GetInt32", ME_GET, CS_GET},
+    [F_SetInt32] = {"fmi3SetInt32", ME_SET, CS_SET},
+    [F_GetOther] = {"fmi3Get<type>", ME_GET, CS_GET},
+    [F_SetOther] = {"fmi3Set<type>", ME_SET, CS_SET},
+    [F_GetBinary] = {"fmi3GetBinary", ME_GET, CS_GET},
+    [F_SetBinary] = {"fmi3SetBinary", ME_SET, CS_SET},
+    [F_GetClock] = {"fmi3GetClock", ST_EVENT, 0},
+    [F_SetClock] = {"fmi3SetClock", ST_EVENT, 0},
+    [F_Intervals] = {"fmi3Get/SetInterval/Shift", ME_ANY, CS_ANY},
+    [F_GetNumberOfVariableDependencies] = {"fmi3GetNumberOfVariableDependencies", ME_ANY,
+                                           CS_ANY},
+    [F_GetVariableDependencies] = {"fmi3GetVariableDependencies", ME_ANY, CS_ANY},
+    [F_GetFMUState] = {"fmi3GetFMUState", ME_ANY, CS_ANY},
+    [F_SetFMUState] = {"fmi3SetFMUState", ME_ANY, CS_ANY},
+    [F_FreeFMUState] = {"fmi3FreeFMUState", ME_ANY, CS_ANY},
+    [F_SerializedFMUStateSize] = {"fmi3SerializedFMUStateSize", ME_ANY, CS_ANY},
+    [F_SerializeFMUState] = {"fmi3SerializeFMUState", ME_ANY, CS_ANY},
+    [F_DeserializeFMUState] = {"fmi3DeserializeFMUState", ME_ANY, CS_ANY},
+    [F_GetDirectionalDerivative] = {"fmi3GetDirectionalDerivative", ME_GET, CS_GET},
+    [F_GetAdjointDerivative] = {"fmi3GetAdjointDerivative", ME_GET, CS_GET},
+    [F_EnterConfigurationMode] = {"fmi3EnterConfigurationMode", ST_INSTANTIATED,
+                                  ST_INSTANTIATED | ST_STEP},
+    [F_ExitConfigurationMode] = {"fmi3ExitConfigurationMode", 0, 0},
+    [F_EvaluateDiscreteStates] = {"fmi3EvaluateDiscreteStates", ST_EVENT | ST_CONTINUOUS,
+                                  ST_STEP},
+    [F_UpdateDiscreteStates] = {"fmi3UpdateDiscreteStates", ST_EVENT, 0},
+    /* Model Exchange only */
+    [F_EnterContinuousTimeMode] = {"fmi3EnterContinuousTimeMode", ST_EVENT, 0},
+    [F_CompletedIntegratorStep] = {"fmi3CompletedIntegratorStep", ST_CONTINUOUS, 0},
+    [F_SetTime] = {"fmi3SetTime", ST_EVENT | ST_CONTINUOUS, 0},
+    [F_SetContinuousStates] = {"fmi3SetContinuousStates", ST_CONTINUOUS, 0},
+    [F_GetContinuousStateDerivatives] = {"fmi3GetContinuousStateDerivatives", ME_GET, 0},
+    [F_GetEventIndicators] = {"fmi3GetEventIndicators", ME_GET, 0},
+    [F_GetContinuousStates] = {"fmi3GetContinuousStates", ME_GET, 0},
+    [F_GetNominalsOfContinuousStates] = {"fmi3GetNominalsOfContinuousStates", ME_GET, 0},
+    [F_GetNumberOfEventIndicators] = {"fmi3GetNumberOfEventIndicators", ME_ANY, CS_ANY},
+    [F_GetNumberOfContinuousStates] = {"fmi3GetNumberOfContinuousStates", ME_ANY, CS_ANY},
+    /* Co-Simulation only */
+    [F_EnterStepMode] = {"fmi3EnterStepMode", 0, ST_EVENT},  /* never: no event mode */
+    [F_GetOutputDerivatives] = {"fmi3GetOutputDerivatives", 0, ST_STEP | ST_TERMINATED},
+    [F_DoStep] = {"fmi3DoStep", 0, ST_STEP},
+    [F_ActivateModelPartition] = {"fmi3ActivateModelPartition", 0, 0},
+};
 
 typedef struct {
-    fmi2Component inner;
+    bw_model m;  /* m.s.phase holds the state (saved and restored with the FMU state) */
     fmi3LogMessageCallback log;
     fmi3InstanceEnvironment env;
     int model_exchange;
-    int n_states;
-} w3_t;
+} instance_t;
 
-/* fmi2 logger -> fmi3 logMessage (the fmi2 wrapper doubled '%' for printf-like loggers) */
-static void log2to3(fmi2ComponentEnvironment env, fmi2String name, fmi2Status st,
-                    fmi2String cat, fmi2String msg, ...) {
-    w3_t *w = (w3_t *)env;
-    char buf[1024];
-    size_t i, j = 0;
-    (void)name;
-    if (!w || !w->log) return;
-    for (i = 0; msg[i] && j + 1 < sizeof(buf); i++) {
-        if (msg[i] == '%' && msg[i + 1] == '%') i++;
-        buf[j++] = msg[i];
+static void log_sink(void *env, bw_status status, const char *category, const char *message) {
+    instance_t *c = (instance_t *)env;
+    c->log(c->env, (fmi3Status)status, category, message);
+}
+
+static fmi3Status status3(bw_status s) {
+    switch (s) {
+        case BW_OK: return fmi3OK;
+        case BW_WARNING: return fmi3Warning;
+        case BW_DISCARD: return fmi3Discard;
+        case BW_ERROR: return fmi3Error;
+        default: return fmi3Fatal;
     }
-    buf[j] = 0;
-    w->log(w->env, (fmi3Status)st, cat, buf);
 }
 
-static void *alloc_cb(size_t n, size_t size) { return calloc(n, size); }
-static void free_cb(void *p) { free(p); }
-
-static void say(w3_t *w, fmi3Status st, const char *msg) {
-    if (w && w->log) w->log(w->env, st, "logStatusError", msg);
+/* may function f (name: its name) be called now? If not, log why. */
+static int allowed_now(instance_t *c, function_t f, const char *name) {
+    int mask;
+    if (!c) return 0;
+    mask = c->model_exchange ? allowed[f].me : allowed[f].cs;
+    if (c->m.s.phase & mask) return 1;
+    bw_model_error(&c->m, "%s: not allowed in state %s of a %s instance", name,
+                   state_name(c->m.s.phase),
+                   c->model_exchange ? "Model Exchange" : "Co-Simulation");
+    return 0;
 }
 
-static fmi3Instance instantiate(fmi3String name, fmi3String token, fmi3Boolean visible,
-                                fmi3Boolean logging, fmi3InstanceEnvironment env,
-                                fmi3LogMessageCallback log, int model_exchange) {
-    fmi2CallbackFunctions cb;
-    w3_t *w = (w3_t *)calloc(1, sizeof(w3_t));
-    if (!w) return NULL;
-    w->log = log;
-    w->env = env;
-    w->model_exchange = model_exchange;
-    cb.logger = log2to3;
-    cb.allocateMemory = alloc_cb;
-    cb.freeMemory = free_cb;
-    cb.stepFinished = NULL;
-    cb.componentEnvironment = w;
-    w->inner = fmi2Instantiate(name, model_exchange ? fmi2ModelExchange : fmi2CoSimulation,
-                               token, "", &cb, visible, logging);
-    if (!w->inner) { free(w); return NULL; }
-    w->n_states = bagwec_n_states();
-    return w;
+#define BEGIN(F)                                                                           \
+    instance_t *c = (instance_t *)instance;                                                \
+    if (!allowed_now(c, F_##F, allowed[F_##F].name)) return fmi3Error
+
+static fmi3Status refuse(instance_t *c, const char *fn, const char *why) {
+    return status3(bw_model_error(&c->m, "%s: %s", fn, why));
 }
 
-#define W ((w3_t *)instance)
-#define IN (((w3_t *)instance)->inner)
+/* getters and setters: nValues == nValueReferences (scalar variables only), arrays given */
+static int scalar_arrays(instance_t *c, const char *fn, size_t n, size_t n_values,
+                         const void *vr, const void *values) {
+    if (n_values != n) {
+        bw_model_error(&c->m, "%s: nValues = %lu, nValueReferences = %lu: the variables are "
+                       "scalars", fn, (unsigned long)n_values, (unsigned long)n);
+        return 0;
+    }
+    if (n > 0 && (!vr || !values)) {
+        bw_model_error(&c->m, "%s: NULL array argument", fn);
+        return 0;
+    }
+    return 1;
+}
 
-/* ---------------------------------------------------------------- common */
+static fmi3Instance instantiate(fmi3String token, fmi3Boolean logging,
+                                fmi3InstanceEnvironment env, fmi3LogMessageCallback log,
+                                int model_exchange) {
+    instance_t *c;
+    if (!bw_model_token_matches(token)) {
+        if (log) log(env, fmi3Error, "logStatusError", "instantiationToken does not match "
+                     BW_GUID);
+        return NULL;
+    }
+    c = (instance_t *)calloc(1, sizeof(instance_t));
+    if (!c) {
+        if (log) log(env, fmi3Error, "logStatusError", "out of memory");
+        return NULL;
+    }
+    c->log = log;
+    c->env = env;
+    c->model_exchange = model_exchange;
+    bw_model_init(&c->m, calloc, free, log ? log_sink : NULL, c, logging ? 1 : 0);
+    c->m.s.phase = ST_INSTANTIATED;
+    return c;
+}
+
+/* ---------------------------------------------------------------- common functions */
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean on, size_t n,
                                const fmi3String categories[]) {
-    return (fmi3Status)fmi2SetDebugLogging(IN, on, n, categories);
+    BEGIN(SetDebugLogging);
+    (void)n; (void)categories;  /* categories: all or none */
+    c->m.logging = on ? 1 : 0;
+    return fmi3OK;
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token,
                                           fmi3String resource, fmi3Boolean visible,
                                           fmi3Boolean logging, fmi3InstanceEnvironment env,
                                           fmi3LogMessageCallback log) {
-    (void)resource;
-    return instantiate(name, token, visible, logging, env, log, 1);
+    (void)name; (void)resource; (void)visible;
+    return instantiate(token, logging, env, log, 1);
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token,
@@ -98,13 +247,14 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token,
                                          fmi3InstanceEnvironment env,
                                          fmi3LogMessageCallback log,
                                          fmi3IntermediateUpdateCallback update) {
-    (void)resource; (void)early_return; (void)required; (void)update;
+    (void)name; (void)resource; (void)visible; (void)early_return; (void)required;
+    (void)update;  /* early return is optional for the FMU: it never returns early */
     if (event_mode || n_required) {
         if (log) log(env, fmi3Error, "logStatusError", "fmi3InstantiateCoSimulation: event "
                      "mode and intermediate variables are not supported");
         return NULL;
     }
-    return instantiate(name, token, visible, logging, env, log, 0);
+    return instantiate(token, logging, env, log, 0);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(
@@ -119,160 +269,267 @@ fmi3Instance fmi3InstantiateScheduledExecution(
 }
 
 void fmi3FreeInstance(fmi3Instance instance) {
-    if (!instance) return;
-    fmi2FreeInstance(IN);
-    free(W);
+    instance_t *c = (instance_t *)instance;
+    if (!c || !allowed_now(c, F_FreeInstance, allowed[F_FreeInstance].name)) return;
+    bw_model_release(&c->m);
+    free(c);
 }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tol_defined,
                                        fmi3Float64 tol, fmi3Float64 start,
                                        fmi3Boolean stop_defined, fmi3Float64 stop) {
-    fmi2Status st = fmi2SetupExperiment(IN, tol_defined, tol, start, stop_defined, stop);
-    if (st != fmi2OK) return (fmi3Status)st;
-    return (fmi3Status)fmi2EnterInitializationMode(IN);
+    BEGIN(EnterInitializationMode);
+    (void)tol_defined; (void)tol; (void)stop_defined; (void)stop;  /* fixed-step / importer */
+    bw_model_set_start_time(&c->m, start);
+    c->m.s.phase = ST_INIT;
+    return fmi3OK;
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
-    return (fmi3Status)fmi2ExitInitializationMode(IN);
+    BEGIN(ExitInitializationMode);
+    if (bw_model_initialise(&c->m) != BW_OK) {
+        c->m.s.phase = ST_ERROR;
+        return fmi3Error;
+    }
+    c->m.s.phase = c->model_exchange ? ST_EVENT : ST_STEP;
+    return fmi3OK;
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-    return (fmi3Status)fmi2EnterEventMode(IN);
+    BEGIN(EnterEventMode);
+    c->m.s.phase = ST_EVENT;
+    return fmi3OK;
 }
 
-fmi3Status fmi3Terminate(fmi3Instance instance) { return (fmi3Status)fmi2Terminate(IN); }
-fmi3Status fmi3Reset(fmi3Instance instance) { return (fmi3Status)fmi2Reset(IN); }
+fmi3Status fmi3Terminate(fmi3Instance instance) {
+    BEGIN(Terminate);
+    c->m.s.phase = ST_TERMINATED;
+    return fmi3OK;
+}
+
+fmi3Status fmi3Reset(fmi3Instance instance) {
+    BEGIN(Reset);
+    bw_model_reset(&c->m);
+    c->m.s.phase = ST_INSTANTIATED;
+    return fmi3OK;
+}
 
 /* ---------------------------------------------------------------- get / set */
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                           fmi3Float64 values[], size_t n_values) {
-    if (n_values != n) { say(W, fmi3Error, "fmi3GetFloat64: nValues != nValueReferences"); return fmi3Error; }
-    return (fmi3Status)fmi2GetReal(IN, vr, n, values);
+    BEGIN(GetFloat64);
+    if (!scalar_arrays(c, "fmi3GetFloat64", n, n_values, vr, values)) return fmi3Error;
+    return status3(bw_model_get_real(&c->m, vr, n, values, "fmi3GetFloat64"));
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                           const fmi3Float64 values[], size_t n_values) {
-    if (n_values != n) { say(W, fmi3Error, "fmi3SetFloat64: nValues != nValueReferences"); return fmi3Error; }
-    return (fmi3Status)fmi2SetReal(IN, vr, n, values);
+    BEGIN(SetFloat64);
+    if (!scalar_arrays(c, "fmi3SetFloat64", n, n_values, vr, values)) return fmi3Error;
+    return status3(bw_model_set_real(&c->m, vr, n, values,
+                                     (c->m.s.phase & (ST_INSTANTIATED | ST_INIT)) != 0,
+                                     "fmi3SetFloat64"));
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                         fmi3Int32 values[], size_t n_values) {
-    if (n_values != n) { say(W, fmi3Error, "fmi3GetInt32: nValues != nValueReferences"); return fmi3Error; }
-    return (fmi3Status)fmi2GetInteger(IN, vr, n, (fmi2Integer *)values);
+    BEGIN(GetInt32);
+    if (!scalar_arrays(c, "fmi3GetInt32", n, n_values, vr, values)) return fmi3Error;
+    return status3(bw_model_get_integer(&c->m, vr, n, values, "fmi3GetInt32"));
 }
 
 fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                         const fmi3Int32 values[], size_t n_values) {
-    if (n_values != n) { say(W, fmi3Error, "fmi3SetInt32: nValues != nValueReferences"); return fmi3Error; }
-    return (fmi3Status)fmi2SetInteger(IN, vr, n, (const fmi2Integer *)values);
+    BEGIN(SetInt32);
+    if (!scalar_arrays(c, "fmi3SetInt32", n, n_values, vr, values)) return fmi3Error;
+    return status3(bw_model_set_integer(&c->m, vr, n, values,
+                                        (c->m.s.phase & (ST_INSTANTIATED | ST_INIT)) != 0,
+                                        "fmi3SetInt32"));
 }
 
 /* variable types the FMU does not have: an error unless nothing is asked */
-#define NO_VARIABLES(fn, ctype)                                                            \
+#define NO_VARIABLES(fn, row, ctype)                                                       \
     fmi3Status fn(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,        \
                   ctype values[], size_t n_values) {                                       \
+        instance_t *c = (instance_t *)instance;                                            \
+        if (!allowed_now(c, row, #fn)) return fmi3Error;                                   \
         (void)vr; (void)values; (void)n_values;                                            \
-        if (!n) return fmi3OK;                                                             \
-        say(W, fmi3Error, #fn ": the FMU has no variables of this type");                  \
-        return fmi3Error;                                                                  \
+        if (n == 0) return fmi3OK;                                                         \
+        return refuse(c, #fn, "the FMU has no variables of this type");                    \
     }
-NO_VARIABLES(fmi3GetFloat32, fmi3Float32)
-NO_VARIABLES(fmi3GetInt8, fmi3Int8)
-NO_VARIABLES(fmi3GetUInt8, fmi3UInt8)
-NO_VARIABLES(fmi3GetInt16, fmi3Int16)
-NO_VARIABLES(fmi3GetUInt16, fmi3UInt16)
-NO_VARIABLES(fmi3GetUInt32, fmi3UInt32)
-NO_VARIABLES(fmi3GetInt64, fmi3Int64)
-NO_VARIABLES(fmi3GetUInt64, fmi3UInt64)
-NO_VARIABLES(fmi3GetBoolean, fmi3Boolean)
-NO_VARIABLES(fmi3GetString, fmi3String)
-NO_VARIABLES(fmi3SetFloat32, const fmi3Float32)
-NO_VARIABLES(fmi3SetInt8, const fmi3Int8)
-NO_VARIABLES(fmi3SetUInt8, const fmi3UInt8)
-NO_VARIABLES(fmi3SetInt16, const fmi3Int16)
-NO_VARIABLES(fmi3SetUInt16, const fmi3UInt16)
-NO_VARIABLES(fmi3SetUInt32, const fmi3UInt32)
-NO_VARIABLES(fmi3SetInt64, const fmi3Int64)
-NO_VARIABLES(fmi3SetUInt64, const fmi3UInt64)
-NO_VARIABLES(fmi3SetBoolean, const fmi3Boolean)
-NO_VARIABLES(fmi3SetString, const fmi3String)
+NO_VARIABLES(fmi3GetFloat32, F_GetOther, fmi3Float32)
+NO_VARIABLES(fmi3GetInt8, F_GetOther, fmi3Int8)
+NO_VARIABLES(fmi3GetUInt8, F_GetOther, fmi3UInt8)
+NO_VARIABLES(fmi3GetInt16, F_GetOther, fmi3Int16)
+NO_VARIABLES(fmi3GetUInt16, F_GetOther, fmi3UInt16)
+NO_VARIABLES(fmi3GetUInt32, F_GetOther, fmi3UInt32)
+NO_VARIABLES(fmi3GetInt64, F_GetOther, fmi3Int64)
+NO_VARIABLES(fmi3GetUInt64, F_GetOther, fmi3UInt64)
+NO_VARIABLES(fmi3GetBoolean, F_GetOther, fmi3Boolean)
+NO_VARIABLES(fmi3GetString, F_GetOther, fmi3String)
+NO_VARIABLES(fmi3SetFloat32, F_SetOther, const fmi3Float32)
+NO_VARIABLES(fmi3SetInt8, F_SetOther, const fmi3Int8)
+NO_VARIABLES(fmi3SetUInt8, F_SetOther, const fmi3UInt8)
+NO_VARIABLES(fmi3SetInt16, F_SetOther, const fmi3Int16)
+NO_VARIABLES(fmi3SetUInt16, F_SetOther, const fmi3UInt16)
+NO_VARIABLES(fmi3SetUInt32, F_SetOther, const fmi3UInt32)
+NO_VARIABLES(fmi3SetInt64, F_SetOther, const fmi3Int64)
+NO_VARIABLES(fmi3SetUInt64, F_SetOther, const fmi3UInt64)
+NO_VARIABLES(fmi3SetBoolean, F_SetOther, const fmi3Boolean)
+NO_VARIABLES(fmi3SetString, F_SetOther, const fmi3String)
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                          size_t sizes[], fmi3Binary values[], size_t n_values) {
+    BEGIN(GetBinary);
     (void)vr; (void)sizes; (void)values; (void)n_values;
-    if (!n) return fmi3OK;
-    say(W, fmi3Error, "fmi3GetBinary: the FMU has no Binary variables");
-    return fmi3Error;
+    return n == 0 ? fmi3OK : refuse(c, "fmi3GetBinary", "the FMU has no Binary variables");
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                          const size_t sizes[], const fmi3Binary values[], size_t n_values) {
+    BEGIN(SetBinary);
     (void)vr; (void)sizes; (void)values; (void)n_values;
-    if (!n) return fmi3OK;
-    say(W, fmi3Error, "fmi3SetBinary: the FMU has no Binary variables");
-    return fmi3Error;
+    return n == 0 ? fmi3OK : refuse(c, "fmi3SetBinary", "the FMU has no Binary variables");
 }
 
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                         fmi3Clock values[]) {
+    BEGIN(GetClock);
     (void)vr; (void)values;
-    if (!n) return fmi3OK;
-    say(W, fmi3Error, "fmi3GetClock: the FMU has no clocks");
-    return fmi3Error;
+    return n == 0 ? fmi3OK : refuse(c, "fmi3GetClock", "the FMU has no clocks");
 }
 
 fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                         const fmi3Clock values[]) {
+    BEGIN(SetClock);
     (void)vr; (void)values;
-    if (!n) return fmi3OK;
-    say(W, fmi3Error, "fmi3SetClock: the FMU has no clocks");
-    return fmi3Error;
+    return n == 0 ? fmi3OK : refuse(c, "fmi3SetClock", "the FMU has no clocks");
+}
+
+/* the interval and shift functions of clocks (the FMU has none) */
+#define BEGIN_CLOCK(fn)                                                                    \
+    instance_t *c = (instance_t *)instance;                                                \
+    if (!allowed_now(c, F_Intervals, #fn)) return fmi3Error;                               \
+    (void)vr; (void)n
+
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[],
+                                  size_t n, fmi3Float64 intervals[],
+                                  fmi3IntervalQualifier qualifiers[]) {
+    BEGIN_CLOCK(fmi3GetIntervalDecimal);
+    (void)intervals; (void)qualifiers;
+    return refuse(c, "fmi3GetIntervalDecimal", "the FMU has no clocks");
+}
+
+fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[],
+                                   size_t n, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
+                                   fmi3IntervalQualifier qualifiers[]) {
+    BEGIN_CLOCK(fmi3GetIntervalFraction);
+    (void)counters; (void)resolutions; (void)qualifiers;
+    return refuse(c, "fmi3GetIntervalFraction", "the FMU has no clocks");
+}
+
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                               fmi3Float64 shifts[]) {
+    BEGIN_CLOCK(fmi3GetShiftDecimal);
+    (void)shifts;
+    return refuse(c, "fmi3GetShiftDecimal", "the FMU has no clocks");
+}
+
+fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                                fmi3UInt64 counters[], fmi3UInt64 resolutions[]) {
+    BEGIN_CLOCK(fmi3GetShiftFraction);
+    (void)counters; (void)resolutions;
+    return refuse(c, "fmi3GetShiftFraction", "the FMU has no clocks");
+}
+
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[],
+                                  size_t n, const fmi3Float64 intervals[]) {
+    BEGIN_CLOCK(fmi3SetIntervalDecimal);
+    (void)intervals;
+    return refuse(c, "fmi3SetIntervalDecimal", "the FMU has no clocks");
+}
+
+fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[],
+                                   size_t n, const fmi3UInt64 counters[],
+                                   const fmi3UInt64 resolutions[]) {
+    BEGIN_CLOCK(fmi3SetIntervalFraction);
+    (void)counters; (void)resolutions;
+    return refuse(c, "fmi3SetIntervalFraction", "the FMU has no clocks");
+}
+
+fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                               const fmi3Float64 shifts[]) {
+    BEGIN_CLOCK(fmi3SetShiftDecimal);
+    (void)shifts;
+    return refuse(c, "fmi3SetShiftDecimal", "the FMU has no clocks");
+}
+
+fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                                const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
+    BEGIN_CLOCK(fmi3SetShiftFraction);
+    (void)counters; (void)resolutions;
+    return refuse(c, "fmi3SetShiftFraction", "the FMU has no clocks");
 }
 
 fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference vr,
                                                size_t *n) {
+    BEGIN(GetNumberOfVariableDependencies);
     (void)vr; (void)n;
-    say(W, fmi3Error, "fmi3GetNumberOfVariableDependencies: not supported (dense)");
-    return fmi3Error;
+    return refuse(c, "fmi3GetNumberOfVariableDependencies", "not supported (dense)");
 }
 
 fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
                                        size_t idx_dep[], fmi3ValueReference independents[],
                                        size_t idx_ind[], fmi3DependencyKind kinds[],
                                        size_t n) {
+    BEGIN(GetVariableDependencies);
     (void)dependent; (void)idx_dep; (void)independents; (void)idx_ind; (void)kinds; (void)n;
-    say(W, fmi3Error, "fmi3GetVariableDependencies: not supported (dense)");
-    return fmi3Error;
+    return refuse(c, "fmi3GetVariableDependencies", "not supported (dense)");
 }
 
 /* ---------------------------------------------------------------- FMU state */
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state) {
-    return (fmi3Status)fmi2GetFMUstate(IN, (fmi2FMUstate *)state);
+    BEGIN(GetFMUState);
+    if (!state) return refuse(c, "fmi3GetFMUState", "state is NULL");
+    return status3(bw_model_get_fmu_state(&c->m, state, "fmi3GetFMUState"));
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state) {
-    return (fmi3Status)fmi2SetFMUstate(IN, (fmi2FMUstate)state);
+    BEGIN(SetFMUState);
+    /* the state holds the interface state: it must be one of this kind of instance */
+    if (state && !(((const bw_snapshot *)state)->phase & (c->model_exchange ? ME_ANY : CS_ANY)))
+        return refuse(c, "fmi3SetFMUState", c->model_exchange
+                      ? "the state is one of a Co-Simulation instance"
+                      : "the state is one of a Model Exchange instance");
+    return status3(bw_model_set_fmu_state(&c->m, state, "fmi3SetFMUState"));
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *state) {
-    return (fmi3Status)fmi2FreeFMUstate(IN, (fmi2FMUstate *)state);
+    BEGIN(FreeFMUState);
+    bw_model_free_fmu_state(&c->m, state);
+    return fmi3OK;
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state,
                                       size_t *size) {
-    return (fmi3Status)fmi2SerializedFMUstateSize(IN, (fmi2FMUstate)state, size);
+    BEGIN(SerializedFMUStateSize);
+    (void)state;  /* every state has the same size */
+    if (!size) return refuse(c, "fmi3SerializedFMUStateSize", "size is NULL");
+    *size = bw_model_serialized_size();
+    return fmi3OK;
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte bytes[],
                                  size_t size) {
-    return (fmi3Status)fmi2SerializeFMUstate(IN, (fmi2FMUstate)state, (fmi2Byte *)bytes, size);
+    BEGIN(SerializeFMUState);
+    return status3(bw_model_serialize(&c->m, state, bytes, size, "fmi3SerializeFMUState"));
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte bytes[], size_t size,
                                    fmi3FMUState *state) {
-    return (fmi3Status)fmi2DeSerializeFMUstate(IN, (const fmi2Byte *)bytes, size,
-                                               (fmi2FMUstate *)state);
+    BEGIN(DeserializeFMUState);
+    if (!bytes || !state) return refuse(c, "fmi3DeserializeFMUState", "NULL argument");
+    return status3(bw_model_deserialize(&c->m, bytes, size, state, "fmi3DeserializeFMUState"));
 }
 
 /* ---------------------------------------------------------------- derivatives */
@@ -280,52 +537,38 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueRe
                                         size_t n_unk, const fmi3ValueReference known[],
                                         size_t n_known, const fmi3Float64 seed[],
                                         size_t n_seed, fmi3Float64 sens[], size_t n_sens) {
-    if (n_seed != n_known || n_sens != n_unk) {
-        say(W, fmi3Error, "fmi3GetDirectionalDerivative: scalar variables only");
-        return fmi3Error;
-    }
-    return (fmi3Status)fmi2GetDirectionalDerivative(IN, unk, n_unk, known, n_known, seed, sens);
+    BEGIN(GetDirectionalDerivative);
+    if (n_seed != n_known || n_sens != n_unk)
+        return refuse(c, "fmi3GetDirectionalDerivative", "scalar variables only");
+    if ((n_unk > 0 && (!unk || !sens)) || (n_known > 0 && (!known || !seed)))
+        return refuse(c, "fmi3GetDirectionalDerivative", "NULL argument");
+    return status3(bw_model_directional_derivative(&c->m, unk, n_unk, known, n_known, seed,
+                                                   sens, "fmi3GetDirectionalDerivative"));
 }
 
 fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unk[],
                                     size_t n_unk, const fmi3ValueReference known[],
                                     size_t n_known, const fmi3Float64 seed[], size_t n_seed,
                                     fmi3Float64 sens[], size_t n_sens) {
+    BEGIN(GetAdjointDerivative);
     (void)unk; (void)n_unk; (void)known; (void)n_known; (void)seed; (void)n_seed; (void)sens;
     (void)n_sens;
-    say(W, fmi3Error, "fmi3GetAdjointDerivative: not supported");
-    return fmi3Error;
+    return refuse(c, "fmi3GetAdjointDerivative", "not supported");
 }
 
-/* ---------------------------------------------------------------- configuration, clocks */
+/* ---------------------------------------------------------------- configuration, events */
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
-    say(W, fmi3Error, "fmi3EnterConfigurationMode: no structural parameters");
-    return fmi3Error;
+    BEGIN(EnterConfigurationMode);
+    return refuse(c, "fmi3EnterConfigurationMode", "no structural parameters");
 }
 
 fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
-    say(W, fmi3Error, "fmi3ExitConfigurationMode: no structural parameters");
-    return fmi3Error;
+    BEGIN(ExitConfigurationMode);
+    return fmi3Error;  /* unreachable: ConfigurationMode is never entered */
 }
 
-#define NO_CLOCKS(fn, ...)                                                                 \
-    fmi3Status fn(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,        \
-                  __VA_ARGS__) {                                                           \
-        (void)vr; (void)n;                                                                 \
-        say(W, fmi3Error, #fn ": the FMU has no clocks");                                  \
-        return fmi3Error;                                                                  \
-    }
-NO_CLOCKS(fmi3GetIntervalDecimal, fmi3Float64 a[], fmi3IntervalQualifier q[])
-NO_CLOCKS(fmi3GetIntervalFraction, fmi3UInt64 a[], fmi3UInt64 b[], fmi3IntervalQualifier q[])
-NO_CLOCKS(fmi3GetShiftDecimal, fmi3Float64 a[])
-NO_CLOCKS(fmi3GetShiftFraction, fmi3UInt64 a[], fmi3UInt64 b[])
-NO_CLOCKS(fmi3SetIntervalDecimal, const fmi3Float64 a[])
-NO_CLOCKS(fmi3SetIntervalFraction, const fmi3UInt64 a[], const fmi3UInt64 b[])
-NO_CLOCKS(fmi3SetShiftDecimal, const fmi3Float64 a[])
-NO_CLOCKS(fmi3SetShiftFraction, const fmi3UInt64 a[], const fmi3UInt64 b[])
-
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
-    (void)instance;
+    BEGIN(EvaluateDiscreteStates);
     return fmi3OK;  /* no discrete states */
 }
 
@@ -333,113 +576,132 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *need_upd
                                     fmi3Boolean *terminate, fmi3Boolean *nominals_changed,
                                     fmi3Boolean *values_changed, fmi3Boolean *next_defined,
                                     fmi3Float64 *next_time) {
-    fmi2EventInfo info;
-    fmi2Status st = fmi2NewDiscreteStates(IN, &info);
+    bw_status st;
+    BEGIN(UpdateDiscreteStates);
+    if (!need_update || !terminate || !nominals_changed || !values_changed || !next_defined
+        || !next_time)
+        return refuse(c, "fmi3UpdateDiscreteStates", "NULL argument");
+    st = bw_model_check_limits(&c->m);  /* no discrete states: only the validity limits */
     *need_update = fmi3False;
-    *terminate = info.terminateSimulation ? fmi3True : fmi3False;
+    *terminate = st == BW_WARNING ? fmi3True : fmi3False;
     *nominals_changed = fmi3False;
     *values_changed = fmi3False;
     *next_defined = fmi3False;
     *next_time = 0.0;
-    return (fmi3Status)st;
+    return status3(st);
 }
 
 /* ---------------------------------------------------------------- Model Exchange */
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
-    return (fmi3Status)fmi2EnterContinuousTimeMode(IN);
+    BEGIN(EnterContinuousTimeMode);
+    c->m.s.phase = ST_CONTINUOUS;
+    return fmi3OK;
 }
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean no_set_prior,
                                        fmi3Boolean *enter_event, fmi3Boolean *terminate) {
-    fmi2Boolean e = fmi2False, t = fmi2False;
-    fmi2Status st = fmi2CompletedIntegratorStep(IN, no_set_prior, &e, &t);
-    *enter_event = e ? fmi3True : fmi3False;
-    *terminate = t ? fmi3True : fmi3False;
-    return (fmi3Status)st;
+    bw_status st;
+    BEGIN(CompletedIntegratorStep);
+    (void)no_set_prior;
+    if (!enter_event || !terminate)
+        return refuse(c, "fmi3CompletedIntegratorStep", "NULL argument");
+    st = bw_model_check_limits(&c->m);
+    *enter_event = fmi3False;
+    *terminate = st == BW_WARNING ? fmi3True : fmi3False;
+    return status3(st);
 }
 
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 t) {
-    return (fmi3Status)fmi2SetTime(IN, t);
+    BEGIN(SetTime);
+    bw_model_set_time(&c->m, t);
+    return fmi3OK;
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t n) {
-    return (fmi3Status)fmi2SetContinuousStates(IN, x, n);
+    BEGIN(SetContinuousStates);
+    if (n > 0 && !x) return refuse(c, "fmi3SetContinuousStates", "NULL array argument");
+    return status3(bw_model_set_states(&c->m, x, n, "fmi3SetContinuousStates"));
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 dx[],
                                              size_t n) {
-    return (fmi3Status)fmi2GetDerivatives(IN, dx, n);
+    BEGIN(GetContinuousStateDerivatives);
+    if (n > 0 && !dx) return refuse(c, "fmi3GetContinuousStateDerivatives", "NULL array");
+    return status3(bw_model_get_derivatives(&c->m, dx, n, "fmi3GetContinuousStateDerivatives"));
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 ind[], size_t n) {
+    BEGIN(GetEventIndicators);
     (void)ind;
-    if (!n) return fmi3OK;
-    say(W, fmi3Error, "fmi3GetEventIndicators: the FMI 3 interface has no event indicators");
-    return fmi3Error;
+    if (n == 0) return fmi3OK;
+    return refuse(c, "fmi3GetEventIndicators", "the FMI 3 interface has no event indicators");
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n) {
-    return (fmi3Status)fmi2GetContinuousStates(IN, x, n);
+    BEGIN(GetContinuousStates);
+    if (n > 0 && !x) return refuse(c, "fmi3GetContinuousStates", "NULL array argument");
+    return status3(bw_model_get_states(&c->m, x, n, "fmi3GetContinuousStates"));
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 x[],
                                              size_t n) {
-    return (fmi3Status)fmi2GetNominalsOfContinuousStates(IN, x, n);
+    BEGIN(GetNominalsOfContinuousStates);
+    if (n > 0 && !x) return refuse(c, "fmi3GetNominalsOfContinuousStates", "NULL array");
+    return status3(bw_model_get_nominals(&c->m, x, n, "fmi3GetNominalsOfContinuousStates"));
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) {
-    (void)instance;
-    *n = 0;
+    BEGIN(GetNumberOfEventIndicators);
+    if (!n) return refuse(c, "fmi3GetNumberOfEventIndicators", "NULL argument");
+    *n = 0;  /* the validity limits are not event indicators in FMI 3 (see above) */
     return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n) {
-    *n = (size_t)W->n_states;
+    BEGIN(GetNumberOfContinuousStates);
+    if (!n) return refuse(c, "fmi3GetNumberOfContinuousStates", "NULL argument");
+    *n = (size_t)BW_NX;
     return fmi3OK;
 }
 
 /* ---------------------------------------------------------------- Co-Simulation */
 fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
-    (void)instance;
-    return fmi3OK;  /* Co-Simulation goes to step mode at the end of initialisation */
+    BEGIN(EnterStepMode);
+    c->m.s.phase = ST_STEP;  /* unreachable: EventMode is never entered in Co-Simulation */
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference vr[],
                                     size_t n, const fmi3Int32 orders[], fmi3Float64 values[],
                                     size_t n_values) {
+    BEGIN(GetOutputDerivatives);
     (void)vr; (void)orders; (void)values; (void)n_values;
-    if (!n) return fmi3OK;
-    say(W, fmi3Error, "fmi3GetOutputDerivatives: not supported");
-    return fmi3Error;
+    return n == 0 ? fmi3OK : refuse(c, "fmi3GetOutputDerivatives", "not supported");
 }
 
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h,
                       fmi3Boolean no_set_prior, fmi3Boolean *event_needed,
                       fmi3Boolean *terminate, fmi3Boolean *early_return,
                       fmi3Float64 *last_time) {
-    fmi2Status st = fmi2DoStep(IN, t, h, no_set_prior);
-    fmi2Boolean terminated = fmi2False;
-    fmi2Real last = t;
+    bw_status st;
+    BEGIN(DoStep);
+    (void)no_set_prior;  /* the FMU state is kept anyway */
+    if (!event_needed || !terminate || !early_return || !last_time)
+        return refuse(c, "fmi3DoStep", "NULL argument");
+    st = bw_do_step(&c->m, t, h, "fmi3DoStep");
     *event_needed = fmi3False;
     *early_return = fmi3False;
-    if (st == fmi2OK) {
-        *terminate = fmi3False;
-        *last_time = t + h;
-        return fmi3OK;
-    }
-    fmi2GetBooleanStatus(IN, fmi2Terminated, &terminated);
-    fmi2GetRealStatus(IN, fmi2LastSuccessfulTime, &last);
-    *terminate = terminated ? fmi3True : fmi3False;
-    *last_time = last;
-    /* a validity limit left (logged as a warning, state kept at t = lastSuccessfulTime):
-     * a termination condition of the model, so fmi3OK with terminateSimulation */
-    if (st == fmi2Discard && terminated) return fmi3OK;
-    return (fmi3Status)st;
+    *terminate = c->m.s.terminated ? fmi3True : fmi3False;
+    *last_time = st == BW_OK ? t + h : c->m.s.last_time;
+    /* a validity limit left (logged as a warning, state kept at t = lastSuccessfulTime): a
+     * termination condition of the model, so fmi3OK with terminateSimulation */
+    if (st == BW_DISCARD && c->m.s.terminated) return fmi3OK;
+    return status3(st);
 }
 
 fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clock,
                                       fmi3Float64 t) {
+    BEGIN(ActivateModelPartition);
     (void)clock; (void)t;
-    say(W, fmi3Error, "fmi3ActivateModelPartition: Scheduled Execution is not supported");
-    return fmi3Error;
+    return fmi3Error;  /* unreachable: Scheduled Execution is not supported */
 }

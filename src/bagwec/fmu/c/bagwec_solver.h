@@ -1,14 +1,7 @@
-/* Matrix functions and the exponential (ETD2RK) step of the bagwec Co-Simulation FMU.
+/* Matrix functions of the bagwec FMU's exponential integrator (bagwec_step.h).
  *
- * With L the Jacobian of the right-hand side at the static equilibrium (zero input, the
- * current PTO conductance) and phi_1(z) = (e^z - 1)/z, phi_2(z) = (e^z - 1 - z)/z^2,
- * Cox & Matthews' ETD2RK step of size h (N = f - L x the remainder, L exact in it) is
- *   a   = e^{hL} x + h phi_1(hL) N(t, x)        = x + A1 f(t, x)
- *   x+  = a + h phi_2(hL) (N(t + h, a) - N(t, x)) = x + B0 f(t, x) + A2 f(t + h, a)
- * with A1 = h phi_1(hL), A2 = h phi_2(hL), B0 = h phi_1(hL) - h phi_2(hL) e^{hL}.
- * Exact for linear constant-coefficient systems with constant forcing, second order in
- * general (stiff order 2): the stiff linear dynamics cost nothing, the error comes from the
- * time variation of the forcing and from the nonlinearity.
+ * e^{A}, phi_1(A) = (e^A - I) A^-1 and phi_2(A) = (e^A - I - A) A^-2 of a dense matrix, for
+ * A = h L, L the Jacobian of the model at its equilibrium. Generic: no model data here.
  */
 #ifndef BAGWEC_SOLVER_H
 #define BAGWEC_SOLVER_H

@@ -1,0 +1,133 @@
+/* The Co-Simulation step of the bagwec FMU (see bagwec_step.h and README.md). */
+#include "bagwec_step.h"
+
+#include <float.h>
+#include <math.h>
+#include <string.h>
+
+#include "bagwec_solver.h"
+
+/* the parameters changed since the matrices were made: forget L and the step matrices */
+static void follow_epoch(bw_model *m) {
+    bw_step_work *w = &m->step;
+    int k;
+    if (w->epoch == m->epoch) return;
+    w->jac_g = -1.0;
+    for (k = 0; k < BW_N_ETD_SLOTS; k++) { w->slot[k].h = -1.0; w->slot[k].used = 0; }
+    w->epoch = m->epoch;
+}
+
+/* L for the conductance g (the step matrices of another L are void); 0 ok */
+static int linearise(bw_model *m, double g) {
+    bw_step_work *w = &m->step;
+    int k, rc = bw_model_jacobian(m, g, w->jac);
+    w->jac_g = g;
+    for (k = 0; k < BW_N_ETD_SLOTS; k++) w->slot[k].h = -1.0;
+    return rc;
+}
+
+/* the step matrices A1, A2, B0 for step h (cached in the least recently used slot) */
+static const bw_etd_slot *etd_matrices(bw_step_work *w, double h) {
+    bw_etd_slot *sl = &w->slot[0];
+    int k, q, i, j, n;
+    for (k = 0; k < BW_N_ETD_SLOTS; k++) {
+        if (w->slot[k].h == h) { w->slot[k].used = ++w->slot_clock; return &w->slot[k]; }
+        if (w->slot[k].used < sl->used) sl = &w->slot[k];
+    }
+    for (q = 0; q < BW_NX * BW_NX; q++) w->hl[q] = h * w->jac[q];
+    if (bagwec_phi_functions(w->hl, BW_NX, w->phi_e, w->phi_1, w->phi_2, w->phi_work) != 0)
+        return NULL;
+    memset(sl->a1, 0, sizeof(sl->a1));
+    memset(sl->a2, 0, sizeof(sl->a2));
+    memset(sl->b0, 0, sizeof(sl->b0));
+    for (i = 0; i < BW_NX; i++)
+        for (j = 0; j < BW_NX; j++) {
+            double b0 = h * w->phi_1[i * BW_NX + j];
+            for (n = 0; n < BW_NX; n++)  /* B0 = h phi_1 - h phi_2 e^{hL} */
+                b0 -= h * w->phi_2[i * BW_NX + n] * w->phi_e[n * BW_NX + j];
+            sl->a1[j * BW_NXP + i] = h * w->phi_1[i * BW_NX + j];
+            sl->a2[j * BW_NXP + i] = h * w->phi_2[i * BW_NX + j];
+            sl->b0[j * BW_NXP + i] = b0;
+        }
+    sl->h = h;
+    sl->used = ++w->slot_clock;
+    return sl;
+}
+
+/* y += M x for a column-stored padded matrix (bw_etd_slot) */
+static void col_matvec_add(const double *restrict mat, const double *restrict x,
+                           double *restrict y) {
+    int i, j;
+    for (j = 0; j < BW_NX; j++) {
+        const double *restrict col = mat + j * BW_NXP;
+        double xj = x[j];
+        for (i = 0; i < BW_NXP; i++) y[i] += col[i] * xj;
+    }
+}
+
+/* one ETD2RK step of size h from (t, x) in place; 0, or -2 if the state is not finite */
+static int etd2_step(bw_model *m, const bw_etd_slot *mat, double t, double *x, double h) {
+    bw_step_work *w = &m->step;
+    int i;
+    bw_model_rhs(m, t, x, w->f0);
+    memset(w->xa, 0, sizeof(w->xa));
+    memcpy(w->xa, x, sizeof(double) * BW_NX);
+    col_matvec_add(mat->a1, w->f0, w->xa);
+    bw_model_rhs(m, t + h, w->xa, w->f1);
+    memset(w->dx, 0, sizeof(w->dx));
+    col_matvec_add(mat->b0, w->f0, w->dx);
+    col_matvec_add(mat->a2, w->f1, w->dx);
+    for (i = 0; i < BW_NX; i++) x[i] += w->dx[i];
+    for (i = 0; i < BW_NX; i++) if (!(fabs(x[i]) <= DBL_MAX)) return -2;
+    return 0;
+}
+
+bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
+    bw_step_work *w = &m->step;
+    double x_save[BW_NX];
+    double h_max = bw_model_max_step(m), h, g, g_nominal = bw_model_nominal_pto_conductance(m);
+    const bw_etd_slot *mat;
+    long n, i;
+    int lim;
+    if (m->s.terminated) return bw_model_error(m, "%s: simulation was terminated", fn);
+    if (!(H > 0.0)) return bw_model_error(m, "%s: communication step must be > 0", fn);
+    if (fabs(t - m->s.time) > 1e-9 * (1.0 + fabs(t)))
+        return bw_model_error(m, "%s: currentCommunicationPoint %.12g differs from the FMU "
+                              "time %.12g", fn, t, m->s.time);
+    follow_epoch(m);
+    memcpy(x_save, m->s.x, sizeof(x_save));
+    /* linearisation: at the conductance in use unless pto_control moved it by more than
+     * max(g_lin, nominal conductance) (explicit treatment of a large change is unstable) */
+    g = bw_model_pto_conductance(m);
+    if (m->s.g_lin < 0.0 || fabs(g - m->s.g_lin) > fmax(m->s.g_lin, g_nominal))
+        m->s.g_lin = g;
+    if (w->jac_g != m->s.g_lin && linearise(m, m->s.g_lin) != 0)
+        return bw_model_error(m, "%s: non-finite Jacobian at the equilibrium", fn);
+    n = (long)ceil(H / h_max - 1e-9);
+    if (n < 1) n = 1;
+    h = H / (double)n;
+    mat = etd_matrices(w, h);
+    if (!mat) return bw_model_error(m, "%s: matrix exponential of h L not finite", fn);
+    for (i = 0; i < n; i++) {
+        if (etd2_step(m, mat, t + (double)i * h, m->s.x, h) != 0) {
+            memcpy(m->s.x, x_save, sizeof(x_save));
+            m->s.terminated = 1;
+            m->s.last_time = t;
+            bw_model_log(m, BW_WARNING, "logLimits", "integration failed (non-finite state) "
+                         "in [%.9g, %.9g] s: the state left the model's domain", t, t + H);
+            return BW_DISCARD;
+        }
+    }
+    lim = bw_model_violated_limit(m, t + H, m->s.x);
+    if (lim >= 0) {
+        memcpy(m->s.x, x_save, sizeof(x_save));
+        m->s.terminated = 1;
+        m->s.last_time = t;
+        bw_model_log(m, BW_WARNING, "logLimits", "validity limit %s left in [%.9g, %.9g] s: "
+                     "simulation terminated at %.9g s", bw_model_limit_name(lim), t, t + H, t);
+        return BW_DISCARD;
+    }
+    m->s.time = t + H;
+    m->s.last_time = m->s.time;
+    return BW_OK;
+}
