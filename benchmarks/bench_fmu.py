@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from fmpy import simulate_fmu
 
-from bagwec.fmu.export import export_fmu, scenario_model
+from bagwec.fmu.export import export_fmu, model_identifier_for, scenario_model
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -39,7 +39,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "case_M.fmu"
         t0 = time.perf_counter()
-        res = export_fmu(model, excitation, path, model_identifier="bagwec_M")
+        res = export_fmu(model, excitation, path,
+                         model_identifier=model_identifier_for(model.case.name))
         print(f"export: {time.perf_counter() - t0:.1f} s in all; generated C "
               f"{res.generated_c_bytes / 1e6:.2f} MB; gcc -O2 compile time "
               f"{res.compile_time_s:.1f} s; FMU size {res.fmu_bytes / 1e6:.2f} MB")

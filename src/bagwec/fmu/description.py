@@ -3,7 +3,8 @@
 One variable list (`fmu_variables`, built from the parameter and input table of
 `bagwec.fmu.parameters` and `OUTPUTS`) drives the XML of both versions; the same `VR`
 gives the C value-reference macros of ``model_data.h``, and `bagwec.fmu.parameters.c_header`
-the C ranges, so the XML and the C cannot disagree.
+the C ranges, so the XML and the C cannot disagree. The model identifier:
+`model_identifier_for`.
 
 Value-reference layout (Real unless noted)::
 
@@ -33,7 +34,18 @@ from bagwec.fmu.parameters import (
 
 __all__ = ["REAL_PARAMETERS", "INTEGER_PARAMETERS", "OUTPUTS", "UNITS", "FmuVariable",
            "fmu_variables", "model_description", "model_description_fmi3",
-           "build_description_fmi3", "VR"]
+           "build_description_fmi3", "VR", "DEFAULT_MODEL_IDENTIFIER", "model_identifier_for"]
+
+#: Model identifier (C identifier, name of the binary) of an FMU exported without a case name.
+DEFAULT_MODEL_IDENTIFIER = "bagwec"
+
+
+def model_identifier_for(case_name: str) -> str:
+    """The model identifier of a case's FMU: ``bagwec_<name>``, every character of the case
+    name that is not a letter or digit replaced by ``_`` (e.g. "M" -> "bagwec_M")."""
+    return DEFAULT_MODEL_IDENTIFIER + "_" + "".join(ch if ch.isalnum() else "_"
+                                                    for ch in case_name)
+
 
 #: Value-reference bases (see the module docstring).
 VR = {"time": 0, "par0": 1, "wave_mode": 20, "seed": 21, "out0": 100, "pto_control": 200,

@@ -67,19 +67,22 @@ from pathlib import Path
 import numpy as np
 
 from bagwec.fmu.description import (
+    DEFAULT_MODEL_IDENTIFIER,
     OUTPUTS,
     VR,
     build_description_fmi3,
     fmu_variables,
     model_description,
     model_description_fmi3,
+    model_identifier_for,
 )
 from bagwec.fmu.parameters import EXCITATION_INPUT, c_header
 from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, PARAMETER_NAMES, BagModel
 
 __all__ = ["ExportResult", "fmu_source_dir", "fmi_header_dir", "fmu_sea",
            "synthetic_excitation", "generate_sources", "compile_binary", "export_fmu",
-           "export_scenario", "WRAPPER_FILES"]
+           "export_scenario", "WRAPPER_FILES", "DEFAULT_MODEL_IDENTIFIER",
+           "model_identifier_for"]
 
 #: The hand-written C files of ``fmu/c`` common to both FMI versions: the model, the
 #: Co-Simulation step and its matrix functions, the sea.
@@ -324,7 +327,7 @@ def _state_descriptions(model: BagModel) -> list[str]:
 
 
 def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
-               model_identifier: str = "bagwec", optimisation: str = "-O2",
+               model_identifier: str = DEFAULT_MODEL_IDENTIFIER, optimisation: str = "-O2",
                description: str | None = None) -> ExportResult:
     """Export the model as one FMU with Model Exchange and Co-Simulation (FMI 2.0 or 3.0).
 
@@ -339,7 +342,7 @@ def export_fmu(model: BagModel, excitation, path, *, fmi_version: int = 2,
         2 or 3 (the same model and variables behind the front-end of the version; FMI 3.0
         adds ``time`` as the independent variable, ``binaries/x86_64-linux``).
     model_identifier : str
-        C identifier: the binary's name.
+        C identifier: the binary's name (`model_identifier_for` a case).
     optimisation : str
         gcc optimisation flag.
 

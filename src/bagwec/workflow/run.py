@@ -469,12 +469,12 @@ def _stage_fmu(outcome: RunOutcome, stream) -> None:
     if not outcome.settings.fmu:
         outcome.notes.append("FMU not run ([run] fmu = false, or --no-fmu)")
         return
-    from bagwec.fmu.export import export_fmu
+    from bagwec.fmu.export import export_fmu, model_identifier_for
 
-    name = "".join(ch if ch.isalnum() else "_" for ch in outcome.scenario.name)
-    path = outcome.out / f"bagwec_{name}.fmu"
+    identifier = model_identifier_for(outcome.scenario.name)
+    path = outcome.out / f"{identifier}.fmu"
     outcome.fmu_export = export_fmu(outcome.model, outcome.excitation, path,
-                                    model_identifier=f"bagwec_{name}")
+                                    model_identifier=identifier)
     outcome.files["fmu"] = path
     for result in outcome.seas:
         start = time.perf_counter()
