@@ -475,6 +475,380 @@ def test_instances_reset_and_state(built):
         fmu.freeInstance()
 
 
+def test_instances_in_threads_equal_sequential(built):
+    """Instances share no mutable state: two stepping at the same time in two threads (ctypes
+    releases the GIL during the C calls) give the results of running them one after the
+    other, bit for bit."""
+    import threading
+
+    starts = ({"wave_amplitude": 0.01, "ramp_time": 2.0},
+              {"wave_amplitude": 0.02, "wave_period": 2.0, "ramp_time": 2.0})
+
+    def runs(parallel):
+        slaves = [_slave(built, f"thread{i}") for i in range(len(starts))]
+        for (fmu, vr, _, _cb), start in zip(slaves, starts):
+            _start(fmu, vr, start)
+        out = [None] * len(slaves)
+
+        def work(i):
+            fmu, vr, _, _cb = slaves[i]
+            out[i] = _steps(fmu, vr, 0.0, 200)
+
+        if parallel:
+            threads = [threading.Thread(target=work, args=(i,)) for i in range(len(slaves))]
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join()
+        else:
+            for i in range(len(slaves)):
+                work(i)
+        for fmu, *_ in slaves:
+            fmu.terminate()
+            fmu.freeInstance()
+        return out
+
+    sequential, parallel = runs(False), runs(True)
+    for seq, par in zip(sequential, parallel):
+        assert np.array_equal(seq, par)
+    assert not np.allclose(sequential[0], sequential[1])
+
+
+def test_step_failed_state_and_restore(built):
+    """A validity limit left in fmi2DoStep: fmi2Discard, the instance is in stepFailed (the
+    status and the outputs can be read, another step is an illegal call), and restoring an
+    FMU state saved before goes back to stepComplete and steps again."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2Discard, fmi2Error, fmi2LastSuccessfulTime, fmi2Terminated
+
+    fmu, vr, messages, _cb = _slave(built)
+    _start(fmu, vr, {"wave_amplitude": 0.6, "wave_period": 2.5, "ramp_time": 2.0})
+    saved = fmu.getFMUstate()
+    h, t = 0.05, 0.0
+    with pytest.raises(FMICallException) as failed:
+        for _ in range(600):  # the limit is left after ~1 s (test_limit_is_reported...)
+            fmu.doStep(t, h)
+            t += h
+    assert failed.value.status == fmi2Discard
+    assert fmu.getBooleanStatus(fmi2Terminated)
+    assert fmu.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(t, abs=1e-12)
+    assert math.isfinite(fmu.getReal([vr["z_float"]])[0])
+    with pytest.raises(FMICallException) as again:
+        fmu.doStep(t, h)
+    assert again.value.status == fmi2Error
+    assert "fmi2DoStep: not allowed in state stepFailed" in messages[-1][2]
+    fmu.setFMUstate(saved)
+    fmu.doStep(0.0, h)
+    assert math.isfinite(fmu.getReal([vr["z_float"]])[0])
+    fmu.freeFMUstate(saved)
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+SMALL_GUID = "{00000000-0000-0000-0000-0000bagwec04}"
+
+
+def _gcc(*args):
+    """gcc with the arguments; no output allowed (a warning fails the test)."""
+    proc = subprocess.run(["gcc", *map(str, args)], capture_output=True, text=True)
+    assert proc.returncode == 0 and not proc.stderr.strip(), \
+        f"gcc {' '.join(map(str, args))}:\n{proc.stderr[-6000:]}"
+
+
+def _defined_symbols(path, dynamic=False):
+    proc = subprocess.run(["nm", "--defined-only", "-D" if dynamic else "-g", str(path)],
+                          capture_output=True, text=True, check=True)
+    return sorted(line.split()[-1] for line in proc.stdout.splitlines()
+                  if line.split()[-2:-1] in (["T"], ["t"]))
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """The wrapper of both FMI versions with the generated C of a small model (4 tendon
+    elements, no radiation memory, synthetic excitation: generated and compiled in a few
+    seconds), every wrapper file compiled with gcc -std=c99 -Wall -Wextra -Werror -O2 (-O2:
+    some warnings, e.g. maybe-uninitialized, come from the optimiser's analysis; the
+    generated bag_model.c also with -Wno-unused-parameter, as CasADi's functions ignore
+    some of their arguments), and the front-ends once more with a function-name prefix."""
+    import dataclasses
+
+    from bagwec.config.scenario import load_scenario
+    from bagwec.fmu.export import (
+        PLATFORM_DIR,
+        WRAPPER_FILES,
+        fmi_header_dir,
+        generate_sources,
+        synthetic_excitation,
+    )
+    from bagwec.statics.chain import solve_case
+    from bagwec.timedomain.model import build_model
+
+    if shutil.which("gcc") is None or shutil.which("nm") is None:
+        pytest.skip("needs gcc and nm")
+    sc = load_scenario(REPO / "scenarios" / "case_M.toml")
+    device = dataclasses.replace(sc.device, bag=dataclasses.replace(sc.device.bag,
+                                                                    n_elements=4))
+    model = build_model(device, sc.case, None, equilibrium=solve_case(device, sc.case))
+    excitation = synthetic_excitation(model)
+    root = tmp_path_factory.mktemp("small")
+    warn = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-fPIC", "-fvisibility=hidden",
+            f"-I{fmi_header_dir()}"]
+    # laid out as unzipped FMUs: <root>/fmi<version>/binaries/<platform>/small.so (fmpy)
+    out = {"model": model, "unzipped": {}, "exports": {}, "prefixed": {}}
+    for version in (2, 3):
+        src = root / f"sources{version}"
+        generate_sources(model, excitation, src, guid=SMALL_GUID, fmi_version=version)
+        objects = [src / "bag_model.o"]
+        _gcc(*warn, "-Wno-unused-parameter", f"-I{src}", "-c", src / "bag_model.c",
+             "-o", objects[0])
+        for name in WRAPPER_FILES[version]:
+            if name.endswith(".c"):
+                objects.append(src / name.replace(".c", ".o"))
+                _gcc(*warn, f"-I{src}", "-c", src / name, "-o", objects[-1])
+        out["unzipped"][version] = root / f"fmi{version}"
+        lib = out["unzipped"][version] / "binaries" / PLATFORM_DIR[version] / "small.so"
+        lib.parent.mkdir(parents=True)
+        _gcc("-shared", *objects, "-o", lib, "-lm")
+        out["exports"][version] = _defined_symbols(lib, dynamic=True)
+        prefixed = src / "prefixed.o"
+        _gcc(*warn, f"-I{src}", f"-DFMI{version}_FUNCTION_PREFIX=bagwec_small_", "-c",
+             src / f"bagwec_fmi{version}.c", "-o", prefixed)
+        out["prefixed"][version] = _defined_symbols(prefixed)
+    return out
+
+
+def _standard_functions(version):
+    """The function names fmi<version>Functions.h defines (its fmi*FullName macros)."""
+    import re
+
+    from bagwec.fmu.export import fmi_header_dir
+
+    text = (fmi_header_dir() / f"fmi{version}Functions.h").read_text()
+    return sorted(set(re.findall(rf"#define\s+(fmi{version}\w+)\s+fmi{version}FullName", text)))
+
+
+def test_wrapper_compiles_clean_and_exports_the_standard(small):
+    """Both front-ends compile without a warning (-Wall -Wextra -Werror, see `small`), each
+    binary exports exactly the functions of its standard and nothing else (no fmi2* in an
+    FMI 3 binary, no model internals), and FMIx_FUNCTION_PREFIX prefixes every one."""
+    for version in (2, 3):
+        standard = _standard_functions(version)
+        assert len(standard) > 40
+        assert small["exports"][version] == standard
+        assert small["prefixed"][version] == sorted("bagwec_small_" + f for f in standard)
+
+
+def _small_fmu2(small, kind, messages, name="small"):
+    from fmpy.fmi2 import (
+        FMU2Model,
+        FMU2Slave,
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
+
+    def logger(env, instance, status, category, message):
+        messages.append(message.decode())
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(logger)
+    libc = ctypes.CDLL(None)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(("calloc", libc))
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(("free", libc))
+    cls = FMU2Slave if kind == "cs" else FMU2Model
+    fmu = cls(guid=SMALL_GUID, unzipDirectory=str(small["unzipped"][2]),
+              modelIdentifier="small", instanceName=name)
+    fmu.instantiate(callbacks=cb)
+    fmu._keep_callbacks = cb  # the C keeps pointers to them
+    return fmu
+
+
+def _refused(call, messages, *words):
+    """call() fails with an error status and logs a message holding every word."""
+    from fmpy.fmi1 import FMICallException
+
+    with pytest.raises(FMICallException) as info:
+        call()
+    assert info.value.status == 3, info.value
+    assert all(w in messages[-1] for w in words), (words, messages[-1])
+
+
+def _raw(fmu, name, *args):
+    """Status of the C function `name` called directly (functions fmpy's class for the
+    other interface type does not wrap)."""
+    fn = getattr(fmu.dll, name)
+    fn.restype = ctypes.c_int
+    component = fmu.component
+    if not isinstance(component, ctypes.c_void_p):  # a plain int would be cut to a C int
+        component = ctypes.c_void_p(component)
+    return fn(component, *args)
+
+
+def test_state_machine_fmi2(small):
+    """Every FMI 2 function checks the state first: illegal calls return fmi2Error and log
+    the function and the state; ME-only functions refuse a Co-Simulation instance and vice
+    versa; legal sequences (reset, terminate, ...) work."""
+    from bagwec.fmu.description import VR
+
+    z = VR["out0"] + 1
+    msgs = []
+    cs = _small_fmu2(small, "cs", msgs)
+    _refused(lambda: cs.doStep(0.0, 0.05), msgs, "fmi2DoStep", "state instantiated")
+    _refused(lambda: cs.getReal([z]), msgs, "fmi2GetReal", "state instantiated")
+    cs.setupExperiment(startTime=0.0)
+    cs.enterInitializationMode()
+    _refused(lambda: cs.setupExperiment(startTime=0.0), msgs, "fmi2SetupExperiment",
+             "state initializationMode")
+    dx = (ctypes.c_double * small["model"].n_x)()
+    assert _raw(cs, "fmi2GetDerivatives", dx, ctypes.c_size_t(len(dx))) == 3
+    assert "fmi2GetDerivatives" in msgs[-1] and "Co-Simulation instance" in msgs[-1]
+    cs.exitInitializationMode()
+    cs.doStep(0.0, 0.05)
+    assert math.isfinite(cs.getReal([z])[0])
+    _refused(lambda: cs.enterInitializationMode(), msgs, "fmi2EnterInitializationMode",
+             "state stepComplete")
+    cs.terminate()
+    _refused(lambda: cs.doStep(0.05, 0.05), msgs, "fmi2DoStep", "state terminated")
+    assert math.isfinite(cs.getReal([z])[0])  # allowed when terminated
+    cs.reset()
+    cs.setupExperiment(startTime=0.0)  # instantiated again
+    cs.freeInstance()
+
+    me = _small_fmu2(small, "me", msgs)
+    me.setupExperiment(startTime=0.0)
+    me.enterInitializationMode()
+    me.exitInitializationMode()
+    assert not me.newDiscreteStates()[1]  # eventMode, not terminated
+    me.enterContinuousTimeMode()
+    _refused(lambda: me.newDiscreteStates(), msgs, "fmi2NewDiscreteStates",
+             "state continuousTimeMode")
+    assert _raw(me, "fmi2DoStep", ctypes.c_double(0.0), ctypes.c_double(0.05), 1) == 3
+    assert "fmi2DoStep" in msgs[-1] and "Model Exchange instance" in msgs[-1]
+    me.getDerivatives(dx, len(dx))
+    assert np.all(np.isfinite(np.array(dx)))
+    me.terminate()
+    me.freeInstance()
+
+
+def test_state_machine_fmi3(small):
+    """The FMI 3 front-end, over the same model: its own state machine (no fmi2 underneath),
+    illegal calls refused with the function and the state named."""
+    from fmpy.fmi3 import FMU3Model, FMU3Slave
+
+    from bagwec.fmu.description import VR
+
+    z = VR["out0"] + 1
+    msgs = []
+
+    def log(env, status, category, message):
+        msgs.append(message.decode())
+
+    def make(cls):
+        fmu = cls(guid=SMALL_GUID, unzipDirectory=str(small["unzipped"][3]),
+                  modelIdentifier="small", instanceName="small3")
+        fmu.instantiate(logMessage=log)
+        return fmu
+
+    cs = make(FMU3Slave)
+    _refused(lambda: cs.getFloat64([z]), msgs, "fmi3GetFloat64", "state Instantiated")
+    _refused(lambda: cs.doStep(0.0, 0.05), msgs, "fmi3DoStep", "state Instantiated")
+    cs.enterInitializationMode(startTime=0.0)
+    cs.exitInitializationMode()
+    _refused(lambda: cs.enterStepMode(), msgs, "fmi3EnterStepMode", "state StepMode")
+    _refused(lambda: cs.enterEventMode(), msgs, "fmi3EnterEventMode", "Co-Simulation")
+    event, terminate, early, last = cs.doStep(0.0, 0.05)
+    assert not (event or terminate or early) and last == pytest.approx(0.05, abs=1e-15)
+    assert math.isfinite(cs.getFloat64([z])[0])
+    assert cs.getFloat64([VR["time"]])[0] == pytest.approx(0.05, abs=1e-15)
+    cs.terminate()
+    _refused(lambda: cs.doStep(0.05, 0.05), msgs, "fmi3DoStep", "state Terminated")
+    cs.reset()
+    cs.enterInitializationMode(startTime=0.0)  # Instantiated again
+    cs.freeInstance()
+
+    me = make(FMU3Model)
+    me.enterInitializationMode(startTime=0.0)
+    me.exitInitializationMode()
+    assert not me.updateDiscreteStates()[1]  # EventMode, not terminated
+    me.enterContinuousTimeMode()
+    _refused(lambda: me.updateDiscreteStates(), msgs, "fmi3UpdateDiscreteStates",
+             "state ContinuousTimeMode")
+    flags = [ctypes.c_bool() for _ in range(3)]
+    last = ctypes.c_double()
+    status = _raw(me, "fmi3DoStep", ctypes.c_double(0.0), ctypes.c_double(0.05), True,
+                  *map(ctypes.byref, flags), ctypes.byref(last))
+    assert status == 3 and "fmi3DoStep" in msgs[-1] and "Model Exchange instance" in msgs[-1]
+    dx = (ctypes.c_double * small["model"].n_x)()
+    me.getContinuousStateDerivatives(dx, len(dx))
+    assert np.all(np.isfinite(np.array(dx)))
+    me.terminate()
+    me.freeInstance()
+
+
+def test_c_checks_the_parameter_table(small):
+    """The C accepts each parameter and input at its limits and refuses the next double (or
+    integer) outside, naming it; its defaults are the table's (bagwec_parameters.h is
+    generated from bagwec.fmu.parameters, the sea defaults from SEA_DEFAULTS)."""
+    from bagwec.config.runspec import SEA_DEFAULTS
+    from bagwec.fmu.description import VR
+    from bagwec.fmu.parameters import INTEGER_PARAMETERS, PTO_CONTROL, REAL_PARAMETERS
+
+    msgs = []
+    fmu = _small_fmu2(small, "cs", msgs)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    model = small["model"]
+    defaults = fmu.getReal([VR["par0"] + i for i in range(len(REAL_PARAMETERS))])
+    for p, got in zip(REAL_PARAMETERS, defaults):
+        want = model.defaults["pto_conductance"] if p.default is None else p.default
+        assert got == want, p.name
+    assert defaults[0] == SEA_DEFAULTS["amplitude_m"][0]
+    assert fmu.getInteger([VR[p.name] for p in INTEGER_PARAMETERS]) == [
+        p.default for p in INTEGER_PARAMETERS]
+    rows = [(VR["par0"] + i, p) for i, p in enumerate(REAL_PARAMETERS)]
+    rows += [(VR["pto_control"], PTO_CONTROL)]
+    for vr, p in rows:
+        for value in (p.minimum, p.maximum):
+            fmu.setReal([vr], [value])
+        for value in (np.nextafter(p.minimum, -np.inf), np.nextafter(p.maximum, np.inf)):
+            _refused(lambda: fmu.setReal([vr], [float(value)]), msgs, p.name)
+    from bagwec.fmu.parameters import EXCITATION_INPUT
+
+    exc = EXCITATION_INPUT
+    for value in (exc.minimum, exc.maximum):
+        fmu.setReal([VR["exc0"]], [value])
+    _refused(lambda: fmu.setReal([VR["exc0"]], [np.nextafter(exc.maximum, np.inf)]), msgs,
+             "excitation_float_heave")
+    for p in INTEGER_PARAMETERS:
+        for value in (p.minimum, p.maximum):
+            fmu.setInteger([VR[p.name]], [value])
+        _refused(lambda: fmu.setInteger([VR[p.name]], [p.minimum - 1]), msgs, p.name)
+    _refused(lambda: fmu.setInteger([VR["wave_mode"]], [3]), msgs, "wave_mode")
+    fmu.freeInstance()
+
+
+def test_readme_variables_are_the_table():
+    """The variable table of the FMU's README.md (shipped as documentation/README.md) shows
+    the defaults, units and ranges of bagwec.fmu.parameters."""
+    from bagwec.fmu.export import fmu_source_dir
+    from bagwec.fmu.parameters import EXCITATION_INPUT, PARAMETERS, PTO_CONTROL
+
+    rows = {}
+    for line in (fmu_source_dir() / "README.md").read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 6 and cells[0].startswith("`"):
+            rows[cells[0].strip("`")] = cells
+    for p in (*PARAMETERS, PTO_CONTROL, EXCITATION_INPUT):
+        name = "excitation_<mode>" if p is EXCITATION_INPUT else p.name
+        _, causality, kind, unit, default, meaning = rows[name]
+        assert causality.startswith(p.causality) and kind == p.type, name
+        assert unit == (p.unit or "-"), name
+        assert default == ("case value" if p.default is None else repr(p.default)), name
+        if p.type == "Real":
+            assert meaning.endswith(f"range [{p.minimum!r}, {p.maximum!r}]"), name
+
+
 def test_libcosimpy_equals_fmpy(built):
     """Open Simulation Platform's libcosim (FMI Library) runs the CS FMU like fmpy: 1e-6."""
     cosim = pytest.importorskip("libcosimpy.CosimExecution")

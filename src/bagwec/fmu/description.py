@@ -3,8 +3,8 @@
 One variable list (`fmu_variables`, built from the parameter and input table of
 `bagwec.fmu.parameters` and `OUTPUTS`) drives the XML of both versions; the same `VR`
 gives the C value-reference macros of ``model_data.h``, and `bagwec.fmu.parameters.c_header`
-the C ranges, so the XML and the C cannot disagree. The model identifier:
-`model_identifier_for`.
+the C ranges, so the XML and the C cannot disagree (tests/test_fmu.py checks the variable
+list of the FMU's README.md against the table). The model identifier: `model_identifier_for`.
 
 Value-reference layout (Real unless noted)::
 
