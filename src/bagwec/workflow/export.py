@@ -1,20 +1,16 @@
 """``bagwec export-fmu``: the FMU of an assembled case.
 
 `export_case` exports `CaseAssembly.nonlinear` (the model with its own excitation table)
-with `bagwec.fmu.export.export_fmu`, named by the case (`model_identifier_for`).
+with `bagwec.fmu.export.export_fmu`, named by the case
+(`bagwec.fmu.description.model_identifier_for`).
 """
 
 from __future__ import annotations
 
-from bagwec.fmu.export import ExportResult, export_fmu
+from bagwec.fmu.export import ExportResult, export_fmu, model_identifier_for
 from bagwec.workflow.case import CaseAssembly
 
-__all__ = ["export_case", "model_identifier_for"]
-
-
-def model_identifier_for(case_name: str) -> str:
-    """The FMU model identifier of a case: ``bagwec_<name>``, non-alphanumerics as ``_``."""
-    return "bagwec_" + "".join(ch if ch.isalnum() else "_" for ch in case_name)
+__all__ = ["export_case"]
 
 
 def export_case(case: CaseAssembly, path, *, fmi_version: int = 2,

@@ -35,10 +35,10 @@ import numpy as np
 
 from bagwec.config.runspec import RunSettings, SeaState, run_settings, sea_states
 from bagwec.config.scenario import load_scenario
-from bagwec.fmu.export import ExportResult
+from bagwec.fmu.export import ExportResult, model_identifier_for
 from bagwec.timedomain.waves import WaveComponents
 from bagwec.workflow.case import CaseAssembly, assemble, settings_database
-from bagwec.workflow.export import export_case, model_identifier_for
+from bagwec.workflow.export import export_case
 from bagwec.workflow.simulate import simulate_case
 
 if TYPE_CHECKING:

@@ -1,7 +1,8 @@
 /* Irregular sea of the bagwec FMU (see bagwec_sea.h and bagwec/fmu/c/README.md).
  *
- * Realisation (identical to bagwec.timedomain.waves.irregular_wave with repeat_factor 1.05):
- *   dw = 2 pi / (1.05 duration),  w_k = k dw for k = ceil(w_min / dw) .. floor(w_max / dw),
+ * Realisation (identical to bagwec.timedomain.waves.irregular_wave), with R = repeat_factor:
+ *   dw = 2 pi / (R duration),  w_k = k dw for k = ceil(w_min / dw) .. floor(w_max / dw),
+ *   [w_min, w_max] = [band_lo w_p, band_hi w_p] clipped to the excitation table,
  *   a_k = sqrt(2 S_J(w_k) dw),  phi_j = 2 pi u_j (SplitMix64, j = k - k_min),
  *   eta(t) = r(t) Re sum_j a_j e^{i(w_j t + phi_j)},
  *   F_e(t) = r(t) Re sum_j a_j X_e(w_j) e^{i(w_j t + phi_j)}  (X linear in the table),
@@ -95,13 +96,14 @@ static void fft(double *re, double *im, int n, const double *tw_re, const double
 }
 
 int bagwec_sea_init(bagwec_sea *sea, double hs, double tp, double gamma, uint64_t seed,
-                    double duration, double dt, double ramp, const double *omega_db,
+                    double duration, double dt, double ramp, double repeat_factor,
+                    double band_lo, double band_hi, const double *omega_db,
                     const double *x_re, const double *x_im, int n_w, int n_exc,
                     void *(*alloc)(size_t, size_t)) {
-    double d_omega = BAGWEC_TWO_PI / (1.05 * duration);
+    double d_omega = BAGWEC_TWO_PI / (repeat_factor * duration);
     double wp = BAGWEC_TWO_PI / tp;
-    double w_min = 0.5 * wp > omega_db[0] ? 0.5 * wp : omega_db[0];
-    double w_max = 5.0 * wp < omega_db[n_w - 1] ? 5.0 * wp : omega_db[n_w - 1];
+    double w_min = band_lo * wp > omega_db[0] ? band_lo * wp : omega_db[0];
+    double w_max = band_hi * wp < omega_db[n_w - 1] ? band_hi * wp : omega_db[n_w - 1];
     double kmin = ceil(w_min / d_omega), kmax = floor(w_max / d_omega);
     int n_col = 1 + n_exc, j, e, len, b;
     long k_count;

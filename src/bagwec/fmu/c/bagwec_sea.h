@@ -48,9 +48,13 @@ typedef struct {
 } bagwec_sea;
 
 /* Build the sea; returns 0 or a negative code (allocation -1, empty band -2, too many
- * components -3). omega_db (n_w), x_re/x_im (n_w, n_exc) row-major. alloc/free: callbacks. */
+ * components -3). omega_db (n_w), x_re/x_im (n_w, n_exc) row-major. alloc/free: callbacks.
+ * repeat_factor and band_lo/band_hi (the band in multiples of w_p, clipped to omega_db) are
+ * bagwec.timedomain.waves.REPEAT_FACTOR and JONSWAP_BAND, passed in from the generated
+ * bagwec_parameters.h, so the Python and the C realisation share one definition. */
 int bagwec_sea_init(bagwec_sea *sea, double hs, double tp, double gamma, uint64_t seed,
-                    double duration, double dt, double ramp, const double *omega_db,
+                    double duration, double dt, double ramp, double repeat_factor,
+                    double band_lo, double band_hi, const double *omega_db,
                     const double *x_re, const double *x_im, int n_w, int n_exc,
                     void *(*alloc)(size_t, size_t));
 void bagwec_sea_free(bagwec_sea *sea, void (*release)(void *));

@@ -1,0 +1,139 @@
+"""The FMU's parameters and inputs, written once: defaults, ranges, units, descriptions.
+
+This table generates the ``<ModelVariables>`` entries of both FMI versions
+(`bagwec.fmu.description.fmu_variables`) and the C header ``bagwec_parameters.h``
+(`c_header`, written by `bagwec.fmu.export.generate_sources`) whose defaults and limits the
+C wrapper uses for its checks, so the XML and the C cannot disagree: no range or default
+is written in the C by hand. The sea defaults are the project's
+(`bagwec.config.runspec.SEA_DEFAULTS`); ``wave_mode`` defaults to the regular wave and
+``wave_duration`` (3 h) to the length of a standard sea state.
+
+Value references: the real parameters are ``VR["par0"] + i`` in `REAL_PARAMETERS` order,
+the integer ones ``VR[name]`` (`bagwec.fmu.description.VR`).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from bagwec.config.runspec import SEA_DEFAULTS
+from bagwec.timedomain.waves import JONSWAP_BAND, REPEAT_FACTOR
+
+__all__ = ["Parameter", "REAL_PARAMETERS", "INTEGER_PARAMETERS", "PARAMETERS", "PTO_CONTROL",
+           "EXCITATION_INPUT", "INPUTS", "c_header"]
+
+
+class Parameter(NamedTuple):
+    """One row of the table: a parameter, or an input (causality "input")."""
+
+    name: str
+    unit: str | None
+    default: float | int | None  # None: the case's value (pto_conductance)
+    minimum: float | int
+    maximum: float | int
+    description: str
+    type: str = "Real"  # "Real" (FMI 3 Float64) or "Integer" (Int32)
+    causality: str = "parameter"
+    variability: str = "fixed"
+
+
+def _sea_default(key: str, unit: str):
+    """`SEA_DEFAULTS[key]`, checking that its unit is the FMU variable's ("" is "1")."""
+    value, sea_unit = SEA_DEFAULTS[key]
+    if (sea_unit or "1") != unit:
+        raise ValueError(f"SEA_DEFAULTS[{key!r}] is in {sea_unit!r}, the FMU uses {unit!r}")
+    return value
+
+
+#: Real parameters in value-reference order (VR["par0"] + i).
+REAL_PARAMETERS = (
+    Parameter("wave_amplitude", "m", _sea_default("amplitude_m", "m"), 0.0, 1.0,
+              "regular wave amplitude (wave_mode 0)"),
+    Parameter("wave_period", "s", _sea_default("period_s", "s"), 0.1, 100.0,
+              "regular wave period (wave_mode 0)"),
+    Parameter("hs", "m", _sea_default("hs_m", "m"), 1e-6, 2.0,
+              "JONSWAP significant wave height (wave_mode 1)"),
+    Parameter("tp", "s", _sea_default("tp_s", "s"), 0.1, 100.0,
+              "JONSWAP peak period (wave_mode 1)"),
+    Parameter("gamma", "1", _sea_default("gamma", "1"), 1.0, 10.0,
+              "JONSWAP peak enhancement factor (wave_mode 1)"),
+    Parameter("ramp_time", "s", _sea_default("ramp_s", "s"), 0.0, 1e6,
+              "half-cosine start-up ramp of the waves"),
+    Parameter("pto_conductance", "m3/(s.Pa)", None, 0.0, 1.0,
+              "PTO volume conductance 1/R (capillary tubes), multiplied by the input "
+              "pto_control"),
+    Parameter("wave_duration", "s", 10800.0, 1.0, 1e7,
+              f"length of the JONSWAP realisation: repeat period {REPEAT_FACTOR:g} wave_duration "
+              "sets the frequency step (as bagwec.timedomain.waves.irregular_wave)"),
+    Parameter("wave_dt", "s", 0.25, 1e-3, 2.0,
+              "knot spacing of the JONSWAP excitation: quintic Hermite in between, as bagwec "
+              "simulate's input (hold x dt = 5 x 0.05 s)"),
+    Parameter("step_size", "s", 0.025, 1e-5, 1.0,
+              "largest internal step of Co-Simulation (exponential integrator ETD2RK)"),
+)
+#: Integer parameters (value references VR[name]).
+INTEGER_PARAMETERS = (
+    Parameter("wave_mode", None, 0, 0, 2,
+              "0 regular wave, 1 JONSWAP sea, 2 external excitation inputs only",
+              type="Integer"),
+    Parameter("seed", None, _sea_default("seed", "1"), 0, 2**31 - 1,
+              "SplitMix64 seed of the JONSWAP phases (0 .. 2^31-1)", type="Integer"),
+)
+PARAMETERS = REAL_PARAMETERS + INTEGER_PARAMETERS
+#: The control input (VR["pto_control"]).
+PTO_CONTROL = Parameter("pto_control", "1", 1.0, 0.0, 1e6,
+                        "PTO conductance factor (control input): effective conductance = "
+                        "pto_conductance * pto_control", causality="input",
+                        variability="continuous")
+#: The external forces, one input per BEM basis mode (VR["exc0"] + b): the name and the
+#: description are templates of the mode's name.
+EXCITATION_INPUT = Parameter("excitation_{mode}", "N", 0.0, -1e9, 1e9,
+                             "external excitation force on the BEM basis mode {mode}, added "
+                             "to the wave excitation", causality="input",
+                             variability="continuous")
+INPUTS = (PTO_CONTROL, EXCITATION_INPUT)
+
+
+def _c_double(value) -> str:
+    text = repr(float(value))
+    return f"({text})" if value < 0 else text
+
+
+def _c_array(ctype: str, name: str, values) -> str:
+    return f"static const {ctype} {name}[BW_N_REAL_PAR] = {{{', '.join(values)}}};"
+
+
+def c_header(pto_conductance: float) -> str:
+    """``bagwec_parameters.h``: the table for the C (defaults with the case's conductance
+    [m3/(s Pa)], limits, names, the enum of the real parameters' indices)."""
+    real = [p._replace(default=pto_conductance) if p.default is None else p
+            for p in REAL_PARAMETERS]
+    enum = ", ".join(f"BW_P_{p.name.upper()}" for p in real)
+    lines = [
+        "/* Generated by bagwec.fmu.parameters: defaults and limits of the FMU's parameters",
+        " * and inputs, the same table as the modelDescription.xml. Do not edit. */",
+        "#ifndef BAGWEC_PARAMETERS_H", "#define BAGWEC_PARAMETERS_H", "",
+        "/* real parameters in value-reference order (BW_VR_PAR0 + index) */",
+        f"#define BW_N_REAL_PAR {len(real)}",
+        f"enum {{ {enum} }};",
+        "static const char *const bw_real_par_names[BW_N_REAL_PAR] = {"
+        + ", ".join(f'"{p.name}"' for p in real) + "};",
+        _c_array("double", "bw_real_par_default", [_c_double(p.default) for p in real]),
+        _c_array("double", "bw_real_par_min", [_c_double(p.minimum) for p in real]),
+        _c_array("double", "bw_real_par_max", [_c_double(p.maximum) for p in real]), ""]
+    for p in INTEGER_PARAMETERS:
+        key = p.name.upper()
+        lines += [f"#define BW_{key}_DEFAULT {int(p.default)}",
+                  f"#define BW_{key}_MIN {int(p.minimum)}",
+                  f"#define BW_{key}_MAX {int(p.maximum)}"]
+    lines += ["", f"#define BW_PTO_CONTROL_DEFAULT {_c_double(PTO_CONTROL.default)}",
+              f"#define BW_PTO_CONTROL_MIN {_c_double(PTO_CONTROL.minimum)}",
+              f"#define BW_PTO_CONTROL_MAX {_c_double(PTO_CONTROL.maximum)}",
+              f"#define BW_EXCITATION_MIN {_c_double(EXCITATION_INPUT.minimum)}",
+              f"#define BW_EXCITATION_MAX {_c_double(EXCITATION_INPUT.maximum)}", "",
+              "/* the JONSWAP realisation (bagwec.timedomain.waves) */",
+              f"#define BW_REPEAT_FACTOR {_c_double(REPEAT_FACTOR)}",
+              f"#define BW_JONSWAP_BAND_LO {_c_double(JONSWAP_BAND[0])}",
+              f"#define BW_JONSWAP_BAND_HI {_c_double(JONSWAP_BAND[1])}",
+              "", "#endif", ""]
+    return "\n".join(lines)
