@@ -15,13 +15,14 @@ unchanged (README, "Batch runs on a Dask cluster")::
 
 from __future__ import annotations
 
-import json
 import multiprocessing
 import os
 import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+
+from bagwec.config.jsonsafe import dumps
 
 __all__ = ["run_one", "run_batch", "summary_rows", "summary_markdown", "verdict"]
 
@@ -101,7 +102,7 @@ def run_batch(scenarios, out, *, jobs: int = 1, shorten: bool = False,
                 results[futures[future]] = future.result()
                 _progress(stream, results[futures[future]], len(results), len(paths))
     ordered = [results[i] for i in range(len(paths))]
-    (out / "summary.json").write_text(json.dumps(ordered, indent=2, default=str) + "\n")
+    (out / "summary.json").write_text(dumps(ordered) + "\n")
     (out / "summary.md").write_text(summary_markdown(ordered) + "\n")
     return ordered
 

@@ -23,7 +23,6 @@ the components (`bagwec.validation.analysis`).
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
@@ -33,6 +32,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from bagwec.config.jsonsafe import dumps
 from bagwec.config.runspec import RunSettings, SeaState, run_settings, sea_states
 from bagwec.config.scenario import load_scenario
 from bagwec.fmu.export import ExportResult, model_identifier_for
@@ -355,24 +355,12 @@ def run(scenario_path, out=None, *, shorten: bool = False, overrides: dict | Non
     from bagwec.workflow.report import write_report
 
     outcome.files["report"] = write_report(outcome, out / "report.md")
-    (out / "summary.json").write_text(json.dumps(_jsonable(outcome.summary()), indent=2) + "\n")
+    (out / "summary.json").write_text(dumps(outcome.summary()) + "\n")
     outcome.files["summary"] = out / "summary.json"
     if stream is not None:
         verdict = "PASS" if outcome.passed else "FAIL"
         print(f"validation: {verdict}; report {out / 'report.md'}", file=stream, flush=True)
     return outcome
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
 
 
 def _stage_statics(outcome: RunOutcome) -> None:
