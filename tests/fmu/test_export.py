@@ -919,6 +919,22 @@ def test_million_steps_without_memory_growth(built):
     fmu.freeInstance()
 
 
+def test_cli_export_fmi3_writes_an_fmi3_fmu(tmp_path):
+    """``bagwec export-fmu ... --fmi 3`` reaches the exporter (it wrote an FMI 2.0 FMU before
+    the assembly: export_scenario did not pass the version on)."""
+    from bagwec.cli.main import main
+
+    out = tmp_path / "m3.fmu"
+    assert main(["export-fmu", str(scenario_path("M")), "-o", str(out), "--fmi", "3",
+                 "--hydro", "strip", "--optimisation=-O0"]) == 0
+    with zipfile.ZipFile(out) as zf:
+        xml = zf.read("modelDescription.xml").decode()
+        names = zf.namelist()
+    assert 'fmiVersion="3.0"' in xml
+    assert any(n.startswith("binaries/x86_64-linux/") for n in names)
+    assert "sources/bagwec_fmi3.c" in names and "sources/bagwec_fmi2.c" not in names
+
+
 @pytest.mark.slow
 def test_cli_export_and_wheel(tmp_path):
     """The acceptance command `bagwec export-fmu scenarios/case_M.toml -o FILE` (default BEM

@@ -2,8 +2,9 @@
 
 A_inf and a radiation memory state space (x' = a x + b qd_basis, memory force c x) on the
 2N basis modes of `docs/architecture.md`, from a BEM database and its fit
-(`bagwec.radiation`), or crude stand-ins for tests without BEM; the exact A(w), B(w) of a
-memory model; the scaled realisation the model integrates.
+(`bagwec.timedomain.radiation`), or crude stand-ins for tests without BEM; the excitation
+table on the basis modes (`bagwec.timedomain.excitation`); the exact A(w), B(w) of a memory
+model; the scaled realisation the model integrates.
 """
 
 from __future__ import annotations
