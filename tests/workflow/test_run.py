@@ -91,6 +91,41 @@ def test_strip_hydrodynamics_runs_without_linear_model(tmp_path):
     assert s.status == "ok" and s.analysis["rows"] == [] and s.passed is None
     assert s.analysis["mean_power"]["nonlinear"] > 0
     assert "no linear validation" in (tmp_path / "out" / "report.md").read_text()
+    # nothing graded: the verdict says so (it said PASS before), exit status 3
+    assert outcome.verdict == "not graded" and not outcome.passed
+    assert "NOT GRADED" in (tmp_path / "out" / "report.md").read_text()
+
+
+def test_max_seas_below_one_is_refused(tmp_path):
+    """--max-seas 0 ran "0 sea state(s)" and passed."""
+    for bad in (0, -1):
+        with pytest.raises(ValueError, match="--max-seas"):
+            run(SCENARIOS / "calm_M.toml", tmp_path / "x", max_seas=bad, stream=None)
+    assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.integration
+def test_nothing_graded_is_not_a_pass_and_a_rerun_replaces_the_folder(tmp_path):
+    """linear_check_max_amplitude_m = 0 with no FMU graded nothing and passed; a rerun left
+    the previous run's files (here an FMU) beside the new ones; the report's Command line
+    dropped --short/--no-fmu/--max-seas and did not quote paths."""
+    from bagwec.cli.main import main
+
+    path = _scenario(tmp_path, "kind = 'regular'\namplitude_m = 0.002\nperiod_s = 1.4\n",
+                     "window_s = 14.0\ntransient_s = 7.0\nlinear_check_max_amplitude_m = 0.0\n")
+    out = tmp_path / "out folder"
+    out.mkdir()
+    (out / "bagwec_M.fmu").write_text("an earlier run's FMU")
+    status = main(["run", str(path), "--out", str(out), "--short", "--no-fmu",
+                   "--max-seas", "1", "--quiet"])
+    assert status == 3
+    assert not (out / "bagwec_M.fmu").exists()
+    report = (out / "report.md").read_text()
+    assert "**Validation: NOT GRADED" in report
+    assert f"Command: `bagwec run {path} --out '{out}' --short --no-fmu --max-seas 1`" in report
+    summary = __import__("json").loads((out / "summary.json").read_text())
+    assert summary["verdict"] == "not graded" and summary["out"] == str(out)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out folder", "s.toml"]
 
 
 @pytest.mark.slow

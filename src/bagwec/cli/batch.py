@@ -22,7 +22,16 @@ def _run(args) -> int:
                           stream=None if args.quiet else sys.stderr)
     print(summary_markdown(summaries))
     print(f"\nsummary: {Path(args.out) / 'summary.md'}")
-    return 0 if all(s.get("passed") for s in summaries) else 1
+    return batch_exit_status(summaries)
+
+
+def batch_exit_status(summaries) -> int:
+    """0 if every scenario passed, 1 if one failed or errored, 3 if none failed but one or
+    more graded nothing (the exit statuses of ``bagwec run``)."""
+    verdicts = [s.get("verdict", "fail") if "error" not in s else "fail" for s in summaries]
+    if not verdicts or any(v == "fail" for v in verdicts):
+        return 1
+    return 3 if any(v == "not graded" for v in verdicts) else 0
 
 
 def register(subparsers) -> None:

@@ -50,6 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:  # includes ScenarioError and FieldValueError
         print(f"bagwec: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C: stop at once, no traceback, the shell's 128 + SIGINT
+        print("bagwec: interrupted", file=sys.stderr)
+        return 130
     return 0 if status is None else int(status)
 
 

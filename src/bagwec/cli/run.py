@@ -3,8 +3,10 @@
 Statics, hydrodynamics (reference database, cache or BEM), the linear model, the radiation
 fit, a nonlinear time-domain run per sea state, the FMU export and FMU runs of the same
 seas, then the run folder: ``timeseries.nc``, PNG plots, ``report.md`` with the validation
-table, ``summary.json``. Exit status 0 when every graded check passes, 1 otherwise (the
-folder is written either way).
+table, ``summary.json``, written aside and moved into place whole when complete
+(`bagwec.workflow.folder`). Exit status (`EXIT_STATUS`): 0 when at least one check was
+graded and every graded check passes, 1 when one fails or a run stops at a validity limit,
+3 when nothing was graded; 2 for bad input and 130 when interrupted, as for every command.
 """
 
 from __future__ import annotations
@@ -14,7 +16,10 @@ from pathlib import Path
 
 from bagwec.cli.common import add_scenario_argument, print_json
 
-__all__ = ["register"]
+__all__ = ["register", "EXIT_STATUS"]
+
+#: Exit status of ``bagwec run`` by verdict (2: bad input, 130: interrupted, as every command).
+EXIT_STATUS = {"pass": 0, "fail": 1, "not graded": 3}
 
 
 def _run(args) -> int:
@@ -34,7 +39,7 @@ def _run(args) -> int:
             power = s["mean_power_W"]
             print(f"  {s['sea']}: {s['status']}, mean power "
                   f"{'-' if power is None else f'{power:.4g} W'}, validation {verdict(s)}")
-    return 0 if outcome.passed else 1
+    return EXIT_STATUS[outcome.verdict]
 
 
 def register(subparsers) -> None:
@@ -43,8 +48,11 @@ def register(subparsers) -> None:
         description="Run a scenario end to end: statics, hydrodynamics, linear model, "
         "radiation fit, nonlinear time-domain runs of the [sea] states, FMU export and FMU "
         "runs, validation (linear vs nonlinear vs FMU) and a run folder with timeseries.nc, "
-        "PNG plots and report.md. Exit status 1 if a graded check fails or a run stops at a "
-        "validity limit.")
+        "PNG plots and report.md. Exit status 0 if every graded check passes (at least one "
+        "ran), 1 if a graded check fails or a run stops at a validity limit, 3 if nothing "
+        "was graded, 2 for bad input, 130 if interrupted. The folder is written whole into "
+        "place when the run is complete; an interrupted or failed run leaves the previous "
+        "folder (or none).")
     add_scenario_argument(p)
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="run folder (default runs/<scenario name>)")

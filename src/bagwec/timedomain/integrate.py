@@ -25,7 +25,10 @@ axis ends at the last valid sample.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -273,6 +276,20 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
     -------
     SimulationResult
     """
+    with _sigint_watch():
+        return _simulate(model, duration=duration, dt=dt, wave=wave, parameters=parameters,
+                         rtol=rtol, atol=atol, chunk_duration=chunk_duration,
+                         max_steps=max_steps, compiled=compiled, progress=progress,
+                         ramp_duration=ramp_duration, input_interval=input_interval)
+
+
+def _simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
+             parameters: dict | None = None,
+             rtol: float = 1e-6, atol: float = 1e-9, chunk_duration: float = 5.0,
+             max_steps: int = 20000, compiled: bool = False, progress: bool = False,
+             ramp_duration: float | None = None,
+             input_interval: float = 0.25) -> SimulationResult:
+    """`simulate` inside its SIGINT watch (`_sigint_watch`)."""
     from bagwec.timedomain.waves import RegularWave, WaveComponents
 
     if not (duration > 0 and math.isfinite(duration)):
@@ -367,6 +384,46 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
 _RHS_STATS = [0, 0.0]  # right-hand side calls and their wall time in the last `simulate`
 
 
+_SIGINT = {"seen": False}  # set by the handler of `_sigint_watch`
+
+
+@contextlib.contextmanager
+def _sigint_watch():
+    """Note a Ctrl-C (SIGINT) that CasADi swallows.
+
+    A SIGINT during an integrator call reaches Python inside CVODES's right-hand side, where
+    CasADi turns the KeyboardInterrupt into "rhs failed" and CVODES into CV_RHSFUNC_FAIL, a
+    RuntimeError that says nothing of the interrupt: the run would go on as an integration
+    failure. The handler installed here (main thread only) records the signal, then behaves
+    as the previous handler (KeyboardInterrupt), so `_reraise_interrupt` can tell.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.getsignal(signal.SIGINT)
+
+    def handler(signum, frame):
+        _SIGINT["seen"] = True
+        if callable(previous):
+            previous(signum, frame)
+        else:
+            raise KeyboardInterrupt
+
+    _SIGINT["seen"] = False
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        _SIGINT["seen"] = False
+
+
+def _reraise_interrupt(exc: RuntimeError | None = None) -> None:
+    """Raise KeyboardInterrupt if a Ctrl-C was swallowed by CasADi (see `_sigint_watch`)."""
+    if _SIGINT["seen"] or (exc is not None and "KeyboardInterrupt" in str(exc)):
+        raise KeyboardInterrupt("interrupted during the time integration") from exc
+
+
 def _run_chunk(model, dt, m, x0, p, u, rtol, atol, max_steps, compiled):
     """Integrate m output intervals; on failure re-run interval by interval."""
     integ = _integrator(model, dt, m, rtol, atol, max_steps, compiled)
@@ -377,10 +434,11 @@ def _run_chunk(model, dt, m, x0, p, u, rtol, atol, max_steps, compiled):
         steps = int(stats.get("nsteps", 0))
         _RHS_STATS[0] += int(stats.get("n_call_daeF", 0))
         _RHS_STATS[1] += float(stats.get("t_wall_daeF", 0.0))
+        _reraise_interrupt()
         if np.all(np.isfinite(states)):
             return states, steps, False
-    except RuntimeError:
-        pass
+    except RuntimeError as exc:
+        _reraise_interrupt(exc)
     one = _integrator(model, dt, 1, rtol, atol, max_steps, compiled)
     states, steps, x = [], 0, np.asarray(x0, dtype=float)
     i_offset = 8
@@ -390,7 +448,8 @@ def _run_chunk(model, dt, m, x0, p, u, rtol, atol, max_steps, compiled):
         uj = u[:, j:j + 1].copy()
         try:
             xj = np.array(one(x0=x, p=pj, u=uj)["xf"]).ravel()
-        except RuntimeError:
+        except RuntimeError as exc:
+            _reraise_interrupt(exc)
             break
         steps += int(one.stats().get("nsteps", 0))
         if not np.all(np.isfinite(xj)):

@@ -74,6 +74,9 @@ def run_batch(scenarios, out, *, jobs: int = 1, shorten: bool = False,
     list of dict
         The summaries, in the order of ``scenarios``.
     """
+    if max_seas is not None and (isinstance(max_seas, bool) or int(max_seas) != max_seas
+                                 or max_seas < 1):
+        raise ValueError(f"--max-seas = {max_seas!r}: must be an integer >= 1")
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ValueError(f"jobs = {jobs!r}: must be an integer >= 1")
     paths = [Path(p) for p in scenarios]
@@ -109,7 +112,7 @@ def run_batch(scenarios, out, *, jobs: int = 1, shorten: bool = False,
 
 def _progress(stream, summary, done, total):
     if stream is not None:
-        state = "error" if "error" in summary else ("pass" if summary["passed"] else "FAIL")
+        state = "error" if "error" in summary else summary.get("verdict", "fail")
         print(f"[{done}/{total}] {summary['scenario']}: {state} "
               f"({summary['wall_time_s']:.1f} s)", file=stream, flush=True)
 

@@ -134,10 +134,11 @@ def write_report(outcome, path) -> Path:
     """Write the markdown report of a run; returns its path."""
     st = outcome.settings
     sc = outcome.scenario
-    verdict = "PASS" if outcome.passed else "FAIL"
+    verdict = {"pass": "PASS", "fail": "FAIL", "not graded": "NOT GRADED (no check was graded: "
+               "see the notes and the sea states)"}[outcome.verdict]
     lines = [f"# bagwec run: case {sc.name} ({Path(sc.path).name})", "",
              f"**Validation: {verdict}**", "",
-             f"Command: `bagwec run {sc.path} --out {outcome.out}`", "",
+             f"Command: `{outcome.command}`", "",
              "## Stages", "", *_stage_lines(outcome), "", "## Model", "",
              *_model_lines(outcome), ""]
     if outcome.notes:

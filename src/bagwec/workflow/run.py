@@ -24,9 +24,10 @@ the components (`bagwec.validation.analysis`).
 from __future__ import annotations
 
 import math
+import shlex
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -39,6 +40,7 @@ from bagwec.fmu.export import ExportResult, model_identifier_for
 from bagwec.timedomain.waves import WaveComponents
 from bagwec.workflow.case import CaseAssembly, assemble, settings_database
 from bagwec.workflow.export import export_case
+from bagwec.workflow.folder import OutputFolder
 from bagwec.workflow.simulate import simulate_case
 
 if TYPE_CHECKING:
@@ -125,6 +127,8 @@ class RunOutcome:
         What was written: name -> Path.
     notes : list of str
         Remarks for the report (skipped stages and why).
+    command : str
+        The ``bagwec run`` command line of the run (`command_line`).
     """
 
     case: CaseAssembly
@@ -135,6 +139,7 @@ class RunOutcome:
     stage_times: dict[str, float] = field(default_factory=dict)
     files: dict[str, Path] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    command: str = ""
 
     # the case's stages, by the names the report and the plots use
     @property
@@ -175,9 +180,24 @@ class RunOutcome:
                 "synthetic": "synthetic memory model (no BEM; tests only)"}[self.case.hydro]
 
     @property
+    def verdict(self) -> str:
+        """"pass", "fail" or "not graded".
+
+        "fail" if a sea state stopped early or a graded row failed; "not graded" if no row
+        was graded at all (no sea state, or none graded against the linear model or the FMU);
+        "pass" otherwise: at least one graded check ran and every graded check passed.
+        """
+        flags = [s.passed for s in self.seas]
+        if any(f is False for f in flags):
+            return "fail"
+        if not any(f is True for f in flags):
+            return "not graded"
+        return "pass"
+
+    @property
     def passed(self) -> bool:
-        """Every sea state ran to the end and every graded row passes."""
-        return all(s.passed is not False for s in self.seas)
+        """At least one graded check ran and all passed (`verdict` == "pass")."""
+        return self.verdict == "pass"
 
     def summary(self) -> dict:
         """Plain-type summary (summary.json, batch tables)."""
@@ -195,7 +215,8 @@ class RunOutcome:
             item.update(_worst_errors(s.analysis.get("rows", [])))
             seas.append(item)
         return {"scenario": str(self.scenario.path), "case": self.scenario.name,
-                "out": str(self.out), "passed": self.passed, "database": self.database_source,
+                "out": str(self.out), "passed": self.passed, "verdict": self.verdict,
+                "command": self.command, "database": self.database_source,
                 "stage_times_s": self.stage_times, "seas": seas}
 
 
@@ -319,6 +340,9 @@ def run(scenario_path, out=None, *, shorten: bool = False, overrides: dict | Non
     RunOutcome
         Also written: ``timeseries.nc``, ``report.md``, ``summary.json``, PNGs.
     """
+    if max_seas is not None and (isinstance(max_seas, bool) or int(max_seas) != max_seas
+                                 or max_seas < 1):
+        raise ValueError(f"--max-seas = {max_seas!r}: must be an integer >= 1")
     scenario = load_scenario(scenario_path)
     settings, seas = _settings_for(scenario, shorten, overrides)
     if max_seas is not None:
@@ -326,41 +350,74 @@ def run(scenario_path, out=None, *, shorten: bool = False, overrides: dict | Non
     database = settings_database(scenario, settings) if settings.hydro == "bem" else None
     case = assemble(scenario, hydro=settings.hydro, database=database,
                     progress=stream is not None)
-    out = Path(out) if out is not None else Path("runs") / Path(scenario_path).stem
-    out.mkdir(parents=True, exist_ok=True)
-    outcome = RunOutcome(case=case, settings=settings, out=out)
-    prog = _Progress(stream, len(STAGES))
-    if stream is not None:
-        print(f"bagwec run {scenario_path}: case {scenario.name}, {len(seas)} sea state(s), "
-              f"{settings.duration:g} s each -> {out}", file=stream, flush=True)
-    with prog.stage("statics"):
-        _stage_statics(outcome)
-    with prog.stage("hydrodynamics"):
-        _stage_hydro(outcome)
-    with prog.stage("linear model"):
-        _stage_linear(outcome)
-    with prog.stage("radiation fit"):
-        _stage_fit(outcome)
-    with prog.stage("time domain (compiled)"):
-        if outcome.model is not None:
-            for sea in seas:
-                outcome.seas.append(_stage_time_domain(outcome, sea, stream))
-    with prog.stage("FMU"):
-        _stage_fmu(outcome, stream)
-    with prog.stage("validation and output"):
-        _stage_validation(outcome)
+    destination = Path(out) if out is not None else Path("runs") / Path(scenario_path).stem
+    command = command_line(scenario_path, destination, shorten=shorten, overrides=overrides,
+                           max_seas=max_seas)
+    folder = OutputFolder(destination)  # checks the path before any work
+    with folder as work:
+        outcome = RunOutcome(case=case, settings=settings, out=work, command=command)
+        prog = _Progress(stream, len(STAGES))
+        if stream is not None:
+            print(f"bagwec run {scenario_path}: case {scenario.name}, {len(seas)} sea "
+                  f"state(s), {settings.duration:g} s each -> {destination}", file=stream,
+                  flush=True)
+        with prog.stage("statics"):
+            _stage_statics(outcome)
+        with prog.stage("hydrodynamics"):
+            _stage_hydro(outcome)
+        with prog.stage("linear model"):
+            _stage_linear(outcome)
+        with prog.stage("radiation fit"):
+            _stage_fit(outcome)
+        with prog.stage("time domain (compiled)"):
+            if outcome.model is not None:
+                for sea in seas:
+                    outcome.seas.append(_stage_time_domain(outcome, sea, stream))
+        with prog.stage("FMU"):
+            _stage_fmu(outcome, stream)
+        with prog.stage("validation and output"):
+            _stage_validation(outcome)
+            outcome.stage_times = dict(prog.times)
+            _write_outputs(outcome, plots)
         outcome.stage_times = dict(prog.times)
-        _write_outputs(outcome, plots)
-    outcome.stage_times = dict(prog.times)
-    from bagwec.workflow.report import write_report
+        from bagwec.workflow.report import write_report
 
-    outcome.files["report"] = write_report(outcome, out / "report.md")
-    (out / "summary.json").write_text(dumps(outcome.summary()) + "\n")
-    outcome.files["summary"] = out / "summary.json"
+        outcome.files["report"] = write_report(outcome, work / "report.md")
+        # from here on the outcome names the final folder; summary.json is written last
+        outcome.files = {k: destination / Path(v).relative_to(work)
+                         for k, v in outcome.files.items()}
+        if outcome.fmu_export is not None:
+            outcome.fmu_export = replace(outcome.fmu_export, path=outcome.files["fmu"])
+        outcome.out = destination
+        (work / "summary.json").write_text(dumps(outcome.summary()) + "\n")
+        outcome.files["summary"] = destination / "summary.json"
+        folder.commit()
     if stream is not None:
-        verdict = "PASS" if outcome.passed else "FAIL"
-        print(f"validation: {verdict}; report {out / 'report.md'}", file=stream, flush=True)
+        print(f"validation: {outcome.verdict.upper()}; report {destination / 'report.md'}",
+              file=stream, flush=True)
     return outcome
+
+
+def command_line(scenario_path, out, *, shorten: bool = False, overrides: dict | None = None,
+                 max_seas: int | None = None) -> str:
+    """The ``bagwec run`` command equivalent to a `run` call (quoted for a POSIX shell).
+
+    Overrides that have no command-line option are appended as a comment.
+    """
+    args = ["bagwec", "run", str(scenario_path), "--out", str(out)]
+    rest = dict(overrides or {})
+    if shorten:
+        args.append("--short")
+    if rest.get("fmu") is False:
+        args.append("--no-fmu")
+        rest.pop("fmu")
+    if max_seas is not None:
+        args += ["--max-seas", str(max_seas)]
+    line = shlex.join(args)
+    if rest:
+        line += "  # library call with overrides " + ", ".join(f"{k}={v!r}"
+                                                              for k, v in sorted(rest.items()))
+    return line
 
 
 def _stage_statics(outcome: RunOutcome) -> None:
