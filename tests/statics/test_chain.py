@@ -210,3 +210,17 @@ def test_basis_mode_names_order_and_bad_counts():
     for bad in (0, 2.5, True):
         with pytest.raises(ValueError, match=f"n_elements = {bad!r}: must be an integer >= 1"):
             statics.basis_mode_names(bad)
+
+
+def test_solve_case_refuses_a_declared_branch_it_is_not_on():
+    """A deflated bag is on the lower section: a case declaring "middle" is refused, with
+    the volume ranges of the sections (was never compared)."""
+    from bagwec.statics.trajectory import BranchMismatchError
+
+    sc = load_case("deflated")
+    case = dataclasses.replace(sc.case, branch="middle")
+    with pytest.raises(BranchMismatchError, match=r"case deflated: case.branch = 'middle': "
+                       r"the mean bag volume 0.000 L lies on the lower section .* "
+                       r"\(sections by bag volume: lower < 4.100 L, middle"):
+        solve_case(sc.device, case)
+    assert solve_case(sc.device, dataclasses.replace(case, branch="lower")).branch == "lower"

@@ -4,6 +4,11 @@ One `bagwec.workflow.run.run` per scenario file in ``--jobs`` worker processes
 (`bagwec.workflow.batch.run_batch`), each into ``DIR/<scenario stem>/``; prints the summary table
 (mean power, max excursion, validity status, validation per sea state) and writes it to
 ``DIR/summary.md`` and ``DIR/summary.json``. Exit status 1 if any run failed a check.
+
+Every scenario file is validated first, as by every other command
+(`bagwec.workflow.case.assemble`: ``[sea]``, ``[run]`` and ``[case] branch`` against the
+statics): one invalid file stops the batch before anything runs (exit status 2, every
+invalid file named).
 """
 
 from __future__ import annotations
@@ -11,12 +16,43 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-__all__ = ["register"]
+__all__ = ["register", "check_scenarios"]
+
+
+def check_scenarios(paths) -> None:
+    """Validate scenario files before a batch runs them (`bagwec.workflow.case.assemble` and
+    the mean equilibrium's branch check).
+
+    A statics failure that is not an input error (`bagwec.statics.chain.StaticsError`) is
+    left to the run, which reports it in the table.
+
+    Raises
+    ------
+    ValueError
+        Naming every invalid file and its first error.
+    """
+    from bagwec.statics.chain import StaticsError
+    from bagwec.workflow.case import assemble
+
+    errors = []
+    for path in paths:
+        try:
+            assemble(path).equilibrium
+        except ValueError as exc:
+            errors.append(str(exc))
+        except StaticsError:
+            continue
+    if len(errors) == 1:
+        raise ValueError(f"{errors[0]} (nothing was run)")
+    if errors:
+        raise ValueError(f"{len(errors)} invalid scenario files (nothing was run):\n  "
+                         + "\n  ".join(errors))
 
 
 def _run(args) -> int:
     from bagwec.workflow.batch import run_batch, summary_markdown
 
+    check_scenarios(args.scenarios)
     summaries = run_batch(args.scenarios, args.out, jobs=args.jobs, shorten=args.short,
                           fmu=False if args.no_fmu else None, max_seas=args.max_seas,
                           stream=None if args.quiet else sys.stderr)

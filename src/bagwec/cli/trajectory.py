@@ -1,4 +1,8 @@
-"""``bagwec trajectory SCENARIO [--json] [--plot FILE.png]``: the static S trajectory."""
+"""``bagwec trajectory SCENARIO [--json] [--plot FILE.png]``: the static S trajectory.
+
+The scenario is validated as by every command (`bagwec.workflow.case.assemble`: ``[sea]``,
+``[run]``, and ``[case] branch`` against the case's mean equilibrium).
+"""
 
 from __future__ import annotations
 
@@ -10,11 +14,12 @@ __all__ = ["register"]
 
 
 def _run(args) -> int:
-    from bagwec.config.scenario import load_scenario
     from bagwec.statics.trajectory import trajectory
+    from bagwec.workflow.case import assemble
 
-    scenario = load_scenario(args.scenario)
-    device = scenario.device
+    case = assemble(args.scenario)  # [sea] and [run] checked
+    case.equilibrium  # [case] branch checked against the statics
+    device = case.device
     traj = trajectory(device, n_points=args.points)
     rho_g = device.water.rho_g
     out = {

@@ -295,7 +295,7 @@ def scenario_response(scenario, database, omegas=None, *, tanks: str | None = No
     """
     from bagwec.statics.trajectory import solve_case
 
-    eq = solve_case(scenario.device, scenario.case)
+    eq = solve_case(scenario.device, scenario.case, where=str(scenario.path))
     case = case_with_air_system(scenario.case, tanks, tubes)
     model = linear_model(eq, case)
     coeffs = hydro_coefficients(database, model.mode_names, equilibrium=eq)

@@ -28,7 +28,12 @@ from bagwec.statics.chain import (
     solve_volume,
 )
 
-__all__ = ["Trajectory", "trajectory", "turning_points", "solve_case", "equilibria_at_pressure"]
+__all__ = ["Trajectory", "trajectory", "turning_points", "solve_case", "equilibria_at_pressure",
+           "BranchMismatchError", "branch_ranges"]
+
+
+class BranchMismatchError(ValueError):
+    """A case's declared ``branch`` is not the section of the S its mean bag volume is on."""
 
 
 @dataclass(frozen=True)
@@ -152,20 +157,52 @@ def _label(traj: Trajectory, eq: Equilibrium) -> Equilibrium:
     return replace(eq, branch=traj.branch_of(eq.bag_volume))
 
 
-def solve_case(device: Device, case: Case) -> Equilibrium:
+def branch_ranges(traj: Trajectory) -> str:
+    """The bag volumes of the three sections of the S, e.g. ``lower < 4.100 L, ...`` [L]."""
+    if len(traj.turning_points) != 2:
+        return (f"undefined ({len(traj.turning_points)} vertical tangents on the trajectory, "
+                "not 2)")
+    low, up = (tp.bag_volume * 1e3 for tp in traj.turning_points)
+    return f"lower < {low:.3f} L, middle {low:.3f}..{up:.3f} L, upper > {up:.3f} L"
+
+
+def solve_case(device: Device, case: Case, *, where: str | None = None) -> Equilibrium:
     """The mean equilibrium of an operating case, fixed by its mean bag volume.
 
-    The branch label comes from the trajectory's vertical tangents. The tabulated pressure
-    of the case (if any) is only a check: compare ``eq.pressure`` with
-    ``case.pressure_table``.
+    The branch label comes from the trajectory's vertical tangents (a deflated bag is on the
+    lower section). The tabulated pressure of the case (if any) is only a check: compare
+    ``eq.pressure`` with ``case.pressure_table``; the declared ``case.branch`` (if any) must
+    be the equilibrium's.
+
+    Parameters
+    ----------
+    device : Device
+    case : Case
+    where : str, optional
+        Where the case comes from (the scenario file), the start of error messages.
+
+    Raises
+    ------
+    BranchMismatchError
+        If ``case.branch`` is given and is not the section of the S that the case's mean
+        bag volume lies on (the message names the declared and the actual section and the
+        volume ranges of the sections).
     """
     if case.bag_volume == 0:
-        return deflated_equilibrium(device, case)
-    traj = trajectory(device)
-    i = int(np.argmin(np.abs(traj.bag_volume - case.bag_volume)))
-    eq = solve_volume(device, case.bag_volume, guess=traj.states[i],
-                      guess_volume=traj.bag_volume[i], case=case)
-    return _label(traj, eq)
+        eq = deflated_equilibrium(device, case)
+        traj = None
+    else:
+        traj = trajectory(device)
+        i = int(np.argmin(np.abs(traj.bag_volume - case.bag_volume)))
+        eq = _label(traj, solve_volume(device, case.bag_volume, guess=traj.states[i],
+                                       guess_volume=traj.bag_volume[i], case=case))
+    if case.branch is not None and case.branch != eq.branch:
+        ranges = branch_ranges(trajectory(device) if traj is None else traj)
+        raise BranchMismatchError(
+            f"{where or f'case {case.name}'}: case.branch = {case.branch!r}: the mean bag "
+            f"volume {case.bag_volume * 1e3:.3f} L lies on the {eq.branch} section of the S "
+            f"trajectory, not the {case.branch} one (sections by bag volume: {ranges})")
+    return eq
 
 
 def equilibria_at_pressure(device: Device, pressure: float) -> list[Equilibrium]:

@@ -166,10 +166,17 @@ class CaseAssembly:
     # --- statics -----------------------------------------------------------------------
     @functools.cached_property
     def equilibrium(self):
-        """The case's mean equilibrium (`bagwec.statics.trajectory.solve_case`)."""
+        """The case's mean equilibrium (`bagwec.statics.trajectory.solve_case`).
+
+        Raises
+        ------
+        bagwec.statics.trajectory.BranchMismatchError
+            (a ValueError) If the scenario's ``[case] branch`` is not the section of the S
+            trajectory the mean bag volume lies on (naming the file and both sections).
+        """
         from bagwec.statics.trajectory import solve_case
 
-        return solve_case(self.device, self.case)
+        return solve_case(self.device, self.case, where=str(self.scenario.path))
 
     @functools.cached_property
     def trajectory(self):
@@ -186,6 +193,7 @@ class CaseAssembly:
 
         if self.hydro != "bem":
             return None
+        self.equilibrium  # the database is of this equilibrium; checks [case] branch too
         if self.database_file is not None:
             path = Path(self.database_file)
             ds = bem.load_database(path)
