@@ -7,14 +7,25 @@ small infinite-frequency hemisphere (integration).
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from bagwec.hydro import bem as hydro
 from bagwec.hydro import mesh as bm
-from tests.conftest import REFERENCE_CASES, reference_database, solve_equilibrium
+from tests.conftest import (
+    REFERENCE_CASES,
+    reference_database,
+    reference_path,
+    scenario_path,
+    solve_equilibrium,
+)
 
 
 def _matrices(ds, name):
@@ -269,3 +280,114 @@ def test_hash_ignores_air_and_pto():
     assert hydro.content_hash(same, omegas, res) == hydro.content_hash(eq, omegas, res)
     moved = dataclasses.replace(eq, draught=eq.draught + 1e-6)
     assert hydro.content_hash(moved, omegas, res) != hydro.content_hash(eq, omegas, res)
+
+
+# --- corrupt databases: named, moved aside (cache) or refused (reference, file) ------------
+
+def _write_raw(ds, path):
+    """Write a capytaine-convention dataset as is (no check), like a damaged cache file."""
+    import capytaine as cpt
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cpt.export_dataset(str(path), ds, format="netcdf")
+    return path
+
+
+def _nan_database(case="M"):
+    raw = reference_database(case, convention="capytaine")
+    raw["radiation_damping"][3, 0, 0] = np.nan  # the content hash stays intact
+    return raw
+
+
+def _no_bem(*args, **kwargs):
+    raise AssertionError("BEM called although the reference database matches")
+
+
+@pytest.mark.parametrize("damage", ["nan", "truncated"])
+def test_corrupt_cache_is_moved_aside_and_the_reference_used(damage, tmp_path, monkeypatch):
+    """A cached database with NaN inside (hash intact) was returned as is (then "Singular
+    matrix" later); a truncated one was recomputed silently. Both are now named in a
+    warning, renamed *.corrupt and looked up again (here: the shipped reference)."""
+    monkeypatch.setenv("BAGWEC_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(hydro, "compute_database", _no_bem)
+    eq = solve_equilibrium("M")
+    path = hydro.cache_path(eq)
+    assert path.parent == tmp_path / "hydro"
+    if damage == "nan":
+        _write_raw(_nan_database(), path)
+        reason = r"radiation_damping has 1 non-finite values \(NaN or infinite\)"
+    else:
+        path.parent.mkdir(parents=True)
+        path.write_bytes(reference_path("M").read_bytes()[:100_000])
+        reason = r"cannot be read \(OSError: .*\): the file is truncated"
+    with pytest.warns(hydro.CorruptDatabaseWarning,
+                      match=rf"database {re.escape(str(path))}: {reason}.*moved aside to "
+                            rf"{re.escape(str(path))}\.corrupt"):
+        ds = hydro.load_or_compute(eq, progress=False)
+    assert ds.attrs["database_origin"] == "reference"
+    assert ds.attrs["database_path"] == str(reference_path("M"))
+    assert not path.exists() and path.with_name(path.name + ".corrupt").is_file()
+
+
+def test_corrupt_cache_is_recomputed(tmp_path, monkeypatch):
+    """Without a reference database (other frequencies) the corrupt cache is recomputed."""
+    eq = solve_equilibrium("M")
+    omegas = hydro.default_omegas()[:-1]
+    raw = reference_database("M", convention="capytaine").isel(omega=slice(0, -1))
+    calls = []
+
+    def stand_in(eq_, **kwargs):  # the BEM's result without the BEM
+        calls.append(kwargs)
+        return raw
+
+    monkeypatch.setattr(hydro, "compute_database", stand_in)
+    path = hydro.cache_path(eq, cache_dir=tmp_path, omegas=omegas)
+    bad = raw.copy(deep=True)
+    bad["added_mass_inf"][0, 0] = np.inf
+    _write_raw(bad, path)
+    with pytest.warns(hydro.CorruptDatabaseWarning, match="added_mass_inf has 1 non-finite"):
+        ds = hydro.load_or_compute(eq, cache_dir=tmp_path, omegas=omegas, progress=False)
+    assert len(calls) == 1 and ds.attrs["database_origin"] == "computed"
+    assert path.is_file() and path.with_name(path.name + ".corrupt").is_file()
+    assert np.all(np.isfinite(hydro.load_database(path)["added_mass_inf"].values))
+
+
+def test_corrupt_reference_database_is_an_error_never_moved(tmp_path, monkeypatch):
+    monkeypatch.setenv("BAGWEC_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("BAGWEC_REFERENCE_DIR", str(tmp_path / "ref"))
+    monkeypatch.setattr(hydro, "compute_database", _no_bem)
+    ref = _write_raw(_nan_database(), tmp_path / "ref" / "hydro_M.nc")
+    with pytest.raises(hydro.CorruptDatabaseError,
+                       match=rf"reference database {re.escape(str(ref))}: radiation_damping "
+                             r"has 1 non-finite values .* not moved: reinstall bagwec"):
+        hydro.load_or_compute(solve_equilibrium("M"), progress=False)
+    assert ref.is_file() and not ref.with_name("hydro_M.nc.corrupt").exists()
+    ref.write_bytes(b"not a netCDF file")
+    with pytest.raises(hydro.CorruptDatabaseError, match=rf"reference database "
+                       rf"{re.escape(str(ref))}: cannot be read"):
+        hydro.load_or_compute(solve_equilibrium("M"), progress=False)
+
+
+def test_database_file_with_nan_is_refused_by_the_cli(tmp_path, capsys):
+    """``--database FILE`` with NaN inside: exit 2 naming the file (was "Singular matrix")."""
+    from bagwec.cli.main import main
+
+    path = _write_raw(_nan_database(), tmp_path / "db.nc")
+    assert main(["rao", str(scenario_path("M")), "--database", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert f"database {path}: radiation_damping has 1 non-finite values" in err
+    assert path.is_file()
+
+
+@pytest.mark.integration
+def test_cli_shows_the_corrupt_cache_warning(tmp_path):
+    """``bagwec hydro`` on a corrupt cache: the warning is on stderr, the run goes on."""
+    eq = solve_equilibrium("M")
+    path = _write_raw(_nan_database(), hydro.cache_path(eq, cache_dir=tmp_path / "hydro"))
+    code = "import sys; from bagwec.cli.main import main; sys.exit(main(sys.argv[1:]))"
+    env = {**os.environ, "BAGWEC_CACHE_DIR": str(tmp_path)}
+    proc = subprocess.run([sys.executable, "-c", code, "hydro", str(scenario_path("M")),
+                           "--json"], capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "CorruptDatabaseWarning" in proc.stderr and str(path) in proc.stderr
+    assert json.loads(proc.stdout)["database"] == str(reference_path("M"))

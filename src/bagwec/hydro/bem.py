@@ -47,6 +47,7 @@ import json
 import logging
 import os
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -80,6 +81,17 @@ VARIABLE_ATTRS = {
     "bag_node_z": ("elevation of the bag nodes at the mean equilibrium", "m"),
 }
 COMPLEX_VARIABLES = ("excitation_force", "Froude_Krylov_force", "diffraction_force")
+#: The coefficients every database must hold, finite: A(w), B(w), X(w), A_inf.
+COEFFICIENT_VARIABLES = ("added_mass", "radiation_damping", "excitation_force",
+                         "added_mass_inf")
+
+
+class CorruptDatabaseError(ValueError):
+    """A database file that cannot be read, lacks a coefficient or holds NaN / infinities."""
+
+
+class CorruptDatabaseWarning(UserWarning):
+    """A corrupt cached database was moved aside and the database looked up again."""
 
 
 def default_omegas() -> np.ndarray:
@@ -388,7 +400,39 @@ def save_database(ds, path) -> Path:
     return path
 
 
-def load_database(path, *, convention: str = "paper"):
+def check_database(ds, path, *, require=COEFFICIENT_VARIABLES[:3]) -> None:
+    """Check that a database holds finite coefficients.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+    path : str or Path
+        The file it was read from (named in the message).
+    require : tuple of str
+        Variables that must be present (A, B, X by default; a cached or reference database
+        also needs ``added_mass_inf``). Every one of `COEFFICIENT_VARIABLES` present must be
+        finite.
+
+    Raises
+    ------
+    CorruptDatabaseError
+        Naming the file, the variable and the number of non-finite values.
+    """
+    for name in require:
+        if name not in ds:
+            raise CorruptDatabaseError(f"database {path}: no variable {name!r} (must hold "
+                                       f"{', '.join(require)})")
+    for name in COEFFICIENT_VARIABLES:
+        if name in ds:
+            values = np.asarray(ds[name].values)
+            bad = int(np.count_nonzero(~np.isfinite(values)))
+            if bad:
+                raise CorruptDatabaseError(f"database {path}: {name} has {bad} non-finite "
+                                           f"values (NaN or infinite) of {values.size}: the "
+                                           "file is corrupt")
+
+
+def load_database(path, *, convention: str = "paper", check: bool = True):
     """Read a database written by ``save_database``.
 
     Parameters
@@ -397,14 +441,36 @@ def load_database(path, *, convention: str = "paper"):
         netCDF file.
     convention : {"paper", "capytaine"}
         Return the paper's e^{+i w t} amplitudes (default) or the stored ones.
+    check : bool
+        Refuse a file that cannot be read or whose coefficients are missing or not finite
+        (`check_database`); False to inspect a damaged file.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no such file.
+    CorruptDatabaseError
+        (a ValueError) If ``check`` and the file is unreadable (e.g. truncated) or its A, B,
+        X or A_inf hold NaN or infinities.
     """
     import xarray as xr
     from capytaine.io.xarray import merge_complex_values
 
     if convention not in ("paper", "capytaine"):
         raise ValueError(f"convention = {convention!r}: must be 'paper' or 'capytaine'")
-    with xr.open_dataset(path) as raw:
-        ds = merge_complex_values(raw.load())
+    try:
+        with xr.open_dataset(path) as raw:
+            ds = merge_complex_values(raw.load())
+    except FileNotFoundError:
+        raise
+    except (OSError, ValueError, KeyError, RuntimeError) as exc:
+        if not check:
+            raise
+        raise CorruptDatabaseError(f"database {path}: cannot be read ({type(exc).__name__}: "
+                                   f"{str(exc).splitlines()[0]}): the file is truncated or "
+                                   "not a netCDF database") from exc
+    if check:
+        check_database(ds, path)
     ds = _set_variable_attrs(ds)
     return to_paper_convention(ds) if convention == "paper" else ds
 
@@ -454,8 +520,11 @@ def find_reference_database(key: str, name: str | None = None) -> Path | None:
                 with xr.open_dataset(path) as ds:
                     if ds.attrs.get("content_hash") == key:
                         return path
-            except (OSError, ValueError):
-                continue
+            except (OSError, ValueError) as exc:
+                raise CorruptDatabaseError(
+                    f"reference database {path}: cannot be read ({type(exc).__name__}: "
+                    f"{str(exc).splitlines()[0]}); not moved: reinstall bagwec or regenerate it "
+                    "with scripts/make_reference_databases.py") from exc
     return None
 
 
@@ -478,6 +547,11 @@ def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: boo
     Looked up in order: ``out`` or the cache file, the committed reference databases
     (`reference_database_dirs`), and only then computed with the BEM (and cached).
 
+    A corrupt cache file (unreadable, e.g. truncated, or with NaN / infinite coefficients:
+    `check_database`) is renamed ``<file>.corrupt`` with a `CorruptDatabaseWarning` naming
+    it, and the lookup goes on (reference, then the BEM). A corrupt reference database is an
+    error (`CorruptDatabaseError`), never moved.
+
     Returns
     -------
     ds : xarray.Dataset
@@ -493,15 +567,23 @@ def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: boo
     if use_cache and path.exists():
         try:
             cached = load_database(path)
-        except (OSError, ValueError, KeyError):
+            check_database(cached, path, require=COEFFICIENT_VARIABLES)
+        except CorruptDatabaseError as exc:
             cached = None
+            _move_aside(path, exc)
         if cached is not None and cached.attrs.get("content_hash") == key:
             cached.attrs.update(database_path=str(path), from_cache=1, database_origin="cache")
             return cached
     if use_cache and out is None:
         ref = find_reference_database(key, getattr(getattr(eq, "case", None), "name", None))
         if ref is not None:
-            ds = load_database(ref)
+            try:
+                ds = load_database(ref)
+                check_database(ds, ref, require=COEFFICIENT_VARIABLES)
+            except CorruptDatabaseError as exc:
+                raise CorruptDatabaseError(
+                    f"reference {exc}; not moved: reinstall bagwec or regenerate it with "
+                    "scripts/make_reference_databases.py") from exc
             ds.attrs.update(database_path=str(ref), from_cache=1, database_origin="reference")
             return ds
     ds = compute_database(eq, omegas=omegas, progress=progress, **res)
@@ -509,6 +591,18 @@ def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: boo
     ds = to_paper_convention(ds)
     ds.attrs.update(database_path=str(path), from_cache=0, database_origin="computed")
     return ds
+
+
+def _move_aside(path: Path, error: CorruptDatabaseError) -> None:
+    """Rename a corrupt cache file ``<file>.corrupt`` and warn (`CorruptDatabaseWarning`)."""
+    aside = path.with_name(path.name + ".corrupt")
+    try:
+        os.replace(path, aside)
+        where = f"moved aside to {aside}"
+    except OSError as exc:
+        where = f"could not be moved aside ({exc}); it will be overwritten"
+    warnings.warn(f"{error}; {where}; looking the database up again (reference databases, "
+                  "else the BEM)", CorruptDatabaseWarning, stacklevel=3)
 
 
 def rigid_heave_added_mass(ds):
