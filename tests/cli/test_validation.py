@@ -112,3 +112,48 @@ def test_batch_names_every_invalid_file_before_running(tmp_path, capsys):
     assert "2 invalid scenario files (nothing was run)" in err
     assert str(bad1) in err and str(bad2) in err and str(good) not in err
     assert not (tmp_path / "b").exists()
+
+
+# --- export-fmu: a statically unstable mean equilibrium -------------------------------------
+
+def test_export_fmu_refuses_a_statically_unstable_device(tmp_path, capsys):
+    """Tanks 20+3 on case M's middle section: quasi-static stiffness -10.2 N/m (the check
+    of bagwec rao). The FMU was exported silently (exit 0); now refused, exit 1, no file."""
+    path = write_scenario(tmp_path, "unstable.toml", replace=[('"1+3"', '"20+3"')])
+    out = tmp_path / "u.fmu"
+    status = main(["export-fmu", str(path), "-o", str(out), "--hydro", "synthetic"])
+    err = capsys.readouterr().err
+    assert status == 1 and not out.exists()
+    assert (f"bagwec export-fmu: error: {path}: case M: the mean equilibrium is statically "
+            "unstable (smallest quasi-static stiffness -10.2 N/m < 0 with the PTO open") in err
+    assert "tanks 20+3 of 220 L" in err and "--force" in err
+
+
+def test_export_fmu_force_exports_with_a_warning(tmp_path, monkeypatch, capsys):
+    import json
+
+    from bagwec.fmu.export import ExportResult
+    from bagwec.workflow import export
+
+    calls = []
+
+    def stand_in(model, path, **kwargs):  # the exporter without gcc
+        calls.append(path)
+        return ExportResult(path=path, guid="g", model_identifier=kwargs["model_identifier"],
+                            compile_time_s=0.0, generated_c_bytes=1, fmu_bytes=1,
+                            n_states=model.n_x)
+
+    monkeypatch.setattr(export, "export_fmu", stand_in)
+    path = write_scenario(tmp_path, "unstable.toml", replace=[('"1+3"', '"20+3"')])
+    with pytest.warns(export.UnstableEquilibriumWarning, match=r"statically unstable .* "
+                      r"exported anyway \(force\)"):
+        status = main(["export-fmu", str(path), "-o", str(tmp_path / "u.fmu"), "--hydro",
+                       "synthetic", "--force", "--json"])
+    assert status == 0 and len(calls) == 1
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["static_stiffness_min_N_per_m"] == pytest.approx(-10.158, abs=1e-3)
+    from bagwec.workflow.case import assemble
+
+    stable = assemble(SCENARIOS / "case_M.toml")
+    assert export.stability_problem(stable) is None
+    assert export.static_stiffness(stable) == pytest.approx(69.18, abs=0.01)

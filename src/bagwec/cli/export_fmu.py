@@ -8,10 +8,15 @@ time. The hydrodynamics are the case's cached BEM database with its radiation fi
 if missing) unless ``--database`` names one, as for ``bagwec simulate``; ``--hydro strip``
 is simulate's no-BEM estimate; ``--hydro synthetic`` the made-up memory model of
 `bagwec.timedomain.hydrodynamics.Hydrodynamics.synthetic` (tests).
+
+A statically unstable mean equilibrium (the check of ``bagwec rao``: smallest quasi-static
+stiffness < 0 with the PTO open) is refused before anything is built: the error on stderr,
+no FMU, exit status 1. ``--force`` exports it anyway, with the warning on stderr.
 """
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from bagwec.cli.common import add_scenario_argument, print_json
@@ -21,19 +26,24 @@ __all__ = ["register"]
 
 def _run(args) -> int:
     from bagwec.workflow.case import assemble
-    from bagwec.workflow.export import export_case
+    from bagwec.workflow.export import UnstableEquilibriumError, export_case, static_stiffness
 
     if args.fmi not in (2, 3):
         raise ValueError(f"--fmi = {args.fmi}: must be 2 or 3")
     if args.hydro not in (None, "bem") and args.database is not None:
         raise ValueError(f"--database: only with --hydro bem, got --hydro {args.hydro}")
     case = assemble(args.scenario, hydro=args.hydro, database=args.database)
-    result = export_case(case, args.output, fmi_version=args.fmi,
-                         optimisation=args.optimisation)
+    try:
+        result = export_case(case, args.output, fmi_version=args.fmi,
+                             optimisation=args.optimisation, force=args.force)
+    except UnstableEquilibriumError as exc:
+        print(f"bagwec export-fmu: error: {exc}", file=sys.stderr)
+        return 1
     summary = {"fmu": str(result.path), "fmu_bytes": result.fmu_bytes,
                "model_identifier": result.model_identifier, "guid": result.guid,
                "n_states": result.n_states, "generated_c_bytes": result.generated_c_bytes,
-               "compile_time_s": result.compile_time_s}
+               "compile_time_s": result.compile_time_s,
+               "static_stiffness_min_N_per_m": static_stiffness(case)}
     if args.json:
         print_json(summary)
         return 0
@@ -60,5 +70,8 @@ def register(subparsers) -> None:
                    "synthetic memory (tests; not physical)")
     p.add_argument("--optimisation", default="-O2", choices=["-O0", "-O1", "-O2", "-O3"],
                    help="gcc optimisation level (default -O2)")
+    p.add_argument("--force", action="store_true",
+                   help="export a statically unstable mean equilibrium too (refused by "
+                   "default: exit status 1; the check of bagwec rao)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_run)
