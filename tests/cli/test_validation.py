@@ -157,3 +157,102 @@ def test_export_fmu_force_exports_with_a_warning(tmp_path, monkeypatch, capsys):
     stable = assemble(SCENARIOS / "case_M.toml")
     assert export.stability_problem(stable) is None
     assert export.static_stiffness(stable) == pytest.approx(69.18, abs=0.01)
+
+
+# --- simulate: the scenario's sea, options override it --------------------------------------
+
+def simulate_args(*argv):
+    from bagwec.cli.main import build_parser
+
+    return build_parser().parse_args(["simulate", "x.toml", *argv])
+
+
+def sea_of(path, *argv):
+    from bagwec.cli.simulate import sea_of as resolve
+    from bagwec.config.scenario import load_scenario
+
+    return resolve(simulate_args(*argv), load_scenario(path))
+
+
+def test_simulate_takes_the_scenario_sea(tmp_path):
+    """The sea was always --wave's default (regular 5 mm, 1.4 s), whatever [sea] said."""
+    path = write_scenario(tmp_path, "js.toml", append='\n[sea]\nkind = "jonswap"\nhs_m = 0.03'
+                          '\ntp_s = 1.8\nseed = 7\n')
+    sea, source, index = sea_of(path)
+    assert (sea.kind, sea.hs, sea.tp, sea.seed, sea.ramp) == ("jonswap", 0.03, 1.8, 7, 10.0)
+    assert source == f"{path} [sea]" and index == 0
+    sea, source, _ = sea_of(path, "--hs", "0.01", "--ramp", "5")
+    assert (sea.hs, sea.tp, sea.ramp) == (0.01, 1.8, 5.0)
+    assert source == f"{path} [sea]; --hs, --ramp from the command line"
+    sea, source, index = sea_of(SCENARIOS / "case_M.toml")  # no [sea]: SEA_DEFAULTS
+    assert (sea.kind, sea.hs, sea.tp, sea.gamma) == ("jonswap", 0.02, 1.6, 3.3)
+    assert "SEA_DEFAULTS" in source and index == 0
+
+
+def test_simulate_sweep_and_another_kind():
+    sweep = SCENARIOS / "sweep_M_amplitude.toml"
+    sea, source, index = sea_of(sweep)
+    assert (sea.kind, sea.amplitude, sea.period, index) == ("regular", 0.002, 1.4, 0)
+    assert source.endswith("[sea], sea state 0 of 6")
+    sea, _, index = sea_of(sweep, "--sea-index", "3")
+    assert (sea.amplitude, sea.ramp, index) == (0.02, 10.0, 3)  # the file's ramp_s
+    sea, source, index = sea_of(sweep, "--wave", "jonswap", "--hs", "0.04")
+    assert (sea.kind, sea.hs, sea.tp, index) == ("jonswap", 0.04, 1.6, None)
+    assert source.startswith("--wave jonswap, SEA_DEFAULTS")
+    sea, _, _ = sea_of(SCENARIOS / "case_M.toml", "--wave", "regular", "--period", "1.2")
+    assert (sea.amplitude, sea.period, sea.ramp) == (0.005, 1.2, pytest.approx(6.0))
+    assert sea_of(SCENARIOS / "calm_M.toml")[0].kind == "calm"
+
+
+@pytest.mark.parametrize("path, argv, message", [
+    ("sweep_M_amplitude.toml", ["--hs", "0.1"], r"--hs = 0.1: a jonswap option, but the sea "
+     r"is regular \(from .*sweep_M_amplitude.toml \[sea\]\); give --wave jonswap or drop --hs"),
+    ("case_M.toml", ["--amplitude", "0.01"], r"--amplitude = 0.01: a regular option, but the "
+     r"sea is jonswap \(from SEA_DEFAULTS"),
+    ("case_M.toml", ["--wave", "regular", "--tp", "2"], r"--tp = 2.0: a jonswap option, but "
+     r"the sea is regular \(from --wave regular\)"),
+    ("calm_M.toml", ["--ramp", "3"], r"--ramp = 3.0: a regular or jonswap option, but the "
+     r"sea is calm"),
+    ("sweep_M_amplitude.toml", ["--sea-index", "6"], r"--sea-index = 6: must be in 0..5 "
+     r"\(.*sweep_M_amplitude.toml \[sea\] has 6 sea states\)"),
+    ("case_M.toml", ["--wave", "regular", "--sea-index", "0"], r"--sea-index = 0: selects a "
+     r"jonswap sea state of SEA_DEFAULTS"),
+    ("case_M.toml", ["--hs", "nan"], r"--hs = nan: must be in \[1e-05, 1\] \[m\] \(JONSWAP"),
+    ("case_M.toml", ["--seed", "-1"], r"--seed = -1: must be in \[0, 2147483647\]"),
+])
+def test_simulate_refuses_options_of_another_sea(path, argv, message):
+    """An option of another kind of sea was dropped silently (e.g. --hs in a regular wave)."""
+    with pytest.raises(ValueError, match=message):
+        sea_of(SCENARIOS / path, *argv)
+
+
+def test_simulate_run_defaults_and_output(tmp_path, capsys):
+    """[run] dt_s / rtol / atol are the defaults where given; the text output starts with
+    the sea; the JSON says which sea ran and from where."""
+    import json
+
+    path = write_scenario(tmp_path, "run.toml", append='\n[sea]\nkind = "regular"\n'
+                          'amplitude_m = 0.004\nperiod_s = 1.3\n\n[run]\ndt_s = 0.1\n'
+                          'rtol = 1e-5\ntransient_s = 30.0\n')
+    argv = ["simulate", str(path), "--hydro", "strip", "--duration", "1", "--quiet"]
+    assert main(argv) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split() == ["sea", "regular", "A", "0.004", "m", "T", "1.3", "s", "(from",
+                                f"{path}", "[sea])"]
+    assert main([*argv, "--json", "--atol", "1e-8"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["sea"] == "regular A 0.004 m T 1.3 s" and summary["sea_index"] == 0
+    assert (summary["dt_s"], summary["rtol"], summary["atol"]) == (0.1, 1e-5, 1e-8)
+    assert summary["n_steps"] > 0 and summary["duration_s"] == pytest.approx(1.0)
+    assert main([*argv, "--dt", "0"]) == 2
+    assert "--dt = 0.0: must be in [0.001, 0.5] [s]" in capsys.readouterr().err
+
+
+def test_simulate_help_shows_defaults_and_their_origin(capsys):
+    with pytest.raises(SystemExit):
+        main(["simulate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "(default: the scenario's [sea] kind, else jonswap from SEA_DEFAULTS)" in text
+    assert "(default: the scenario's [sea] hs_m, else 0.02 m from SEA_DEFAULTS)" in text
+    assert "(default: the scenario's [run] dt_s, else 0.05 s)" in text
+    assert "--sea-index N" in text
