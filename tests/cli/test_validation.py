@@ -256,3 +256,50 @@ def test_simulate_help_shows_defaults_and_their_origin(capsys):
     assert "(default: the scenario's [sea] hs_m, else 0.02 m from SEA_DEFAULTS)" in text
     assert "(default: the scenario's [run] dt_s, else 0.05 s)" in text
     assert "--sea-index N" in text
+
+
+# --- rao: one entry per scenario file, the database named; --plot files --------------------
+
+def test_rao_json_one_entry_per_scenario_file(tmp_path, capsys):
+    """Two files of case M: the JSON was {"M": ...}, one entry (the second overwrote the
+    first), without the file, the database or units. Now a list in the order given."""
+    import json
+
+    other = write_scenario(tmp_path, "case_M_more_tubes.toml",
+                           replace=[("pto_tubes = 9", "pto_tubes = 12")])
+    first = SCENARIOS / "case_M.toml"
+    assert main(["rao", str(first), str(other), "--periods", "1:2:3", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert isinstance(out, list) and [o["scenario"] for o in out] == [str(first), str(other)]
+    assert [(o["case"], o["tanks"], o["tubes"]) for o in out] == [("M", "1+3", 9),
+                                                                 ("M", "1+3", 12)]
+    assert out[0]["capture_width_m"] != out[1]["capture_width_m"]
+    db = out[0]["database"]
+    assert db["origin"] == "reference" and db["path"] == str(reference_path("M"))
+    assert db["description"].startswith("reference database hydro_M.nc (content hash ")
+    assert out[0]["units"]["power_W_per_m2"] == "W/m2" and out[0]["units"]["period_s"] == "s"
+    assert main(["rao", str(first), "--periods", "1:2:3", "--optimal-pto"]) == 0
+    text = capsys.readouterr().out
+    assert f"case M ({first}): tanks 1+3, optimal PTO" in text
+    assert "  database: reference database hydro_M.nc (content hash " in text
+
+
+@pytest.mark.parametrize("command, argv", [
+    ("rao", ["--periods", "1:2:3"]),
+    ("fit", ["--database", str(reference_path("M"))]),
+    ("trajectory", []),
+])
+def test_plot_options_write_the_file_they_print(command, argv, tmp_path, capsys):
+    """``--plot NAME`` wrote NAME.png but printed NAME; ``--plot FOLDER`` failed after the
+    whole computation. Now NAME gets .png up front, the file written is printed, and a
+    folder (or an unknown suffix) is refused before anything runs."""
+    folder = tmp_path / "figs"
+    folder.mkdir()
+    scenario = str(SCENARIOS / "case_M.toml")
+    assert main([command, scenario, *argv, "--plot", str(folder)]) == 2
+    assert f"--plot = '{folder}': is an existing folder" in capsys.readouterr().err
+    assert main([command, scenario, *argv, "--plot", str(tmp_path / "f.v2")]) == 2
+    assert "suffix '.v2' is not a figure format" in capsys.readouterr().err
+    assert main([command, scenario, *argv, "--plot", str(folder / "fig")]) == 0
+    assert f"figure: {folder / 'fig.png'}\n" in capsys.readouterr().out
+    assert [p.name for p in folder.iterdir()] == ["fig.png"]

@@ -363,6 +363,8 @@ def test_cli_json_keys(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert tuple(out) == JSON_KEYS
     assert len(out["period_s"]) == 7 and (tmp_path / "f.png").stat().st_size > 0
+    assert (out["case"], out["tanks"], out["tubes"]) == ("M", "1+6", 9)
+    assert out["database"]["origin"] == "file" and out["database"]["path"] == str(path)
     status = main(["rao", str(scenario_path("M")), "--database", str(path), "--periods",
                    "0.1:3.0:7", "--json"])
     assert status == 2

@@ -1,4 +1,9 @@
-"""Helpers shared by the CLI subcommands: scenario argument, JSON output."""
+"""Helpers shared by the CLI subcommands: scenario argument, JSON output, figure files.
+
+Every ``--plot`` option (``rao``, ``fit``, ``trajectory``) takes its file through
+`plot_path`: an existing folder is an error, a name without a suffix gets ``.png``, an
+unknown suffix is an error; the command then prints the path the figure was written to.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +13,7 @@ from pathlib import Path
 
 from bagwec.config.jsonsafe import dumps
 
-__all__ = ["add_scenario_argument", "print_json"]
+__all__ = ["add_scenario_argument", "print_json", "plot_path"]
 
 
 def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
@@ -21,3 +26,43 @@ def print_json(obj, file=None) -> None:
     """Print an object as indented strict JSON (`bagwec.config.jsonsafe.to_jsonable`: what
     is accepted; NaN and infinities print as null)."""
     print(dumps(obj, indent=2), file=sys.stdout if file is None else file)
+
+
+def plot_path(value, option: str = "--plot") -> Path:
+    """The figure file a ``--plot`` option writes, checked before anything is computed.
+
+    Parameters
+    ----------
+    value : str or Path
+        The option's value.
+    option : str
+        The option, for messages.
+
+    Returns
+    -------
+    Path
+        ``value``, with ``.png`` appended if it has no suffix.
+
+    Raises
+    ------
+    ValueError
+        If it is an existing folder or its suffix is not a format matplotlib writes.
+    """
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    text = str(value)
+    path = Path(text)
+    if path.is_dir():
+        raise ValueError(f"{option} = {text!r}: is an existing folder; give the figure file "
+                         f"to write, e.g. {path / 'figure.png'}")
+    if not path.suffix:
+        path = Path(text.rstrip(".") + ".png")
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if path.suffix[1:].lower() not in formats:
+        raise ValueError(f"{option} = {text!r}: suffix {path.suffix!r} is not a figure format; "
+                         f"must be one of {', '.join('.' + f for f in sorted(formats))} (none: "
+                         ".png)")
+    if path.is_dir():
+        raise ValueError(f"{option} = {text!r}: {path} is an existing folder; give the figure "
+                         "file to write")
+    return path

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bagwec.cli.common import print_json
+from bagwec.cli.common import plot_path, print_json
 
 __all__ = ["register", "fit_summary", "fit_scenario"]
 
@@ -62,12 +62,14 @@ def _run(args) -> int:
         transform = np.load(args.transform)
     if not 0 < args.max_rel_error < 1:
         raise ValueError(f"--max-rel-error = {args.max_rel_error}: must be in (0, 1)")
+    plot = None if args.plot is None else plot_path(args.plot)
     fit = fit_scenario(args.scenario, database=args.database, transform=transform,
                        max_rel_error=args.max_rel_error)
-    if args.plot is not None:
+    written = None
+    if plot is not None:
         from bagwec.plotting.radiation import plot_fit
 
-        plot_fit(fit, args.plot)
+        written = plot_fit(fit, plot)
     summary = fit_summary(fit)
     if args.json:
         print_json(summary)
@@ -77,8 +79,8 @@ def _run(args) -> int:
           f"(subspace rank {r.subspace_rank}), max rel error {r.max_rel_error:.4f}, mean "
           f"{r.mean_rel_error:.4f} over {r.band[0]:.3f}-{r.band[1]:.3f} rad/s, passivity margin "
           f"{r.passivity_margin:.3g}, stable {r.stable}")
-    if args.plot is not None:
-        print(f"figure: {args.plot}")
+    if written is not None:
+        print(f"figure: {written}")
     return 0
 
 
@@ -90,7 +92,8 @@ def register(subparsers) -> None:
                    help="case file, e.g. scenarios/case_M.toml")
     p.add_argument("--json", action="store_true", help="print the fit report as JSON")
     p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
-                   help="plot A and B fitted vs BEM for the main mode pairs")
+                   help="plot A and B fitted vs BEM for the main mode pairs into this file "
+                   "(.png added to a name without a suffix; not an existing folder)")
     p.add_argument("--database", type=Path, default=None, metavar="FILE.nc",
                    help="BEM database to use (default: the cached one of the case)")
     p.add_argument("--transform", type=Path, default=None, metavar="T.npy",

@@ -7,6 +7,16 @@ one column per case). ``--tanks n1+n2`` and ``--tubes N`` override the case's ai
 ``--optimal-pto`` optimises the PTO conductance at every period. The BEM database is the
 cached one of the case's mean equilibrium (`bagwec.hydro.bem.load_or_compute`, computed if
 missing) unless ``--database FILE`` names one.
+
+Output: per case, its name, air system, peak capture width and the database used (origin
+and file, `bagwec.workflow.case.DatabaseRecord.description`). ``--json`` prints, for one
+SCENARIO, one object: ``scenario`` (the file as given), ``case``, ``tanks``, ``tubes`` (null
+with ``--optimal-pto``), ``optimal_pto``, ``database`` (``origin``, ``path``,
+``content_hash``, ``description``), the arrays over ``period_s`` (`JSON_KEYS`) and
+``units`` (the unit of every array key); for several SCENARIO files, a list of these objects
+in the order given (two files of the same case stay two entries). ``--plot FILE`` writes
+the figure there (``.png`` added to a name without a suffix; an existing folder is an
+error) and prints the file written.
 """
 
 from __future__ import annotations
@@ -17,14 +27,23 @@ from pathlib import Path
 
 import numpy as np
 
-from bagwec.cli.common import print_json
+from bagwec.cli.common import plot_path, print_json
 from bagwec.plotting.rao import plot_figure10
 
 __all__ = ["register", "parse_periods", "rao_summary"]
 
-JSON_KEYS = ("period_s", "top_rao", "bottom_rao", "top_phase_rad", "bottom_phase_rad",
-             "p1_rao_m", "p2_rao_m", "pressure_phase_difference_rad", "power_W_per_m2",
-             "capture_width_m", "waterplane_diameter_m")
+#: The keys of one case's ``--json`` object, in order (arrays over ``period_s``).
+JSON_KEYS = ("scenario", "case", "tanks", "tubes", "optimal_pto", "database", "period_s",
+             "top_rao", "bottom_rao", "top_phase_rad", "bottom_phase_rad", "p1_rao_m",
+             "p2_rao_m", "pressure_phase_difference_rad", "power_W_per_m2", "capture_width_m",
+             "waterplane_diameter_m", "units")
+#: JSON key -> response variable (its ``units`` attribute goes into ``units``).
+_VARIABLES = {"period_s": "period", "top_rao": "top_rao", "bottom_rao": "bottom_rao",
+              "top_phase_rad": "top_phase", "bottom_phase_rad": "bottom_phase",
+              "p1_rao_m": "p1_rao", "p2_rao_m": "p2_rao",
+              "pressure_phase_difference_rad": "pressure_phase_difference",
+              "power_W_per_m2": "power", "capture_width_m": "capture_width",
+              "waterplane_diameter_m": "waterplane_diameter"}
 
 
 def parse_periods(text: str) -> np.ndarray:
@@ -54,35 +73,47 @@ def parse_periods(text: str) -> np.ndarray:
     return np.linspace(start, stop, count)
 
 
-def rao_summary(ds) -> dict:
-    """The JSON keys of ``bagwec rao`` from a response Dataset (periods increasing)."""
-    order = np.argsort(ds["period"].values)
-    def col(name):
-        return np.asarray(ds[name].values)[order]
+def rao_summary(ds, *, scenario=None, database=None) -> dict:
+    """The JSON object of ``bagwec rao`` for one case (`JSON_KEYS`, periods increasing).
 
-    return {
-        "period_s": col("period"),
-        "top_rao": col("top_rao"),
-        "bottom_rao": col("bottom_rao"),
-        "top_phase_rad": col("top_phase"),
-        "bottom_phase_rad": col("bottom_phase"),
-        "p1_rao_m": col("p1_rao"),
-        "p2_rao_m": col("p2_rao"),
-        "pressure_phase_difference_rad": col("pressure_phase_difference"),
-        "power_W_per_m2": col("power"),
-        "capture_width_m": col("capture_width"),
-        "waterplane_diameter_m": float(ds["waterplane_diameter"]),
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        `bagwec.frequency.response.response_dataset`.
+    scenario : str or Path, optional
+        The scenario file (as given on the command line).
+    database : bagwec.workflow.case.DatabaseRecord, optional
+        The database the response was computed from.
+    """
+    order = np.argsort(ds["period"].values)
+    optimal = bool(ds.attrs.get("optimal_pto", 0))
+    out = {
+        "scenario": None if scenario is None else str(scenario),
+        "case": ds.attrs.get("case"),
+        "tanks": ds.attrs.get("tanks"),
+        "tubes": None if optimal else int(ds.attrs["pto_tubes"]),
+        "optimal_pto": optimal,
+        "database": None if database is None else {
+            "origin": database.origin, "path": str(database.path),
+            "content_hash": database.content_hash, "description": database.description},
     }
+    for key, name in _VARIABLES.items():
+        values = np.asarray(ds[name].values)
+        out[key] = float(values) if values.ndim == 0 else values[order]
+    out["units"] = {key: ds[name].attrs.get("units", "") for key, name in _VARIABLES.items()}
+    return out
 
 
 def _response_of(path, args, periods):
+    """(case assembly, response Dataset) of one scenario file."""
     from bagwec.frequency.response import scenario_response
     from bagwec.workflow.case import assemble
 
     case = assemble(path, hydro="bem", database=args.database)
     omegas = None if periods is None else 2 * math.pi / periods
-    return scenario_response(case.scenario, case.database.dataset, omegas, tanks=args.tanks,
-                             tubes=args.tubes, optimal_pto=args.optimal_pto)
+    return case, scenario_response(case.scenario, case.database.dataset, omegas,
+                                   tanks=args.tanks, tubes=args.tubes,
+                                   optimal_pto=args.optimal_pto)
 
 
 def _run(args) -> int:
@@ -91,31 +122,31 @@ def _run(args) -> int:
         raise ValueError("--database: allowed with one SCENARIO only")
     if args.tubes is not None and args.tubes < 1:
         raise ValueError(f"--tubes = {args.tubes}: must be >= 1")
-    datasets = [_response_of(p, args, periods) for p in args.scenario]
+    plot = None if args.plot is None else plot_path(args.plot)
+    results = [_response_of(p, args, periods) for p in args.scenario]
+    datasets = [ds for _, ds in results]
     for ds in datasets:
         if float(ds["static_stiffness_min"]) < 0:
             print(f"bagwec rao: warning: case {ds.attrs['case']} with tanks "
                   f"{ds.attrs['tanks']}: the mean equilibrium is statically unstable "
                   f"(quasi-static stiffness {float(ds['static_stiffness_min']):.3g} N/m < 0); "
                   "the linear response is not physical", file=sys.stderr)
-    if args.plot is not None:
-        plot_figure10(datasets, args.plot)
-    summaries = [rao_summary(ds) for ds in datasets]
+    written = None if plot is None else plot_figure10(datasets, plot)
+    summaries = [rao_summary(ds, scenario=path, database=case.database)
+                 for path, (case, ds) in zip(args.scenario, results)]
     if args.json:
-        if len(summaries) == 1:
-            print_json(summaries[0])
-        else:
-            print_json({ds.attrs["case"]: s for ds, s in zip(datasets, summaries)})
+        print_json(summaries[0] if len(summaries) == 1 else summaries)
         return 0
-    for ds, s in zip(datasets, summaries):
+    for (case, ds), s in zip(results, summaries):
         cw = s["capture_width_m"]
         i = int(np.argmax(cw))
-        print(f"case {ds.attrs['case']}: tanks {ds.attrs['tanks']}, "
+        print(f"case {ds.attrs['case']} ({s['scenario']}): tanks {ds.attrs['tanks']}, "
               f"{'optimal PTO' if args.optimal_pto else str(ds.attrs['pto_tubes']) + ' tubes'}"
               f"; peak capture width {cw[i]:.4f} m = {cw[i] / s['waterplane_diameter_m']:.1%} "
               f"of the waterplane diameter at T = {s['period_s'][i]:.3f} s")
-    if args.plot is not None:
-        print(f"figure: {args.plot}")
+        print(f"  database: {case.database.description}")
+    if written is not None:
+        print(f"figure: {written}")
     return 0
 
 
@@ -127,9 +158,12 @@ def register(subparsers) -> None:
                    help="case file(s), e.g. scenarios/case_M.toml")
     p.add_argument("--periods", default="0.6:3.0:200",
                    help="wave periods start:stop:count [s] (default 0.6:3.0:200)")
-    p.add_argument("--json", action="store_true", help="print the arrays as JSON")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object per case (the arrays, the case, its database, "
+                   "units); a list of them for several SCENARIO files")
     p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
-                   help="draw the paper's figure 10 layout (one column per case)")
+                   help="draw the paper's figure 10 layout (one column per case) into this "
+                   "file (.png added to a name without a suffix; not an existing folder)")
     p.add_argument("--tanks", default=None, metavar="N1+N2",
                    help="override the V1+V2 tanks, e.g. 1+6")
     p.add_argument("--tubes", type=int, default=None, metavar="N",

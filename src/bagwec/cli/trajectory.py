@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from bagwec.cli.common import add_scenario_argument, print_json
+from bagwec.cli.common import add_scenario_argument, plot_path, print_json
 
 __all__ = ["register"]
 
@@ -17,6 +17,7 @@ def _run(args) -> int:
     from bagwec.statics.trajectory import trajectory
     from bagwec.workflow.case import assemble
 
+    plot = None if args.plot is None else plot_path(args.plot)
     case = assemble(args.scenario)  # [sea] and [run] checked
     case.equilibrium  # [case] branch checked against the statics
     device = case.device
@@ -32,12 +33,12 @@ def _run(args) -> int:
             {"pressure_m": tp.pressure_m, "bag_volume_L": tp.bag_volume * 1e3,
              "z_top_m": tp.z_top, "z_bottom_m": tp.z_bottom} for tp in traj.turning_points],
     }
-    if args.plot:
+    if plot is not None:
         from bagwec.plotting.statics import plot_trajectory
 
-        path = plot_trajectory(traj, Path(args.plot), scenario_dir=Path(args.scenario).parent)
+        path = plot_trajectory(traj, plot, scenario_dir=Path(args.scenario).parent)
         if not args.json:
-            print(f"wrote {path}")
+            print(f"figure: {path}")
     if args.json:
         print_json(out)
         return 0
@@ -56,6 +57,8 @@ def register(subparsers) -> None:
                               "volume from nearly deflated to tight, with both vertical tangents.")
     add_scenario_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="FILE.png", help="draw the paper's figure 5")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
+                   help="draw the paper's figure 5 into this file (.png added to a name "
+                   "without a suffix; not an existing folder)")
     p.add_argument("--points", type=int, default=200, help="points along the trajectory")
     p.set_defaults(func=_run)
