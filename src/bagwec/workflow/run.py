@@ -413,7 +413,9 @@ def _stage_fmu(outcome: RunOutcome, stream) -> None:
         outcome.notes.append("FMU not run ([run] fmu = false, or --no-fmu)")
         return
     path = outcome.out / f"{model_identifier_for(outcome.case.name)}.fmu"
-    outcome.fmu_export = export_case(outcome.case, path)
+    # force: an unstable mean equilibrium is exported (with a warning) as before; the run
+    # itself grades what the FMU does
+    outcome.fmu_export = export_case(outcome.case, path, force=True)
     outcome.files["fmu"] = path
     for result in outcome.seas:
         start = time.perf_counter()
