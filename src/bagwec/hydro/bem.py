@@ -507,7 +507,14 @@ def reference_database_dirs() -> list[Path]:
 
 
 def find_reference_database(key: str, name: str | None = None) -> Path | None:
-    """A committed database whose content hash is ``key`` (its own case file first)."""
+    """A committed database whose content hash is ``key`` (its own case file first).
+
+    Raises
+    ------
+    CorruptDatabaseError
+        If a ``hydro_*.nc`` file of the reference folders cannot be read (named; the file
+        is left where it is).
+    """
     import xarray as xr
 
     for folder in reference_database_dirs():
