@@ -9,15 +9,15 @@ import numpy as np
 from bagwec.plotting.save import pyplot, save_figure
 from bagwec.timedomain.radiation import RadiationFit
 
-__all__ = ["plot_fit"]
+__all__ = ["plot_fit", "fit_figure"]
 
 
-def plot_fit(fit: RadiationFit, path, *, n_pairs: int = 4) -> Path:
-    """Plot A(w) and B(w), fitted vs BEM, for the largest mode pairs; returns the file.
+def fit_figure(fit: RadiationFit, *, n_pairs: int = 4):
+    """The Figure of `plot_fit` (not written): A(w) and B(w), fitted vs BEM.
 
     The pairs are the ``n_pairs`` largest by max_w |B_ij| (diagonal and off-diagonal).
-    A_fit(w) = A_inf + Im K_fit(iw) / w and B_fit(w) = Re K_fit(iw). Written to ``path``
-    (PNG) by `save_figure`.
+    The dashed grey lines bound the band of the fit's error measure (``fit.report.band``).
+    A_fit(w) = A_inf + Im K_fit(iw) / w and B_fit(w) = Re K_fit(iw).
     """
     if isinstance(n_pairs, bool) or int(n_pairs) != n_pairs or n_pairs < 1:
         raise ValueError(f"n_pairs = {n_pairs!r}: must be an integer >= 1")
@@ -40,8 +40,9 @@ def plot_fit(fit: RadiationFit, path, *, n_pairs: int = 4) -> Path:
         ax_b.plot(fit.omega, fit.damping[:, i, j], "k.", ms=3)
         ax_b.plot(w_dense, k_fit[:, i, j].real, "r-")
         for ax in (ax_a, ax_b):
-            for edge in fit.report.band:
-                ax.axvline(edge, color="0.7", lw=0.8, ls="--")
+            for k, edge in enumerate(fit.report.band):
+                ax.axvline(edge, color="0.7", lw=0.8, ls="--",
+                           label="error band" if (col, ax, k) == (0, ax_a, 0) else None)
         ax_a.set_title(label, fontsize=8)
         ax_b.set_xlabel("omega [rad/s]")
     axes[0, 0].set_ylabel("A [kg]")
@@ -51,4 +52,10 @@ def plot_fit(fit: RadiationFit, path, *, n_pairs: int = 4) -> Path:
     fig.suptitle(f"order {r.order}, {r.n_states} states, max rel err {r.max_rel_error:.3g}, "
                  f"passivity margin {r.passivity_margin:.2g}", fontsize=9)
     fig.tight_layout()
-    return save_figure(fig, path)
+    return fig
+
+
+def plot_fit(fit: RadiationFit, path, *, n_pairs: int = 4) -> Path:
+    """Write `fit_figure` (A(w) and B(w), fitted vs BEM, of the ``n_pairs`` largest mode
+    pairs) to ``path`` (PNG) by `save_figure`; returns the file."""
+    return save_figure(fit_figure(fit, n_pairs=n_pairs), path)

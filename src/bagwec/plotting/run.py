@@ -2,10 +2,14 @@
 
 ``shape.png``: the static S trajectory with the case marked, and the mean bag shape with the
 extreme shapes reached in the run; ``raos.png``: the linear RAOs (top and bottom heave, p1,
-p2, power) with the nonlinear and FMU estimates of the runs on top; ``fit.png``: radiation
-fit quality (`bagwec.plotting.radiation.plot_fit`); ``timeseries.png``: wave, heaves, pressures,
-power; ``spectra.png``: response power spectra of top and bottom heave (and p1) against the
-linear prediction |H|^2 S.
+p2, power, capture width with its lambda/2pi and Budal bounds) with the nonlinear and FMU
+estimates of the runs on top; ``fit.png``: radiation fit quality
+(`bagwec.plotting.radiation.plot_fit`); ``timeseries.png``: wave, heaves, pressures, power
+of the nonlinear model and, if the run has one, the FMU; ``spectra.png``: response power
+spectra of top and bottom heave (and p1) against the linear prediction |H|^2 S.
+
+Each ``plot_*`` writes the Figure its ``*_figure`` builds (the builders are what the
+tests inspect).
 """
 
 from __future__ import annotations
@@ -16,15 +20,18 @@ from pathlib import Path
 import numpy as np
 
 from bagwec.plotting.radiation import plot_fit
+from bagwec.plotting.rao import draw_capture_width
 from bagwec.plotting.save import pyplot, save_figure
 from bagwec.plotting.statics import draw_device, draw_trajectory
 
-__all__ = ["write_plots", "plot_shape", "plot_raos", "plot_timeseries", "plot_spectra"]
+__all__ = ["write_plots", "plot_shape", "plot_raos", "plot_timeseries", "plot_spectra",
+           "shape_figure", "raos_figure", "timeseries_figure", "spectra_figure"]
 
 _COLORS = {"linear": "k", "nonlinear": "tab:blue", "fmu": "tab:orange"}
+_RUN_LABELS = {"linear": "linear", "nonlinear": "nonlinear", "fmu": "FMU"}
 
 
-def plot_shape(outcome, path: Path) -> Path:
+def shape_figure(outcome):
     """Trajectory (P vs z of the bag's top and bottom) with the case, and the bag shapes."""
     plt = pyplot()
     traj, eq = outcome.trajectory, outcome.equilibrium
@@ -50,7 +57,12 @@ def plot_shape(outcome, path: Path) -> Path:
     ax2.set_title("mean bag shape; extreme top/bottom of the run")
     ax2.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
-    return save_figure(fig, path)
+    return fig
+
+
+def plot_shape(outcome, path: Path) -> Path:
+    """Write `shape_figure` to ``path``."""
+    return save_figure(shape_figure(outcome), path)
 
 
 def _binned(omega, values, weights, n_bins=24):
@@ -67,7 +79,7 @@ def _binned(omega, values, weights, n_bins=24):
     return np.array(out_w), np.array(out_v)
 
 
-def plot_raos(outcome, path: Path) -> Path:
+def raos_figure(outcome):
     """Linear RAOs against period, with the runs' transfer-function estimates as markers."""
     from bagwec.validation.analysis import RESPONSE_NAMES
 
@@ -82,6 +94,7 @@ def plot_raos(outcome, path: Path) -> Path:
               ("p1", "p1_rao", "|p1| [m of water / m]", rho_g),
               ("p2", "p2_rao", "|p2| [m of water / m]", rho_g)]
     flat = axes.ravel()
+    regular_labelled = set()  # one legend entry per run for all the regular seas
     for ax, (name, var, label, scale) in zip(flat, panels):
         ax.plot(period[keep], resp[var].values[keep], "k-", lw=1.2, label="linear")
         for s in outcome.seas:
@@ -98,13 +111,19 @@ def plot_raos(outcome, path: Path) -> Path:
                         mark = "o" if run == "nonlinear" else "x"
                         ax.plot(2 * math.pi / wb, np.abs(hb) / scale, mark, ms=4,
                                 color=_COLORS[run], mfc="none",
-                                label=f"{run} ({s.sea.label})" if name == "z_top" else None)
+                                label=(f"{_RUN_LABELS[run]} ({s.sea.label})"
+                                       if name == "z_top" else None))
             elif s.sea.kind == "regular" and "harmonics" in a:
                 for run in ("nonlinear", "fmu"):
                     if run in a["harmonics"]:
                         mark = "o" if run == "nonlinear" else "x"
                         ax.plot(s.sea.period, abs(a["harmonics"][run][name][0]) / scale, mark,
-                                color=_COLORS[run], mfc="none", ms=6)
+                                color=_COLORS[run], mfc="none", ms=6,
+                                label=(f"{_RUN_LABELS[run]} (regular seas, 1st harmonic)"
+                                       if name == "z_top" and run not in regular_labelled
+                                       else None))
+                        if name == "z_top":
+                            regular_labelled.add(run)
         ax.set_xlabel("period [s]")
         ax.set_ylabel(label)
         ax.set_title(RESPONSE_NAMES[name][0], fontsize=9)
@@ -121,52 +140,78 @@ def plot_raos(outcome, path: Path) -> Path:
     ax.set_ylabel("mean power / A^2 [W/m2]")
     ax.set_title("absorbed power (linear; markers: runs)", fontsize=9)
     ax = flat[5]
-    ax.plot(period[keep], resp["capture_width"].values[keep], "k-", label="capture width")
-    ax.plot(period[keep], resp["bound_budal"].values[keep], "k:", label="Budal bound")
-    top = float(np.max(resp["capture_width"].values[keep]))
-    if top > 0:
-        ax.set_ylim(0, 1.5 * top)
-    ax.set_xlabel("period [s]")
-    ax.set_ylabel("[m]")
-    ax.set_title("capture width", fontsize=9)
+    draw_capture_width(ax, period[keep], resp["capture_width"].values[keep],
+                       resp["bound_lambda_2pi"].values[keep], resp["bound_budal"].values[keep])
+    ax.set_title("capture width (linear) and its bounds", fontsize=9)
     ax.legend(fontsize=7)
-    flat[0].legend(fontsize=6)
+    flat[0].legend(fontsize=6, loc="lower right")
     fig.suptitle(f"case {outcome.scenario.name}: linear RAOs (lines) and runs (markers)",
                  fontsize=10)
     fig.tight_layout()
-    return save_figure(fig, path)
+    return fig
 
 
-def plot_timeseries(outcome, path: Path, last: float = 30.0) -> Path:
-    """The last ``last`` seconds of the first sea state: wave, heaves, pressures, power."""
+def plot_raos(outcome, path: Path) -> Path:
+    """Write `raos_figure` to ``path``."""
+    return save_figure(raos_figure(outcome), path)
+
+
+#: Line styles of the time series: (quantity, run) -> plot keywords. The quantities of one
+#: panel differ in hue (blue, green); the nonlinear run is a wide light line, the FMU a
+#: thin dark dashed (top, p1) or dotted (bottom, p2) line drawn on it.
+_TS_STYLE = {
+    (0, "nonlinear"): dict(color="#6baed6", lw=2.2, ls="-"),
+    (1, "nonlinear"): dict(color="#74c476", lw=2.2, ls="-"),
+    (0, "fmu"): dict(color="#08306b", lw=0.9, ls="--"),
+    (1, "fmu"): dict(color="#00441b", lw=1.0, ls=":"),
+}
+_TS_NAMES = {"eta": "wave", "z_top": "top (float)", "z_bottom": "bottom (cylinder)",
+             "p1": "p1", "p2": "p2", "pto_power": "PTO power"}
+
+
+def _drawn(ds) -> bool:
+    return ds is not None and ds.sizes.get("time", 0) >= 2
+
+
+def timeseries_figure(outcome, last: float = 30.0):
+    """The last ``last`` seconds of the first sea state: wave, heaves, pressures, power.
+
+    The nonlinear model always; the FMU on top if the run has its time series. The title
+    says which are drawn (and why the FMU is not, from the sea's ``fmu_status``).
+    """
     plt = pyplot()
     s = outcome.seas[0]
     rho_g = outcome.scenario.device.water.rho_g
     fig, axes = plt.subplots(4, 1, figsize=(10, 8), sharex=True)
     panels = [(("eta",), "wave elevation [mm]", 1e3),
-              (("z_top", "z_bottom"), "heave top / bottom [mm]", 1e3),
-              (("p1", "p2"), "p1, p2 dynamic [mm of water]", 1e3 / rho_g),
+              (("z_top", "z_bottom"), "heave [mm]", 1e3),
+              (("p1", "p2"), "dynamic pressure [mm of water]", 1e3 / rho_g),
               (("pto_power",), "PTO power [W]", 1.0)]
-    for run, ds in (("nonlinear", s.nonlinear), ("fmu", s.fmu)):
-        if ds is None or ds.sizes["time"] < 2:
-            continue
+    runs = [(run, ds) for run, ds in (("nonlinear", s.nonlinear), ("fmu", s.fmu)) if _drawn(ds)]
+    for run, ds in runs:
         t = ds["time"].values
         m = t >= t[-1] - last
         for ax, (names, label, scale) in zip(axes, panels):
             for k, name in enumerate(names):
-                ls = "-" if run == "nonlinear" else "--"
-                ax.plot(t[m], ds[name].values[m] * scale, ls, lw=1.0 if k == 0 else 0.8,
-                        color=_COLORS[run] if k == 0 else ("tab:green" if run == "nonlinear"
-                                                           else "tab:red"),
-                        label=f"{name} {run}")
+                ax.plot(t[m], ds[name].values[m] * scale, **_TS_STYLE[(k, run)],
+                        label=f"{_TS_NAMES[name]}, {_RUN_LABELS[run]}")
             ax.set_ylabel(label, fontsize=8)
     for ax in axes:
-        ax.legend(fontsize=6, ncol=4, loc="upper right")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"case {outcome.scenario.name}, {s.sea.label}: nonlinear (solid) and FMU "
-                 "(dashed)", fontsize=10)
+    if any(run == "fmu" for run, _ in runs):
+        what = "nonlinear model (wide solid) and FMU (thin dashed/dotted, on top)"
+    else:
+        status = getattr(s, "fmu_status", "not run") or "not run"
+        what = f"nonlinear model (FMU {status})"
+    fig.suptitle(f"case {outcome.scenario.name}, {s.sea.label}: {what}", fontsize=10)
     fig.tight_layout()
-    return save_figure(fig, path)
+    return fig
+
+
+def plot_timeseries(outcome, path: Path, last: float = 30.0) -> Path:
+    """Write `timeseries_figure` to ``path``."""
+    return save_figure(timeseries_figure(outcome, last=last), path)
 
 
 def _smooth(values, n=7):
@@ -174,10 +219,15 @@ def _smooth(values, n=7):
     return np.convolve(values, kernel, mode="same")
 
 
-def plot_spectra(outcome, path: Path) -> Path | None:
-    """Response spectra |Y_k|^2 / (2 dw) of the first irregular sea vs |H|^2 S (smoothed)."""
-    s = next((s for s in outcome.seas if s.sea.kind == "jonswap" and "spectra" in s.analysis),
-             None)
+def _spectra_sea(outcome):
+    return next((s for s in outcome.seas if s.sea.kind == "jonswap" and "spectra" in s.analysis),
+                None)
+
+
+def spectra_figure(outcome):
+    """Response spectra |Y_k|^2 / (2 dw) of the first irregular sea vs |H|^2 S (smoothed);
+    None if the run has no irregular sea with spectra."""
+    s = _spectra_sea(outcome)
     if s is None:
         return None
     plt = pyplot()
@@ -187,17 +237,19 @@ def plot_spectra(outcome, path: Path) -> Path | None:
     fig, axes = plt.subplots(1, 4, figsize=(14, 4))
     axes[0].plot(w, _smooth(a["wave_spectrum"]) * 1e6, "k-")
     axes[0].set_title("wave spectrum S(w)", fontsize=9)
-    axes[0].set_ylabel("[mm2 s/rad]")
-    for ax, name, scale, unit in ((axes[1], "z_top", 1e3, "mm"), (axes[2], "z_bottom", 1e3, "mm"),
-                                  (axes[3], "p1", 1e3 / rho_g, "mm of water")):
+    axes[0].set_ylabel("S(w) [mm2 s/rad]")
+    for ax, name, scale, unit in ((axes[1], "z_top", 1e3, "mm2 s/rad"),
+                                  (axes[2], "z_bottom", 1e3, "mm2 s/rad"),
+                                  (axes[3], "p1", 1e3 / rho_g, "(mm of water)2 s/rad")):
         for run in ("linear", "nonlinear", "fmu"):
             if run not in a["spectra"]:
                 continue
             spec = np.abs(a["spectra"][run][name] * scale)**2 / (2 * dw)
             style = {"linear": "-", "nonlinear": "-", "fmu": "--"}[run]
-            ax.plot(w, _smooth(spec), style, color=_COLORS[run], lw=1.2, label=run)
+            ax.plot(w, _smooth(spec), style, color=_COLORS[run], lw=1.2,
+                    label=_RUN_LABELS[run] + (" |H|2 S" if run == "linear" else ""))
         ax.set_title(f"{name} response spectrum", fontsize=9)
-        ax.set_ylabel(f"[{unit}2 s/rad]")
+        ax.set_ylabel(f"spectral density [{unit}]")
         ax.legend(fontsize=7)
     for ax in axes:
         ax.set_xlabel("omega [rad/s]")
@@ -205,7 +257,13 @@ def plot_spectra(outcome, path: Path) -> Path | None:
     fig.suptitle(f"case {outcome.scenario.name}, {s.sea.label}: spectra over the "
                  f"{2 * math.pi / dw:g} s window (7-bin moving average)", fontsize=10)
     fig.tight_layout()
-    return save_figure(fig, path)
+    return fig
+
+
+def plot_spectra(outcome, path: Path) -> Path | None:
+    """Write `spectra_figure` to ``path``; None (nothing written) without an irregular sea."""
+    fig = spectra_figure(outcome)
+    return None if fig is None else save_figure(fig, path)
 
 
 def write_plots(outcome) -> dict:
