@@ -29,8 +29,11 @@ def _run(args) -> int:
     }
     if args.plot:
         from bagwec.plotting.statics import plot_trajectory
+        from bagwec.statics.trajectory import solve_case
 
-        path = plot_trajectory(traj, Path(args.plot), scenario_dir=Path(args.scenario).parent)
+        # the file's own case always; the paper's case files beside it, if there are any
+        path = plot_trajectory(traj, Path(args.plot), scenario_dir=Path(args.scenario).parent,
+                               case=solve_case(device, scenario.case))
         if not args.json:
             print(f"wrote {path}")
     if args.json:

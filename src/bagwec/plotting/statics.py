@@ -8,7 +8,7 @@ import numpy as np
 
 from bagwec.plotting.save import pyplot, save_figure
 
-__all__ = ["plot_trajectory", "draw_trajectory", "draw_device"]
+__all__ = ["plot_trajectory", "trajectory_figure", "draw_trajectory", "draw_device"]
 
 _CASE_FILES = ("case_U.toml", "case_M.toml", "case_L.toml", "case_M1.toml", "case_M2.toml",
                "case_M3.toml")
@@ -45,12 +45,13 @@ def draw_trajectory(ax, traj) -> None:
     ax.set_title("static trajectory (vertical tangents circled)")
 
 
-def draw_device(ax, eq, color: str = "k", label: str | None = None) -> None:
-    """Meridian section of an equilibrium: bag profile, cone, pipe and cylinder outlines."""
+def draw_device(ax, eq, color: str = "k", label: str | None = None, lw: float = 1.5) -> None:
+    """Meridian section of an equilibrium: bag profile (line width ``lw``), cone, pipe and
+    cylinder outlines."""
     device = eq.device
     r = np.concatenate([-eq.nodes_r[::-1], eq.nodes_r])
     z = np.concatenate([eq.nodes_z[::-1], eq.nodes_z])
-    ax.plot(r, z, "-", color=color, label=label)
+    ax.plot(r, z, "-", color=color, label=label, lw=lw)
     fb, cyl = device.float_body, device.cylinder
     apex = -eq.draught
     top = apex + fb.cone_height
@@ -63,7 +64,53 @@ def draw_device(ax, eq, color: str = "k", label: str | None = None) -> None:
             [zc, zc - cyl.height, zc - cyl.height, zc, zc], ":", color=color, lw=0.8)
 
 
-def plot_trajectory(traj, path: Path, scenario_dir: Path | None = None) -> Path:
+def _same_point(a, b) -> bool:
+    return (getattr(a.case, "name", None) == getattr(b.case, "name", None)
+            and abs(a.bag_volume - b.bag_volume) <= 1e-9)
+
+
+def trajectory_figure(traj, scenario_dir: Path | None = None, case=None):
+    """The Figure of `plot_trajectory` (not written); see there."""
+    plt = pyplot()
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 5.5), gridspec_kw=dict(width_ratios=[1.2, 1]))
+    draw_trajectory(ax, traj)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    points = [(case, True)] if case is not None else []
+    points += [(eq, False) for eq in _cases_for(traj.device, scenario_dir)
+               if case is None or not _same_point(eq, case)]
+    for k, (eq, own) in enumerate(points):
+        c = colors[k % len(colors)]
+        name = eq.case.name if eq.case is not None else "case"
+        mark = " (this file)" if own and len(points) > 1 else ""
+        on_s = eq.pressure_m is not None  # a deflated bag has no pressure: not on the S
+        if on_s:
+            ax.plot([eq.pressure_m] * 2, [eq.z_top, eq.z_bottom], "*" if own else "s",
+                    color=c, ms=11 if own else 6, label=f"{name} ({eq.branch}){mark}")
+        note = "" if on_s else ", not on the trajectory (no bag pressure)"
+        draw_device(ax2, eq, color=c, label=f"{name}: {eq.bag_volume * 1e3:.2f} L{mark}{note}",
+                    lw=2.0 if own else 1.2)
+    ax2.axhline(0.0, color="tab:blue", lw=0.8)
+    ax2.set_aspect("equal")
+    ax2.set_xlabel("r [m]")
+    ax2.set_ylabel("z [m]")
+    if not points:
+        ax2.set_axis_off()
+        ax2.set_title("no case to draw", fontsize=10)
+    elif len(points) == 1:
+        ax2.set_title(f"mean bag shape of case {points[0][0].case.name}")
+    elif case is not None:
+        ax2.set_title(f"mean bag shapes: case {case.case.name} (this file, thick)\n"
+                      "and the paper's cases beside it", fontsize=10)
+    else:
+        ax2.set_title("mean bag shapes of the paper's cases", fontsize=10)
+    ax.legend(fontsize=8, loc="best")
+    if points:
+        ax2.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def plot_trajectory(traj, path: Path, scenario_dir: Path | None = None, case=None) -> Path:
     """Top and bottom elevation vs pressure with the cases marked, and their bag shapes.
 
     Parameters
@@ -72,23 +119,10 @@ def plot_trajectory(traj, path: Path, scenario_dir: Path | None = None) -> Path:
     path : Path
         PNG file to write.
     scenario_dir : Path, optional
-        Folder of the case files to mark (those with the same device).
+        Folder of the paper's case files to mark too (``case_U.toml`` .. ``case_M3.toml``,
+        those with the same device); a folder without them adds nothing.
+    case : Equilibrium, optional
+        The scenario's own mean equilibrium (`bagwec.statics.trajectory.solve_case`),
+        marked with a star and drawn first, whatever the folder holds.
     """
-    plt = pyplot()
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 5.5), gridspec_kw=dict(width_ratios=[1.2, 1]))
-    draw_trajectory(ax, traj)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for k, eq in enumerate(_cases_for(traj.device, scenario_dir)):
-        c = colors[k % len(colors)]
-        ax.plot([eq.pressure_m] * 2, [eq.z_top, eq.z_bottom], "s", color=c,
-                label=f"{eq.case.name} ({eq.branch})")
-        draw_device(ax2, eq, color=c, label=f"{eq.case.name}: {eq.bag_volume * 1e3:.2f} L")
-    ax2.axhline(0.0, color="tab:blue", lw=0.8)
-    ax2.set_aspect("equal")
-    ax2.set_xlabel("r [m]")
-    ax2.set_ylabel("z [m]")
-    ax2.set_title("bag shapes at the marked points")
-    ax.legend(fontsize=8, loc="best")
-    ax2.legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
-    return save_figure(fig, path)
+    return save_figure(trajectory_figure(traj, scenario_dir, case), path)
