@@ -8,11 +8,12 @@ import re
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import pytest
 
 import bagwec
-from tests.conftest import REPO, SCENARIOS
+from tests.conftest import SCENARIOS
 
 
 def _listed_names() -> list[str]:
@@ -46,8 +47,9 @@ def test_the_docstring_example_runs_as_a_script(tmp_path):
     script = tmp_path / "example.py"
     script.write_text(textwrap.dedent(block))
     (tmp_path / "scenarios").symlink_to(SCENARIOS)
+    src = str(Path(bagwec.__file__).resolve().parents[1])  # the bagwec under test
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        p for p in (str(REPO / "src"), os.environ.get("PYTHONPATH")) if p))
+        p for p in (src, os.environ.get("PYTHONPATH")) if p))
     done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env,
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
