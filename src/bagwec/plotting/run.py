@@ -247,7 +247,7 @@ def spectra_figure(outcome):
             spec = np.abs(a["spectra"][run][name] * scale)**2 / (2 * dw)
             style = {"linear": "-", "nonlinear": "-", "fmu": "--"}[run]
             ax.plot(w, _smooth(spec), style, color=_COLORS[run], lw=1.2,
-                    label=_RUN_LABELS[run] + (" |H|2 S" if run == "linear" else ""))
+                    label=_RUN_LABELS[run] + (", |H|^2 S" if run == "linear" else ""))
         ax.set_title(f"{name} response spectrum", fontsize=9)
         ax.set_ylabel(f"spectral density [{unit}]")
         ax.legend(fontsize=7)
