@@ -6,7 +6,7 @@ subcommand whose ``--help`` runs and lists each option the README gives it; ever
 ``python FILE`` / ``pytest PATH`` names a file of the repository; every ``make TARGET`` is a
 Makefile target; every ``bagwec.dotted.name`` resolves.
 
-Snippets (integration tier): each ```python block is written to a file and run as a script
+Snippets (slow tier, 25-35 s): each ```python block is written to a file and run as a script
 (``python snippet.py``) in a scratch folder that links ``scenarios/``, so relative paths
 work as from the repository root and its run folders land in the scratch folder. A block
 that cannot run here is listed in `PARSE_ONLY` with the reason; it is compiled and the
@@ -160,7 +160,7 @@ def test_the_python_snippets_are_scripts():
                     assert hasattr(module, alias.name), (node.module, alias.name)
 
 
-@pytest.mark.integration
+@pytest.mark.slow  # the main snippet: 25-35 s (assemble, simulate, a run and a batch)
 @pytest.mark.parametrize("index", range(len(_blocks("python"))))
 def test_python_snippet_runs_as_a_script(index, tmp_path):
     body = _blocks("python")[index]
