@@ -36,7 +36,9 @@ def _run(args) -> int:
     if plot is not None:
         from bagwec.plotting.statics import plot_trajectory
 
-        path = plot_trajectory(traj, plot, scenario_dir=Path(args.scenario).parent)
+        # the file's own case always; the paper's case files beside it, if there are any
+        path = plot_trajectory(traj, plot, scenario_dir=Path(args.scenario).parent,
+                               case=case.equilibrium)
         if not args.json:
             print(f"figure: {path}")
     if args.json:
