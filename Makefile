@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.bagwec-installed
 
-.PHONY: venv test test-unit test-fast test-slow lint bench demo
+.PHONY: venv test test-unit test-fast test-slow lint bench demo platform-deps
 
 venv: $(STAMP)
 
@@ -47,3 +47,19 @@ bench: venv
 
 demo: venv
 	$(VENV)/bin/bagwec run scenarios/default.toml --out runs/demo
+
+# Debian packages of the win64 FMU binary and its test under wine (`bagwec export-fmu
+# --platforms linux64,win64`, tests/fmu/test_platforms.py): installed only when missing.
+PLATFORM_PACKAGES := gcc-mingw-w64-x86-64 wine64
+platform-deps:
+	@missing=""; for pkg in $(PLATFORM_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$pkg 2>/dev/null | grep -q "ok installed" \
+	    || missing="$$missing $$pkg"; \
+	done; \
+	if [ -z "$$missing" ]; then echo "platform-deps: installed ($(PLATFORM_PACKAGES))"; \
+	else \
+	  sudo=""; [ "$$(id -u)" = 0 ] || sudo=sudo; \
+	  echo "platform-deps: installing$$missing"; \
+	  $$sudo apt-get update && \
+	  $$sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing; \
+	fi
