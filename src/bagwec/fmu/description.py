@@ -259,7 +259,10 @@ def model_description_fmi3(variables, *, model_identifier: str, token: str, desc
 
     The same variables and value references as `model_description`, plus ``time`` (value
     reference 0) as the independent variable; FMI 3 refers to states, outputs and
-    derivatives by value reference. No event indicators (see bagwec/fmu/c/bagwec_fmi3.c).
+    derivatives by value reference. No event indicators: Model Exchange needs
+    fmi3CompletedIntegratorStep (``needsCompletedIntegratorStep``), which stops the run at a
+    validity limit; Co-Simulation may return early there (``mightReturnEarlyFromDoStep``,
+    see bagwec/fmu/c/bagwec_fmi3.c).
     """
     caps = ('canGetAndSetFMUState="true" canSerializeFMUState="true" '
             'providesDirectionalDerivatives="true"')
@@ -279,9 +282,10 @@ def model_description_fmi3(variables, *, model_identifier: str, token: str, desc
   instantiationToken="{token}" description={quoteattr(description)}
   generationTool="bagwec {version}" generationDateAndTime="{now}"
   variableNamingConvention="flat">
-  <ModelExchange modelIdentifier="{model_identifier}" {caps}/>
-  <CoSimulation modelIdentifier="{model_identifier}" canHandleVariableCommunicationStepSize="true"
+  <ModelExchange modelIdentifier="{model_identifier}" needsCompletedIntegratorStep="true"
     {caps}/>
+  <CoSimulation modelIdentifier="{model_identifier}" canHandleVariableCommunicationStepSize="true"
+    mightReturnEarlyFromDoStep="true" {caps}/>
 {_common_sections(stop_time, step)}
   <ModelVariables>
 {body}

@@ -6,11 +6,17 @@
  * state if the call is illegal. Value references are those of FMI 2 (bagwec.fmu.description
  * .VR); `time` (value reference 0) is the independent variable. Memory: calloc and free
  * (FMI 3 has no memory callbacks). Source-code FMUs may be built with FMI3_FUNCTION_PREFIX
- * (fmi3Functions.h prefixes the names). Not provided: event indicators (the validity limits
- * stop Model Exchange through fmi3CompletedIntegratorStep / fmi3UpdateDiscreteStates and
- * Co-Simulation through fmi3DoStep), Co-Simulation event mode, early return, clocks,
+ * (fmi3Functions.h prefixes the names). Validity limits: Model Exchange declares
+ * needsCompletedIntegratorStep, and fmi3CompletedIntegratorStep / fmi3UpdateDiscreteStates
+ * return terminateSimulation when one is left; fmi3DoStep returns fmi3OK with
+ * terminateSimulation, lastSuccessfulTime = the end of the last internal step inside the
+ * limits (the FMU state is kept there) and earlyReturn when that is before the end of the
+ * communication step and the importer allowed early return (mightReturnEarlyFromDoStep).
+ * Not provided: event indicators, Co-Simulation event mode, intermediate update, clocks,
  * Scheduled Execution, adjoint derivatives, variable types other than Float64 and Int32.
  */
+#include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -25,7 +31,7 @@
  * fmi3ExitInitializationMode (only the getters, the FMU state functions, fmi3Reset and
  * fmi3FreeInstance are left); an invalid value refused by a setter leaves the state as it is.
  * ConfigurationMode, ClockActivationMode, StepDiscarded and IntermediateUpdateMode never
- * occur (no structural parameters, clocks, discarded steps or early return). */
+ * occur (no structural parameters, clocks, discarded steps or intermediate update). */
 enum {
     ST_INSTANTIATED = 1 << 0,
     ST_INIT = 1 << 1,
@@ -146,10 +152,22 @@ typedef struct {
     fmi3LogMessageCallback log;
     fmi3InstanceEnvironment env;
     int model_exchange;
+    int early_return_allowed;  /* earlyReturnAllowed of fmi3InstantiateCoSimulation */
+    /* fmi3DoStep holds back the limit message of a whole communication step while it may
+     * still locate the limit internal step by internal step (see fmi3DoStep) */
+    int hold_limits, held;
+    fmi3Status held_status;
+    char held_message[512];
 } instance_t;
 
 static void log_sink(void *env, bw_status status, const char *category, const char *message) {
     instance_t *c = (instance_t *)env;
+    if (c->hold_limits && strcmp(category, "logLimits") == 0) {
+        c->held = 1;
+        c->held_status = (fmi3Status)status;
+        snprintf(c->held_message, sizeof(c->held_message), "%s", message);
+        return;
+    }
     c->log(c->env, (fmi3Status)status, category, message);
 }
 
@@ -247,14 +265,17 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token,
                                          fmi3InstanceEnvironment env,
                                          fmi3LogMessageCallback log,
                                          fmi3IntermediateUpdateCallback update) {
-    (void)name; (void)resource; (void)visible; (void)early_return; (void)required;
-    (void)update;  /* early return is optional for the FMU: it never returns early */
+    instance_t *c;
+    (void)name; (void)resource; (void)visible; (void)required;
+    (void)update;  /* no intermediate update */
     if (event_mode || n_required) {
         if (log) log(env, fmi3Error, "logStatusError", "fmi3InstantiateCoSimulation: event "
                      "mode and intermediate variables are not supported");
         return NULL;
     }
-    return instantiate(token, logging, env, log, 0);
+    c = (instance_t *)instantiate(token, logging, env, log, 0);
+    if (c) c->early_return_allowed = early_return ? 1 : 0;
+    return c;
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(
@@ -679,6 +700,28 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueRefere
     return n == 0 ? fmi3OK : refuse(c, "fmi3GetOutputDerivatives", "not supported");
 }
 
+/* bw_do_step left a validity limit in [t, t + h] and kept the state at t: step the n
+ * internal steps of that communication step one by one (the same arithmetic, the limits
+ * checked after each) so that the state and lastSuccessfulTime are those of the last
+ * internal step inside the limits. The held message of the whole step is replaced by the
+ * one of the internal step. */
+static bw_status locate_limit(instance_t *c, double t, double h) {
+    long n = (long)ceil(h / bw_model_max_step(&c->m) - 1e-9), i;
+    double hi;
+    bw_status st = BW_OK;
+    if (n <= 1) return BW_DISCARD;
+    hi = h / (double)n;
+    c->held = 0;
+    c->m.s.terminated = 0;
+    for (i = 0; i < n && st == BW_OK; i++)
+        st = bw_do_step(&c->m, t + (double)i * hi, hi, "fmi3DoStep");
+    if (st == BW_OK) {  /* inside the limits at each internal step after all */
+        c->m.s.time = t + h;
+        c->m.s.last_time = t + h;
+    }
+    return st;
+}
+
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h,
                       fmi3Boolean no_set_prior, fmi3Boolean *event_needed,
                       fmi3Boolean *terminate, fmi3Boolean *early_return,
@@ -688,12 +731,20 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h,
     (void)no_set_prior;  /* the FMU state is kept anyway */
     if (!event_needed || !terminate || !early_return || !last_time)
         return refuse(c, "fmi3DoStep", "NULL argument");
+    c->hold_limits = 1;
+    c->held = 0;
     st = bw_do_step(&c->m, t, h, "fmi3DoStep");
+    c->hold_limits = 0;
+    if (st == BW_DISCARD && c->m.s.terminated && c->m.s.last_time == t)
+        st = locate_limit(c, t, h);
+    if (c->held) c->log(c->env, c->held_status, "logLimits", c->held_message);
+    c->held = 0;
     *event_needed = fmi3False;
-    *early_return = fmi3False;
     *terminate = c->m.s.terminated ? fmi3True : fmi3False;
     *last_time = st == BW_OK ? t + h : c->m.s.last_time;
-    /* a validity limit left (logged as a warning, state kept at t = lastSuccessfulTime): a
+    *early_return = (st == BW_DISCARD && c->m.s.terminated && c->early_return_allowed
+                     && c->m.s.last_time < t + h) ? fmi3True : fmi3False;
+    /* a validity limit left (logged as a warning, state kept at lastSuccessfulTime): a
      * termination condition of the model, so fmi3OK with terminateSimulation */
     if (st == BW_DISCARD && c->m.s.terminated) return fmi3OK;
     return status3(st);
