@@ -56,8 +56,8 @@ def test_fmi3_cosimulation_returns_at_the_last_valid_internal_step(strip_fmus):
     t_last = fine["time"][-1]
     assert 1.0 < t_last < 1.5
     assert coarse["time"][-1] == pytest.approx(t_last, abs=1e-9)
-    for name in ("z_float", "p1"):
-        assert np.isclose(coarse[name][-1], fine[name][-1], rtol=1e-9, atol=0.0), name  # time grids round apart
+    for name in ("z_float", "p1"):  # 1e-9: the two time grids round apart (2e-12 seen)
+        assert np.isclose(coarse[name][-1], fine[name][-1], rtol=1e-9, atol=0.0), name
     # one message, of the internal step
     limit = [m for m in messages if "validity limit" in m]
     assert len(limit) == 1 and f"terminated at {t_last:.9g} s" in limit[0], limit
