@@ -78,7 +78,7 @@ from bagwec.fmu.description import (
 from bagwec.fmu.parameters import EXCITATION_INPUT, c_header
 from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, PARAMETER_NAMES, BagModel
 
-__all__ = ["ExportResult", "fmu_source_dir", "fmi_header_dir", "fmu_sea",
+__all__ = ["ExportResult", "fmu_source_dir", "fmi_header_dir", "fmu_sea", "hydro_provenance",
            "generate_sources", "compile_binary", "export_fmu", "WRAPPER_FILES",
            "DEFAULT_MODEL_IDENTIFIER", "model_identifier_for"]
 
@@ -282,6 +282,22 @@ def compile_binary(folder, output, *, optimisation: str = "-O2",
     return elapsed
 
 
+def hydro_provenance(source: str) -> str:
+    """Where the hydrodynamics come from, without a path of the exporting machine.
+
+    ``source`` (`Hydrodynamics.source`) is the database's path for BEM hydrodynamics: it
+    becomes ``BEM database <file name> (sha256 <first 16 hex digits of the file>)``; a path
+    that no longer exists only its file name; other sources (strip, synthetic) are kept.
+    """
+    path = Path(source)
+    if not (path.is_absolute() or len(path.parts) > 1 or path.suffix == ".nc"):
+        return source
+    if path.is_file():
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+        return f"BEM database {path.name} (sha256 {digest})"
+    return f"BEM database {path.name}"
+
+
 def _state_descriptions(model: BagModel) -> list[str]:
     n_q = model.n_q
     out = ["float draught deviation [m]"]
@@ -328,7 +344,8 @@ def export_fmu(model: BagModel, path, *, fmi_version: int = 2,
     variables = fmu_variables(basis, model.n_x, model.defaults["pto_conductance"],
                               _state_descriptions(model))
     desc = description or (f"bagwec air-bag WEC, case {model.case.name}: {model.n_x} states "
-                           f"({model.n_r} radiation), hydrodynamics: {model.hydro.source}")
+                           f"({model.n_r} radiation), hydrodynamics: "
+                           f"{hydro_provenance(model.hydro.source)}")
     with tempfile.TemporaryDirectory(prefix="bagwec_fmu_") as tmp:
         tmp = Path(tmp)
         src = tmp / "sources"
