@@ -1,4 +1,4 @@
-"""``bagwec export-fmu SCENARIO -o FILE.fmu [--fmi 2|3] [--hydro KIND] [--database FILE]``.
+"""``bagwec export-fmu SCENARIO -o FILE.fmu [--fmi 2|3] [--platforms linux64,win64] ...``.
 
 Exports the case's nonlinear model (`bagwec.workflow.case.assemble`) as one FMI 2.0 (default)
 or 3.0 FMU with Model Exchange and Co-Simulation (`bagwec.workflow.export.export_case`):
@@ -27,17 +27,25 @@ def _run(args) -> int:
         raise ValueError(f"--fmi = {args.fmi}: must be 2 or 3")
     if args.hydro not in (None, "bem") and args.database is not None:
         raise ValueError(f"--database: only with --hydro bem, got --hydro {args.hydro}")
+    platforms = tuple(p.strip() for p in args.platforms.split(",") if p.strip())
+    from bagwec.fmu.export import PLATFORMS, platform_compiler
+
+    for p in platforms:
+        if p not in PLATFORMS:
+            raise ValueError(f"--platforms: {p!r} is not one of {', '.join(PLATFORMS)}")
+        platform_compiler(p)  # a missing cross-compiler fails before the assembly
     case = assemble(args.scenario, hydro=args.hydro, database=args.database)
     result = export_case(case, args.output, fmi_version=args.fmi,
-                         optimisation=args.optimisation)
+                         optimisation=args.optimisation, platforms=platforms)
     summary = {"fmu": str(result.path), "fmu_bytes": result.fmu_bytes,
                "model_identifier": result.model_identifier, "guid": result.guid,
                "n_states": result.n_states, "generated_c_bytes": result.generated_c_bytes,
-               "compile_time_s": result.compile_time_s}
+               "compile_time_s": result.compile_time_s, "platforms": list(result.platforms)}
     if args.json:
         print_json(summary)
         return 0
     print(f"FMU {result.path}: {result.fmu_bytes / 1e6:.2f} MB, FMI {args.fmi}.0 ME + CS, "
+          f"{'+'.join(result.platforms)}, "
           f"{result.n_states} states; generated C {result.generated_c_bytes / 1e6:.2f} MB, "
           f"compile time {result.compile_time_s:.1f} s")
     return 0
@@ -58,6 +66,10 @@ def register(subparsers) -> None:
                    help="BEM database + radiation fit (default: the scenario's [run] hydro, "
                    "else bem), strip estimate (no BEM, as bagwec simulate --hydro strip) or "
                    "synthetic memory (tests; not physical)")
+    p.add_argument("--platforms", default="linux64", metavar="LIST",
+                   help="binaries to build, comma-separated: linux64 (gcc, default), win64 "
+                   "(cross-compiled with x86_64-w64-mingw32-gcc, Debian package "
+                   "gcc-mingw-w64-x86-64); FMI 3.0 folders x86_64-linux, x86_64-windows")
     p.add_argument("--optimisation", default="-O2", choices=["-O0", "-O1", "-O2", "-O3"],
                    help="gcc optimisation level (default -O2)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")

@@ -20,7 +20,9 @@ What goes into the archive
   ``sources/buildDescription.xml``.
 - ``binaries/linux64/<id>.so`` (FMI 2.0) or ``binaries/x86_64-linux/<id>.so`` (FMI 3.0): gcc
   ``-shared -fPIC -O2 -std=c99 -fvisibility=hidden -lm`` (needs only libc and libm; only the
-  fmi2* or fmi3* functions are exported), FMI headers from fmpy's installed package.
+  fmi2* or fmi3* functions are exported), FMI headers from fmpy's installed package; with
+  ``platforms`` including "win64" also ``binaries/win64/<id>.dll`` (``x86_64-windows``),
+  cross-compiled with mingw-w64 (`PLATFORMS`).
 - ``modelDescription.xml`` (`bagwec.fmu.description`), ``documentation/README.md``.
 
 Co-Simulation integrates with ETD2RK (Cox & Matthews 2002), an exponential integrator of
@@ -79,7 +81,8 @@ from bagwec.fmu.parameters import EXCITATION_INPUT, c_header
 from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, PARAMETER_NAMES, BagModel
 
 __all__ = ["ExportResult", "fmu_source_dir", "fmi_header_dir", "fmu_sea", "hydro_provenance",
-           "generate_sources", "compile_binary", "export_fmu", "WRAPPER_FILES",
+           "generate_sources", "compile_binary", "export_fmu", "WRAPPER_FILES", "PLATFORMS",
+           "Platform", "platform_compiler",
            "DEFAULT_MODEL_IDENTIFIER", "model_identifier_for"]
 
 #: The hand-written C files of ``fmu/c`` common to both FMI versions: the model, the
@@ -89,8 +92,51 @@ WRAPPER_COMMON = ("bagwec_model.c", "bagwec_model.h", "bagwec_step.c", "bagwec_s
 #: The wrapper files copied into ``sources/`` per FMI version: the common ones and the
 #: version's front-end.
 WRAPPER_FILES = {2: (*WRAPPER_COMMON, "bagwec_fmi2.c"), 3: (*WRAPPER_COMMON, "bagwec_fmi3.c")}
-#: Platform folder of the binary per FMI version.
+#: Platform folder of the (default) linux64 binary per FMI version.
 PLATFORM_DIR = {2: "linux64", 3: "x86_64-linux"}
+
+
+@dataclass(frozen=True)
+class Platform:
+    """A platform an FMU can carry a binary for (`export_fmu` ``platforms``)."""
+
+    name: str            # the FMI 2.0 name, used on the command line
+    folder: dict         # {FMI version: folder under binaries/}
+    suffix: str          # of the shared library
+    compiler: str | None  # executable on the PATH (None: the native gcc or cc)
+    package: str | None  # Debian package of the compiler
+    flags: tuple         # compiler flags besides -shared, the optimisation and -std=c99
+
+
+#: linux64 (native gcc) and win64 (cross-compiled with Debian's mingw-w64: -static-libgcc, so
+#: the DLL needs only KERNEL32.dll and msvcrt.dll).
+PLATFORMS = {
+    "linux64": Platform("linux64", {2: "linux64", 3: "x86_64-linux"}, ".so", None, None,
+                        ("-fPIC", "-fvisibility=hidden")),
+    "win64": Platform("win64", {2: "win64", 3: "x86_64-windows"}, ".dll",
+                      "x86_64-w64-mingw32-gcc", "gcc-mingw-w64-x86-64", ("-static-libgcc",)),
+}
+
+
+def platform_compiler(platform: str) -> str:
+    """The compiler of a platform (`PLATFORMS`) on this machine, or RuntimeError naming the
+    missing compiler and its Debian package."""
+    if platform not in PLATFORMS:
+        raise ValueError(f"platform {platform!r}: must be one of {', '.join(PLATFORMS)}")
+    spec = PLATFORMS[platform]
+    if spec.compiler is None:
+        cc = shutil.which("gcc") or shutil.which("cc")
+        if cc is None:
+            raise RuntimeError("no C compiler (gcc or cc) on the PATH: needed for the "
+                               f"{platform} FMU binary")
+        return cc
+    cc = shutil.which(spec.compiler)
+    if cc is None:
+        raise RuntimeError(f"the {platform} FMU binary needs the cross-compiler "
+                           f"{spec.compiler}, which is not on the PATH: install the Debian "
+                           f"package {spec.package} (apt-get install {spec.package}, or "
+                           "make platform-deps)")
+    return cc
 _STATE_TAG = 0xBA6EC002
 
 
@@ -105,6 +151,7 @@ class ExportResult:
     generated_c_bytes: int
     fmu_bytes: int
     n_states: int
+    platforms: tuple = ("linux64",)
 
 
 def fmu_source_dir() -> Path:
@@ -258,21 +305,20 @@ def generate_sources(model: BagModel, folder, *, guid: str = "{GUID}",
 
 
 def compile_binary(folder, output, *, optimisation: str = "-O2",
-                   compiler: str | None = None) -> float:
+                   compiler: str | None = None, platform: str = "linux64") -> float:
     """Compile the C sources of ``folder`` into the shared library ``output``; seconds taken.
 
-    gcc -shared -fPIC <opt> -std=c99 -fvisibility=hidden -I<fmpy headers> *.c -lm: only the
-    functions the FMI header declares (fmi2* or fmi3*, whichever front-end is in ``folder``)
-    are exported.
+    linux64: gcc -shared -fPIC <opt> -std=c99 -fvisibility=hidden -I<fmpy headers> *.c -lm:
+    only the functions the FMI header declares (fmi2* or fmi3*, whichever front-end is in
+    ``folder``) are exported. win64: x86_64-w64-mingw32-gcc -shared <opt> -std=c99
+    -static-libgcc ... -lm (the header marks them __declspec(dllexport)).
     """
-    cc = compiler or shutil.which("gcc") or shutil.which("cc")
-    if cc is None:
-        raise RuntimeError("no C compiler (gcc or cc) on the PATH: needed for the FMU binary")
+    cc = compiler or platform_compiler(platform)
     folder = Path(folder)
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     sources = sorted(str(p) for p in folder.glob("*.c"))
-    cmd = [cc, "-shared", "-fPIC", optimisation, "-std=c99", "-fvisibility=hidden",
+    cmd = [cc, "-shared", optimisation, "-std=c99", *PLATFORMS[platform].flags,
            f"-I{folder}", f"-I{fmi_header_dir()}", *sources, "-o", str(output), "-lm"]
     start = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
@@ -311,7 +357,7 @@ def _state_descriptions(model: BagModel) -> list[str]:
 
 def export_fmu(model: BagModel, path, *, fmi_version: int = 2,
                model_identifier: str = DEFAULT_MODEL_IDENTIFIER, optimisation: str = "-O2",
-               description: str | None = None) -> ExportResult:
+               description: str | None = None, platforms=("linux64",)) -> ExportResult:
     """Export the model as one FMU with Model Exchange and Co-Simulation (FMI 2.0 or 3.0).
 
     Parameters
@@ -327,11 +373,17 @@ def export_fmu(model: BagModel, path, *, fmi_version: int = 2,
         C identifier: the binary's name (`model_identifier_for` a case).
     optimisation : str
         gcc optimisation flag.
+    platforms : sequence of str
+        Binaries to build (`PLATFORMS`): "linux64" (gcc) and/or "win64" (cross-compiled
+        with mingw-w64), in binaries/linux64, binaries/win64 (FMI 3.0: x86_64-linux,
+        x86_64-windows); compiled side by side. ``sources/`` builds on any other platform.
 
     Returns
     -------
     ExportResult
     """
+    from concurrent.futures import ThreadPoolExecutor
+
     from bagwec import __version__
     from bagwec.statics.chain import basis_mode_names
 
@@ -339,6 +391,10 @@ def export_fmu(model: BagModel, path, *, fmi_version: int = 2,
         raise ValueError(f"fmi_version = {fmi_version!r}: must be 2 or 3")
     if not model_identifier.isidentifier():
         raise ValueError(f"model_identifier = {model_identifier!r}: must be a C identifier")
+    platforms = tuple(dict.fromkeys(platforms))
+    if not platforms:
+        raise ValueError("platforms: at least one (linux64, win64)")
+    compilers = {p: platform_compiler(p) for p in platforms}  # before any work
     path = Path(path)
     basis = basis_mode_names(model.equilibrium.n_elements)
     variables = fmu_variables(basis, model.n_x, model.defaults["pto_conductance"],
@@ -368,18 +424,29 @@ def export_fmu(model: BagModel, path, *, fmi_version: int = 2,
                 build_description_fmi3(model_identifier, c_files))
             info["files"].append("buildDescription.xml")
         (tmp / "modelDescription.xml").write_text(xml)
-        platform = PLATFORM_DIR[fmi_version]
-        binary = tmp / "binaries" / platform / f"{model_identifier}.so"
-        seconds = compile_binary(src, binary, optimisation=optimisation)
+        binaries = {}
+        for p in platforms:
+            spec = PLATFORMS[p]
+            binaries[f"binaries/{spec.folder[fmi_version]}/{model_identifier}{spec.suffix}"] = p
+        start = time.perf_counter()
+        with ThreadPoolExecutor(max_workers=len(binaries)) as pool:
+            jobs = [pool.submit(compile_binary, src, tmp / name, optimisation=optimisation,
+                                compiler=compilers[p], platform=p)
+                    for name, p in binaries.items()]
+            for job in jobs:
+                job.result()
+        seconds = time.perf_counter() - start
         readme = fmu_source_dir() / "README.md"
         path.parent.mkdir(parents=True, exist_ok=True)
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
             zf.write(tmp / "modelDescription.xml", "modelDescription.xml")
-            zf.write(binary, f"binaries/{platform}/{model_identifier}.so")
+            for name in binaries:
+                zf.write(tmp / name, name)
             for name in info["files"]:
                 zf.write(src / name, f"sources/{name}")
             if readme.is_file():
                 zf.write(readme, "documentation/README.md")
     return ExportResult(path=path, guid=guid, model_identifier=model_identifier,
                         compile_time_s=seconds, generated_c_bytes=info["generated_c_bytes"],
-                        fmu_bytes=path.stat().st_size, n_states=model.n_x)
+                        fmu_bytes=path.stat().st_size, n_states=model.n_x,
+                        platforms=platforms)

@@ -14,12 +14,13 @@ __all__ = ["export_case"]
 
 
 def export_case(case: CaseAssembly, path, *, fmi_version: int = 2,
-                optimisation: str = "-O2") -> ExportResult:
-    """Export a case's nonlinear model as an FMU (FMI 2.0 or 3.0, ME + CS) at ``path``."""
+                optimisation: str = "-O2", platforms=("linux64",)) -> ExportResult:
+    """Export a case's nonlinear model as an FMU (FMI 2.0 or 3.0, ME + CS) at ``path``, with
+    binaries for ``platforms`` ("linux64", "win64": `bagwec.fmu.export.PLATFORMS`)."""
     if not isinstance(case, CaseAssembly):
         raise ValueError(f"case: {type(case).__name__}: must be a CaseAssembly "
                          "(bagwec.workflow.case.assemble)")
     if fmi_version not in (2, 3):
         raise ValueError(f"fmi_version = {fmi_version!r}: must be 2 or 3")
     return export_fmu(case.nonlinear, path, fmi_version=fmi_version, optimisation=optimisation,
-                      model_identifier=model_identifier_for(case.name))
+                      model_identifier=model_identifier_for(case.name), platforms=platforms)
