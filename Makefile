@@ -49,8 +49,9 @@ demo: venv
 	$(VENV)/bin/bagwec run scenarios/default.toml --out runs/demo
 
 # Debian packages of the win64 FMU binary and its test under wine (`bagwec export-fmu
-# --platforms linux64,win64`, tests/fmu/test_platforms.py): installed only when missing.
-PLATFORM_PACKAGES := gcc-mingw-w64-x86-64 wine64
+# --platforms linux64,win64`, tests/fmu/test_platforms.py) and libtbb12, the TBB runtime
+# of ecospy (tests/fmu/test_importers.py): installed only when missing.
+PLATFORM_PACKAGES := gcc-mingw-w64-x86-64 wine64 libtbb12
 platform-deps:
 	@missing=""; for pkg in $(PLATFORM_PACKAGES); do \
 	  dpkg-query -W -f='$${Status}' $$pkg 2>/dev/null | grep -q "ok installed" \
