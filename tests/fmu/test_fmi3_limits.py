@@ -43,6 +43,34 @@ def test_fmi3_model_exchange_needs_completed_integrator_step(strip_fmus):
     assert any("validity limit float_submerged" in m for m in messages2)
 
 
+def test_fmi3_event_indicators_are_the_limits(strip_fmus):
+    """The validity limits are FMI 3.0 event indicators (variables limit_<name>), as in FMI
+    2.0: fmpy's CVode locates the crossing and stops where the FMI 2.0 run stops, with the
+    same state (before: no event indicators)."""
+    from fmpy import read_model_description
+
+    from bagwec.fmu.description import VR
+    from bagwec.timedomain.model import LIMIT_NAMES
+
+    md = read_model_description(strip_fmus[3])
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    assert [vr[f"limit_{n}"] for n in LIMIT_NAMES] == [VR["lim0"] + j
+                                                      for j in range(len(LIMIT_NAMES))]
+    assert [e.variable.name for e in md.eventIndicators] == [f"limit_{n}" for n in LIMIT_NAMES]
+    kw = {"fmi_type": "ModelExchange", "relative_tolerance": 1e-9, "output_interval": 0.05,
+          "record_events": True}
+    runs = [_run(strip_fmus[v], [], **kw) for v in (2, 3)]
+    assert runs[1]["time"][-1] == pytest.approx(runs[0]["time"][-1], abs=1e-9)
+    for name in ("z_float", "p1"):
+        assert np.allclose(runs[1][name], runs[0][name], rtol=1e-9, atol=0.0), name
+    # the limit functions read as variables equal the indicators
+    from fmpy import simulate_fmu
+
+    res = simulate_fmu(strip_fmus[3], stop_time=0.5, output_interval=0.1,
+                       output=["z_float"] + [f"limit_{n}" for n in LIMIT_NAMES])
+    assert all(np.all(res[f"limit_{n}"] >= 0) for n in LIMIT_NAMES)
+
+
 def test_fmi3_cosimulation_returns_at_the_last_valid_internal_step(strip_fmus):
     """Communication steps of 0.5 s (20 internal steps of 0.025 s): the run ends at the last
     internal step inside the limits (1.1 s, where steps of one internal step stop too) with

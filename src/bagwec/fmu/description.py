@@ -16,6 +16,7 @@ Value-reference layout (Real unless noted)::
     200          input pto_control
     201 ..       inputs excitation_<basis mode> (2N of them)
     1000 + i     state i (local), 2000 + i its derivative
+    3000 + j     FMI 3.0 only: limit_<name>, validity limit j (local; its event indicator)
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ def model_identifier_for(case_name: str) -> str:
 
 #: Value-reference bases (see the module docstring).
 VR = {"time": 0, "par0": 1, "wave_mode": 20, "seed": 21, "out0": 100, "pto_control": 200,
-      "exc0": 201, "x0": 1000, "dx0": 2000}
+      "exc0": 201, "x0": 1000, "dx0": 2000, "lim0": 3000}
 
 #: (name, unit, description): eta then the bagwec simulate time-series names.
 OUTPUTS = (
@@ -254,15 +255,18 @@ def _variable_xml3(v: FmuVariable, vr_of_index) -> str:
 
 
 def model_description_fmi3(variables, *, model_identifier: str, token: str, description: str,
-                           version: str, stop_time: float = 60.0, step: float = 0.05) -> str:
+                           version: str, stop_time: float = 60.0, step: float = 0.05,
+                           limit_names=()) -> str:
     """The FMI 3.0 ``modelDescription.xml`` (Model Exchange and Co-Simulation) as text.
 
     The same variables and value references as `model_description`, plus ``time`` (value
     reference 0) as the independent variable; FMI 3 refers to states, outputs and
-    derivatives by value reference. No event indicators: Model Exchange needs
-    fmi3CompletedIntegratorStep (``needsCompletedIntegratorStep``), which stops the run at a
-    validity limit; Co-Simulation may return early there (``mightReturnEarlyFromDoStep``,
-    see bagwec/fmu/c/bagwec_fmi3.c).
+    derivatives by value reference. The validity limits ``limit_names``
+    (`bagwec.timedomain.model.LIMIT_NAMES`) are local variables ``limit_<name>`` (value
+    references from ``VR["lim0"]``, >= 0 while valid) and the event indicators of Model
+    Exchange, which also needs fmi3CompletedIntegratorStep (``needsCompletedIntegratorStep``):
+    both stop the run at a limit. Co-Simulation may return early there
+    (``mightReturnEarlyFromDoStep``, see bagwec/fmu/c/bagwec_fmi3.c).
     """
     caps = ('canGetAndSetFMUState="true" canSerializeFMUState="true" '
             'providesDirectionalDerivatives="true"')
@@ -276,7 +280,12 @@ def model_description_fmi3(variables, *, model_identifier: str, token: str, desc
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     time_var = ('    <Float64 name="time" valueReference="0" causality="independent" '
                 'variability="continuous" unit="s" description="simulation time"/>')
-    body = "\n".join([time_var] + [_variable_xml3(v, vr_of_index) for v in variables])
+    limits = [f'    <Float64 name="limit_{name}" valueReference="{VR["lim0"] + j}" '
+              f'causality="local" variability="continuous" description="validity limit '
+              f'{name}: >= 0 while the model is valid (event indicator)"/>'
+              for j, name in enumerate(limit_names)]
+    body = "\n".join([time_var] + [_variable_xml3(v, vr_of_index) for v in variables] + limits)
+    indicators = [VR["lim0"] + j for j in range(len(limit_names))]
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="3.0" modelName={quoteattr(model_identifier)}
   instantiationToken="{token}" description={quoteattr(description)}
@@ -294,6 +303,7 @@ def model_description_fmi3(variables, *, model_identifier: str, token: str, desc
 {listing("Output", outputs)}
 {listing("ContinuousStateDerivative", derivs)}
 {listing("InitialUnknown", sorted(outputs + derivs))}
+{listing("EventIndicator", indicators)}
   </ModelStructure>
 </fmiModelDescription>
 """

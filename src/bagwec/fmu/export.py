@@ -39,7 +39,8 @@ e^{hL}, phi_1, phi_2 are computed in C (Taylor series and doubling) once per ste
 whenever pto_control moves the conductance by more than max(linearised, nominal) value.
 
 Model Exchange leaves the integration to the importer; the validity limits are event
-indicators there.
+indicators there (FMI 3.0: the variables limit_<name>) and fmi*CompletedIntegratorStep checks
+them.
 
 The sea inside the FMU
 ----------------------
@@ -287,7 +288,7 @@ def generate_sources(model: BagModel, folder, *, guid: str = "{GUID}",
         f"#define BW_VR_WAVE_MODE {VR['wave_mode']}", f"#define BW_VR_SEED {VR['seed']}",
         f"#define BW_VR_OUT0 {VR['out0']}", f"#define BW_VR_PTO_CONTROL {VR['pto_control']}",
         f"#define BW_VR_EXC0 {VR['exc0']}", f"#define BW_VR_X0 {VR['x0']}",
-        f"#define BW_VR_DX0 {VR['dx0']}", "",
+        f"#define BW_VR_DX0 {VR['dx0']}", f"#define BW_VR_LIM0 {VR['lim0']}", "",
         _c_array("bw_p_default", p_default), _c_array("bw_x0", model.initial_state()),
         _c_array("bw_omega_db", omega_db.astype(float)),
         _c_array("bw_x_re", x_model.real), _c_array("bw_x_im", x_model.imag),
@@ -419,7 +420,8 @@ def export_fmu(model: BagModel, path, *, fmi_version: int = 2,
                                     source_files=c_files, version=__version__)
         else:
             xml = model_description_fmi3(variables, model_identifier=model_identifier,
-                                         token=guid, description=desc, version=__version__)
+                                         token=guid, description=desc, version=__version__,
+                                         limit_names=LIMIT_NAMES)
             (src / "buildDescription.xml").write_text(
                 build_description_fmi3(model_identifier, c_files))
             info["files"].append("buildDescription.xml")

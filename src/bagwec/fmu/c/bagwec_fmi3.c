@@ -6,13 +6,14 @@
  * state if the call is illegal. Value references are those of FMI 2 (bagwec.fmu.description
  * .VR); `time` (value reference 0) is the independent variable. Memory: calloc and free
  * (FMI 3 has no memory callbacks). Source-code FMUs may be built with FMI3_FUNCTION_PREFIX
- * (fmi3Functions.h prefixes the names). Validity limits: Model Exchange declares
- * needsCompletedIntegratorStep, and fmi3CompletedIntegratorStep / fmi3UpdateDiscreteStates
- * return terminateSimulation when one is left; fmi3DoStep returns fmi3OK with
+ * (fmi3Functions.h prefixes the names). Validity limits: in Model Exchange they are the
+ * event indicators (the local variables limit_<name>, value references from BW_VR_LIM0, read
+ * here), needsCompletedIntegratorStep is declared, and fmi3CompletedIntegratorStep /
+ * fmi3UpdateDiscreteStates return terminateSimulation when one is left; fmi3DoStep returns fmi3OK with
  * terminateSimulation, lastSuccessfulTime = the end of the last internal step inside the
  * limits (the FMU state is kept there) and earlyReturn when that is before the end of the
  * communication step and the importer allowed early return (mightReturnEarlyFromDoStep).
- * Not provided: event indicators, Co-Simulation event mode, intermediate update, clocks,
+ * Not provided: Co-Simulation event mode, intermediate update, clocks,
  * Scheduled Execution, adjoint derivatives, variable types other than Float64 and Int32.
  */
 #include <math.h>
@@ -336,11 +337,31 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
 }
 
 /* ---------------------------------------------------------------- get / set */
+/* value reference of a variable limit_<name>: FMI 3 has event indicators as variables */
+static int is_limit_vr(fmi3ValueReference vr) {
+    return vr >= (fmi3ValueReference)BW_VR_LIM0
+        && vr < (fmi3ValueReference)(BW_VR_LIM0 + BW_NLIM);
+}
+
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                           fmi3Float64 values[], size_t n_values) {
+    size_t i;
+    int limits = 0;
     BEGIN(GetFloat64);
     if (!scalar_arrays(c, "fmi3GetFloat64", n, n_values, vr, values)) return fmi3Error;
-    return status3(bw_model_get_real(&c->m, vr, n, values, "fmi3GetFloat64"));
+    for (i = 0; i < n; i++) limits |= is_limit_vr(vr[i]);
+    if (!limits) return status3(bw_model_get_real(&c->m, vr, n, values, "fmi3GetFloat64"));
+    {   /* the variables limit_<name> (the event indicators) among them */
+        double g[BW_NLIM];
+        bw_status st = bw_model_get_event_indicators(&c->m, g, BW_NLIM, "fmi3GetFloat64");
+        for (i = 0; i < n && st < BW_ERROR; i++) {
+            bw_status si = BW_OK;
+            if (is_limit_vr(vr[i])) values[i] = g[vr[i] - BW_VR_LIM0];
+            else si = bw_model_get_real(&c->m, &vr[i], 1, &values[i], "fmi3GetFloat64");
+            if (si > st) st = si;
+        }
+        return status3(st);
+    }
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
@@ -653,9 +674,8 @@ fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 ind[], size_t n) {
     BEGIN(GetEventIndicators);
-    (void)ind;
-    if (n == 0) return fmi3OK;
-    return refuse(c, "fmi3GetEventIndicators", "the FMI 3 interface has no event indicators");
+    if (n > 0 && !ind) return refuse(c, "fmi3GetEventIndicators", "NULL array argument");
+    return status3(bw_model_get_event_indicators(&c->m, ind, n, "fmi3GetEventIndicators"));
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n) {
@@ -674,7 +694,7 @@ fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) {
     BEGIN(GetNumberOfEventIndicators);
     if (!n) return refuse(c, "fmi3GetNumberOfEventIndicators", "NULL argument");
-    *n = 0;  /* the validity limits are not event indicators in FMI 3 (see above) */
+    *n = (size_t)BW_NLIM;  /* the validity limits, variables limit_<name> */
     return fmi3OK;
 }
 
