@@ -60,7 +60,8 @@ def stability_problem(case: CaseAssembly) -> str | None:
 
 
 def export_case(case: CaseAssembly, path, *, fmi_version: int = 2,
-                optimisation: str = "-O2", force: bool = False) -> ExportResult:
+                optimisation: str = "-O2", force: bool = False,
+                platforms=("linux64",)) -> ExportResult:
     """Export a case's nonlinear model as an FMU (FMI 2.0 or 3.0, ME + CS) at ``path``.
 
     Parameters
@@ -74,6 +75,9 @@ def export_case(case: CaseAssembly, path, *, fmi_version: int = 2,
     force : bool
         Export a statically unstable mean equilibrium too (with an
         `UnstableEquilibriumWarning`).
+    platforms : tuple of str
+        Binaries to build: "linux64", "win64" (`bagwec.fmu.export.PLATFORMS`; win64 with
+        mingw-w64).
 
     Raises
     ------
@@ -94,4 +98,4 @@ def export_case(case: CaseAssembly, path, *, fmi_version: int = 2,
         warnings.warn(f"{problem}; exported anyway (force)", UnstableEquilibriumWarning,
                       stacklevel=2)
     return export_fmu(case.nonlinear, path, fmi_version=fmi_version, optimisation=optimisation,
-                      model_identifier=model_identifier_for(case.name))
+                      model_identifier=model_identifier_for(case.name), platforms=platforms)
