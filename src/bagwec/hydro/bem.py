@@ -105,7 +105,7 @@ def _check_omegas(omegas) -> np.ndarray:
 
 
 def _solver():
-    import capytaine as cpt
+    cpt = bmesh.import_capytaine()
 
     return cpt.BEMSolver(green_function=cpt.Delhommeau(
         finite_depth_prony_decomposition_method="fortran"))
@@ -113,7 +113,7 @@ def _solver():
 
 def device_body(meshes: bmesh.DeviceMeshes):
     """Capytaine body of the whole device: joined hull, 2N basis-mode dofs, waterplane lid."""
-    import capytaine as cpt
+    cpt = bmesh.import_capytaine()
 
     hull = meshes.hull()
     dofs = bmodes.basis_modes(hull, meshes.nodes_r, meshes.nodes_z)
@@ -166,7 +166,7 @@ def content_hash(eq, omegas, resolution: dict) -> str:
     version. The case (air tanks, PTO) and the air/PTO parameters do not enter: cases with
     the same mean equilibrium share one database.
     """
-    import capytaine as cpt
+    cpt = bmesh.import_capytaine()
 
     payload = {
         "inputs": _geometry_inputs(eq),
@@ -219,6 +219,7 @@ def _solve_same_frequency(solver, problems, opts):
     Pressure p = i w rho phi on the hull; forces by ``body.integrate_pressure``.
     Falls back to capytaine's ``solver.solve`` for non-circulant matrices.
     """
+    bmesh.import_capytaine()
     from capytaine.tools.block_circulant_matrices import BlockCirculantMatrix
 
     first = problems[0]
@@ -268,7 +269,7 @@ def solve_body(body, omegas, *, rho: float, g: float, water_depth: float,
     axisymmetric) on the same influence matrices. With ``with_inf`` the deep-water added
     mass at infinite frequency is added as ``added_mass_inf``. Any failed problem raises.
     """
-    import capytaine as cpt
+    cpt = bmesh.import_capytaine()
     from tqdm import tqdm
 
     omegas = _check_omegas(omegas)
@@ -375,7 +376,7 @@ def to_paper_convention(ds):
 
 def save_database(ds, path) -> Path:
     """Write a capytaine-convention database to netCDF (complex split by capytaine)."""
-    import capytaine as cpt
+    cpt = bmesh.import_capytaine()
 
     if ds.attrs.get("time_convention") != CAPYTAINE_CONVENTION:
         raise ValueError("save_database: store databases in capytaine's convention "
@@ -399,6 +400,7 @@ def load_database(path, *, convention: str = "paper"):
         Return the paper's e^{+i w t} amplitudes (default) or the stored ones.
     """
     import xarray as xr
+    bmesh.import_capytaine()
     from capytaine.io.xarray import merge_complex_values
 
     if convention not in ("paper", "capytaine"):
@@ -504,6 +506,10 @@ def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: boo
             ds = load_database(ref)
             ds.attrs.update(database_path=str(ref), from_cache=1, database_origin="reference")
             return ds
+    if out is None:  # the BEM takes minutes: a cache it cannot be kept in fails first
+        paths.writable_cache_dir(path.parent)
+    else:
+        paths.writable_file(path, "database file")
     ds = compute_database(eq, omegas=omegas, progress=progress, **res)
     save_database(ds, path)
     ds = to_paper_convention(ds)
@@ -626,7 +632,7 @@ def deflated_natural_period(device, *, draught: float | None = None,
     info : dict
         ``draught`` [m], ``mass`` [kg], ``c33`` [N/m], ``omegas`` [rad/s], ``a33`` [kg].
     """
-    import capytaine as cpt
+    cpt = bmesh.import_capytaine()
 
     nodes_r, nodes_z, d = deflated_geometry(device, draught)
     meshes = bmesh.device_meshes(device, nodes_r, nodes_z, d, n_sectors=n_sectors,

@@ -36,9 +36,12 @@ between nodes n and n+1), used by ``bagwec.hydro.modes``.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
+
+from bagwec.config import paths
 
 PART_FLOAT, PART_BAG, PART_CYLINDER, PART_LID = 0, 1, 2, 3
 DEFAULT_N_SECTORS = 48
@@ -46,11 +49,19 @@ DEFAULT_PANEL_SIZE = 0.04  # target panel length along the meridian [m]
 DEFAULT_PANELS_PER_ELEMENT = 2
 
 
-def _import_capytaine():
+def import_capytaine():
+    """The capytaine module: bagwec's one import of it (`bagwec.hydro.bem` too).
+
+    capytaine makes its own cache folder when it is imported (under the home folder by
+    default): `bagwec.config.paths.prepare_capytaine_cache` first points it at a writable
+    folder under bagwec's cache, so a read-only home does not break the import.
+    """
+    if "capytaine" not in sys.modules:
+        paths.prepare_capytaine_cache()
     try:
         import capytaine as cpt
     except ImportError as err:  # pragma: no cover - environment problem
-        raise ImportError("bagwec.mesh needs capytaine (pip install capytaine)") from err
+        raise ImportError("bagwec.hydro needs capytaine (pip install capytaine)") from err
     return cpt
 
 
@@ -131,7 +142,7 @@ def revolve_polyline(r, z, n_sectors: int, *, part: int, segment=None, name: str
     -------
     capytaine.RotationSymmetricMesh
     """
-    cpt = _import_capytaine()
+    cpt = import_capytaine()
     _check_sectors(n_sectors)
     r = np.asarray(r, dtype=float)
     z = np.asarray(z, dtype=float)

@@ -58,7 +58,7 @@ def _build(functions, name: str, key_functions=None, cache_dir=None) -> Path:
     lib = folder / f"{name}_{digest.hexdigest()[:16]}.so"
     if lib.exists():
         return lib
-    folder.mkdir(parents=True, exist_ok=True)
+    paths.writable_cache_dir(folder)  # with $BAGWEC_CACHE_DIR in the message
     source = _source(functions, name) if key_functions is not None else key_source
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
         c_file = Path(tmp, f"{name}.c")
