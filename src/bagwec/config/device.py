@@ -14,6 +14,7 @@ the message ``"<Class>.<field> = <value>: must be <allowed range> [unit]"``.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from numbers import Integral, Real
 
@@ -39,6 +40,14 @@ BRANCHES = ("upper", "middle", "lower")
 PTO_LAWS = ("linear", "quadratic")
 #: Largest number of open PTO tubes accepted (the paper uses 9..17, and 45 in section 4).
 MAX_PTO_TUBES = 200
+#: Largest water depth accepted [m]: the BEM's finite-depth Green function (capytaine's
+#: fortran Prony decomposition) needs k h <= 1e5, i.e. h <= 5000 m at the highest BEM
+#: frequency (14 rad/s); 1000 m covers every wave basin and sea site of such a device.
+MAX_DEPTH = 1000.0
+#: A case name: it names files (caches, run folders) and the FMU's C identifier.
+CASE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+#: Longest case name accepted.
+MAX_CASE_NAME = 64
 
 
 class FieldValueError(ValueError):
@@ -123,7 +132,7 @@ class Water:
     g : float
         Acceleration of gravity [m/s2].
     depth : float
-        Water depth; the seabed is at z = -depth [m].
+        Water depth; the seabed is at z = -depth, 0 < depth <= `MAX_DEPTH` [m].
     p_atm : float
         Atmospheric pressure [Pa].
     gamma_air : float
@@ -142,7 +151,7 @@ class Water:
     def __post_init__(self):
         _real(self, "rho", 0.0, lower_open=True, unit="kg/m3")
         _real(self, "g", 0.0, lower_open=True, unit="m/s2")
-        _real(self, "depth", 0.0, lower_open=True, unit="m")
+        _real(self, "depth", 0.0, MAX_DEPTH, lower_open=True, unit="m")
         _real(self, "p_atm", 0.0, lower_open=True, unit="Pa")
         _real(self, "gamma_air", 1.0, lower_open=True)
         _real(self, "rho_air_atm", 0.0, lower_open=True, unit="kg/m3")
@@ -393,6 +402,27 @@ class Device:
                 "Device", "float_body.pipe_length + bag.tendon_length + cylinder.height",
                 hanging, f"< water.depth = {self.water.depth:g} [m]")
 
+    def mass_range(self, bag_volume: float) -> tuple[float, float]:
+        """The masses float + cylinder that the device can carry with a given bag volume [kg].
+
+        Archimedes for the whole device at rest: its mass is rho times the displaced volume,
+        cone (up to the draught d) + pipe + bag + cylinder (the air's mass is neglected, as
+        in the statics), and the water line must cut the cone, 0 < d < cone_height. So
+
+            rho (V_pipe + V_bag + V_cyl) < M_float + M_cyl < rho (V_cone + V_pipe + V_bag + V_cyl)
+
+        with V_cone the whole cone; outside this range no equilibrium exists.
+
+        Parameters
+        ----------
+        bag_volume : float
+            Mean bag volume [m3] (0: deflated).
+        """
+        fb = self.float_body
+        below = self.water.rho * (fb.pipe_volume + bag_volume + self.cylinder.volume)
+        cone = math.pi / 3.0 * fb.tan_alpha**2 * fb.cone_height**3
+        return below, below + self.water.rho * cone
+
 
 @dataclass(frozen=True, kw_only=True)
 class Case:
@@ -401,7 +431,9 @@ class Case:
     Parameters
     ----------
     name : str
-        Case name, e.g. ``"M"``.
+        Case name, e.g. ``"M"``: ASCII letters, digits, ``_``, ``-`` and ``.``, starting
+        with a letter or digit, at most `MAX_CASE_NAME` characters (it names files and the
+        FMU's C identifier).
     bag_volume : float
         Mean bag volume; 0 means deflated [m3].
     tanks_v1 : int
@@ -427,6 +459,12 @@ class Case:
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name.strip():
             raise FieldValueError("Case", "name", self.name, "a non-empty string")
+        if len(self.name) > MAX_CASE_NAME or not CASE_NAME.match(self.name):
+            long = len(self.name) > MAX_CASE_NAME
+            raise FieldValueError(
+                "Case", "name", self.name, f"1 to {MAX_CASE_NAME} characters: ASCII letters, "
+                "digits, '_', '-' and '.', starting with a letter or digit (it names files "
+                "and the FMU)" + (f"; got {len(self.name)} characters" if long else ""))
         _real(self, "bag_volume", 0.0, unit="m3")
         _integer(self, "tanks_v1", 0)
         _integer(self, "tanks_v2", 0)

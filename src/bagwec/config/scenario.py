@@ -131,6 +131,7 @@ CASE_KEYS = {
 }
 
 _TANKS = re.compile(r"^\s*(\d+)\s*\+\s*(\d+)\s*$")
+_REQUIRED_CASE_KEYS = ("name", "bag_volume_L", "tanks", "pto_tubes")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -161,14 +162,35 @@ class Scenario:
 
 # --- reading ----------------------------------------------------------------------------
 
-def _read_toml(path: Path) -> dict:
+def _read_toml(path: Path, what: str = "scenario file", named_by: str = "") -> dict:
+    """The TOML of a file; every way it can fail is a `ScenarioError` naming the file.
+
+    ``what`` says what the file is ("scenario file", "device file"), ``named_by`` where its
+    path came from (e.g. ``"<case file>: device = 'device.toml'"``), for the message.
+    """
+    where = f"{named_by}: " if named_by else ""
     try:
         with open(path, "rb") as f:
-            return tomllib.load(f)
+            raw = f.read()
     except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such file") from None
+        raise ScenarioError(f"{where}{path}: no such file") from None
+    except IsADirectoryError:
+        example = "device.toml" if what == "device file" else "case_M.toml"
+        raise ScenarioError(f"{where}{path}: is a folder, not a {what} (give a .toml file, "
+                            f"e.g. scenarios/{example})") from None
+    except OSError as exc:
+        raise ScenarioError(f"{where}{path}: cannot read the {what} ({exc.strerror})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise ScenarioError(f"{where}{path}: not UTF-8 text (byte {exc.start}, line {line}: "
+                            f"{raw[exc.start:exc.start + 1]!r}); a TOML {what} must be "
+                            "saved as UTF-8") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+        raise ScenarioError(f"{where}{path}: not valid TOML: {exc}") from None
 
 
 def _typed(value, kind: str, where: str, unit: str = ""):
@@ -253,7 +275,7 @@ def _build_case(table, path: Path, water: Water) -> Case:
     for key in table:
         if key not in CASE_KEYS:
             raise _unknown(f"{path}: [case]", key, CASE_KEYS)
-    for key in ("name", "bag_volume_L", "tanks", "pto_tubes"):
+    for key in _REQUIRED_CASE_KEYS:
         if key not in table:
             raise ScenarioError(f"{path}: [case] is missing required key {key!r} "
                                 f"({CASE_KEYS[key]})")
@@ -288,7 +310,28 @@ def _build_case(table, path: Path, water: Water) -> Case:
         }.get(exc.field, (exc.field, exc.value))
         if exc.field in ("bag_volume", "pressure_table"):  # file units differ from SI
             raise ScenarioError(f"{where}{key} = {value!r}: {exc}") from None
+        if exc.field == "name":  # the value may be long: shown once, shortened
+            shown = repr(value if len(value) <= 24 else value[:20] + "...")
+            raise ScenarioError(f"{where}name = {shown}: must be {exc.allowed}") from None
         raise ScenarioError(f"{where}{key} = {value!r}: must be {exc.allowed} ({exc})") from None
+
+
+def _check_mass(device: Device, case: Case, merged: dict, files: str) -> None:
+    """The float must carry the device (`Device.mass_range`): else no equilibrium exists."""
+    low, high = device.mass_range(case.bag_volume)
+    total = device.float_body.mass + device.cylinder.mass
+    if low < total < high:
+        return
+    where = []
+    for section, mass in (("float", device.float_body.mass), ("cylinder", device.cylinder.mass)):
+        _, source = merged.get(section, {}).get("mass_kg", (None, None))
+        where.append(f"{section}.mass_kg = {mass:g} "
+                     + (f"in {source}" if source is not None else "(default)"))
+    raise ScenarioError(
+        f"{files}: float.mass_kg + cylinder.mass_kg = {total:g} kg ({'; '.join(where)}): must "
+        f"be in {low:.1f}..{high:.1f} kg for case.bag_volume_L = {case.bag_volume * 1e3:g} "
+        "(Archimedes: the device's mass is the water it displaces, with the float's water line "
+        f"on its cone, draught between 0 and cone_height_m = {device.float_body.cone_height:g})")
 
 
 def load_device(path: str | Path) -> Device:
@@ -309,7 +352,7 @@ def load_device(path: str | Path) -> Device:
         Unknown section or key, wrong type, missing required key, value out of range.
     """
     path = Path(path)
-    data = _read_toml(path)
+    data = _read_toml(path, "device file")
     for key, value in data.items():
         if key not in DEVICE_KEYS:
             raise ScenarioError(f"{path}: unknown top-level key or section {key!r} in a device "
@@ -340,17 +383,32 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     path = Path(path)
     data = _read_toml(path)
+    if not data:
+        what = "is empty" if not path.read_bytes().strip() else "has no TOML keys (comments only)"
+        raise ScenarioError(f"{path}: the file {what}; a scenario needs a "
+                            f"[case] section ({', '.join(_REQUIRED_CASE_KEYS)}) and a device: "
+                            'device = "device.toml" and/or the device sections')
     allowed_top = ["device", *DEVICE_KEYS, "case", *EXTRA_SECTIONS]
     for key in data:
         if key not in allowed_top:
             raise ScenarioError(f"{path}: unknown top-level key or section {key!r}; "
                                 f"allowed: {', '.join(allowed_top)}")
+    if "case" not in data:
+        raise ScenarioError(f"{path}: no [case] section (a scenario needs one, with "
+                            f"{', '.join(_REQUIRED_CASE_KEYS)}; a device file is read with "
+                            "load_device)")
     merged: dict = {}
     files = str(path)
     if "device" in data:
         device_ref = _typed(data["device"], "str", f"{path}: device")
         device_path = (path.parent / device_ref)
-        device_data = _read_toml(device_path)
+        if not device_path.exists():
+            raise ScenarioError(
+                f"{path}: device = {device_ref!r}: {device_path}: no such file (a device path "
+                f"is relative to the folder of the scenario file, {path.parent}; copy the "
+                "device file along with the scenario or give its absolute path)")
+        device_data = _read_toml(device_path, "device file",
+                                 named_by=f"{path}: device = {device_ref!r}")
         for key in device_data:
             if key not in DEVICE_KEYS:
                 raise ScenarioError(f"{device_path}: unknown top-level key or section {key!r} "
@@ -359,9 +417,8 @@ def load_scenario(path: str | Path) -> Scenario:
         files = f"{path} (device {device_path})"
     _device_sections(data, path, merged)
     device = _build_device(merged, files)
-    if "case" not in data:
-        raise ScenarioError(f"{path}: no [case] section (a device file is read with load_device)")
     case = _build_case(data["case"], path, device.water)
+    _check_mass(device, case, merged, files)
     extras = {}
     for section in EXTRA_SECTIONS:
         if section in data:
