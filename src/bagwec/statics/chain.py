@@ -63,6 +63,7 @@ from bagwec.config.device import Case, Device
 __all__ = [
     "Equilibrium",
     "StaticsError",
+    "BagVolumeError",
     "chain_equations",
     "solve_volume",
     "solve_state",
@@ -75,7 +76,24 @@ __all__ = [
 
 
 class StaticsError(RuntimeError):
-    """The static equations have no solution for the request (with the reason)."""
+    """The static equations have no solution for the request (with the reason).
+
+    Attributes
+    ----------
+    volume : float or None
+        The bag volume where a continuation in volume stopped [m3], if that is what failed.
+    """
+
+    def __init__(self, message: str, volume: float | None = None):
+        super().__init__(message)
+        self.volume = volume
+
+
+class BagVolumeError(StaticsError, ValueError):
+    """A case's bag volume outside the volumes of the device's static trajectory.
+
+    Bad input rather than a numerical failure, so also a `ValueError`.
+    """
 
 
 # --------------------------------------------------------------------------------------------
@@ -501,7 +519,8 @@ def continue_state(device, y0, v0, v1, max_step=1.0e-3):
         if not ok:
             step *= 0.5
             if step < 1e-9:
-                raise StaticsError(f"continuation failed near bag volume {v * 1e3:.4f} L")
+                raise StaticsError(f"continuation failed near bag volume {v * 1e3:.4f} L",
+                                   volume=v)
             continue
         y, v = y_new, v + dv
         step = min(step * 1.5, max_step)

@@ -18,6 +18,7 @@ from scipy import optimize
 
 from bagwec.config.device import Case, Device
 from bagwec.statics.chain import (
+    BagVolumeError,
     Equilibrium,
     StaticsError,
     continue_state,
@@ -28,7 +29,8 @@ from bagwec.statics.chain import (
     solve_volume,
 )
 
-__all__ = ["Trajectory", "trajectory", "turning_points", "solve_case", "equilibria_at_pressure"]
+__all__ = ["Trajectory", "trajectory", "turning_points", "solve_case", "equilibria_at_pressure",
+           "volume_range"]
 
 
 @dataclass(frozen=True)
@@ -143,6 +145,49 @@ def _trajectory_cached(device, n_points, volume_min, pressure_max):
     return traj
 
 
+def _last_valid_volume(device: Device, y, v: float, target: float) -> float:
+    """The volume nearest ``target`` reached from a valid state (y at volume v) [m3].
+
+    The continuation runs towards ``target`` until it fails (`continue_state` halves its step
+    down to 1e-9 m3 first); if the state there leaves the device (`solve_state`'s checks: a
+    tendon crossing the axis, the float's water line off its cone, the cylinder on the
+    seabed), the last valid volume is bisected between v and there, to 1/1024 of the gap.
+    """
+    try:
+        continue_state(device, y, v, target)
+        end = target
+    except StaticsError as exc:
+        end = v if exc.volume is None else exc.volume
+    try:
+        solve_state(device, end, guess=y, guess_volume=v)
+        return end
+    except StaticsError:
+        pass
+    for _ in range(10):
+        v_mid = 0.5 * (v + end)
+        try:
+            y, v = solve_state(device, v_mid, guess=y, guess_volume=v), v_mid
+        except StaticsError:
+            end = v_mid
+    return v
+
+
+@functools.lru_cache(maxsize=16)
+def volume_range(device: Device) -> tuple[float, float]:
+    """The smallest and the largest bag volume with a static equilibrium [m3].
+
+    The continuation of `trajectory` carried on past both ends of the traced S until there
+    is no equilibrium any more (`_last_valid_volume`), the two ends rounded inwards to
+    1e-6 m3 (0.001 L). 0, the deflated bag, is valid too (`deflated_equilibrium`). For the
+    reference device 0.026..36.106 L.
+    """
+    traj = trajectory(device)
+    low = _last_valid_volume(device, traj.states[0], float(traj.bag_volume[0]), 1e-9)
+    high = _last_valid_volume(device, traj.states[-1], float(traj.bag_volume[-1]),
+                              10 * float(traj.bag_volume[-1]))
+    return math.ceil(low * 1e6) / 1e6, math.floor(high * 1e6) / 1e6
+
+
 def turning_points(device: Device) -> tuple[Equilibrium, ...]:
     """The vertical tangents of the S trajectory (lower volume first)."""
     return trajectory(device).turning_points
@@ -158,10 +203,23 @@ def solve_case(device: Device, case: Case) -> Equilibrium:
     The branch label comes from the trajectory's vertical tangents. The tabulated pressure
     of the case (if any) is only a check: compare ``eq.pressure`` with
     ``case.pressure_table``.
+
+    Raises
+    ------
+    BagVolumeError
+        A bag volume outside `volume_range` (a `ValueError`), with the range.
     """
     if case.bag_volume == 0:
         return deflated_equilibrium(device, case)
     traj = trajectory(device)
+    if not traj.bag_volume[0] <= case.bag_volume <= traj.bag_volume[-1]:
+        v_min, v_max = volume_range(device)
+        if not v_min <= case.bag_volume <= v_max:
+            raise BagVolumeError(
+                f"case.bag_volume_L = {case.bag_volume * 1e3:g}: must be 0 (deflated) or in "
+                f"{v_min * 1e3:.3f}..{v_max * 1e3:.3f} L, the smallest and the largest bag "
+                "volume of this device (its static trajectory's continuation in volume "
+                "fails beyond them: no equilibrium)")
     i = int(np.argmin(np.abs(traj.bag_volume - case.bag_volume)))
     eq = solve_volume(device, case.bag_volume, guess=traj.states[i],
                       guess_volume=traj.bag_volume[i], case=case)

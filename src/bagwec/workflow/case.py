@@ -36,7 +36,7 @@ import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from bagwec.config.scenario import Scenario, load_scenario
+from bagwec.config.scenario import Scenario, ScenarioError, load_scenario
 
 __all__ = ["assemble", "settings_database", "CaseAssembly", "DatabaseRecord", "LinearCase",
            "HYDRO_SOURCES", "DATABASE_ORIGINS"]
@@ -166,10 +166,17 @@ class CaseAssembly:
     # --- statics -----------------------------------------------------------------------
     @functools.cached_property
     def equilibrium(self):
-        """The case's mean equilibrium (`bagwec.statics.trajectory.solve_case`)."""
+        """The case's mean equilibrium (`bagwec.statics.trajectory.solve_case`).
+
+        A bag volume outside the device's is a `ScenarioError` naming the scenario file.
+        """
+        from bagwec.statics.chain import BagVolumeError
         from bagwec.statics.trajectory import solve_case
 
-        return solve_case(self.device, self.case)
+        try:
+            return solve_case(self.device, self.case)
+        except BagVolumeError as exc:
+            raise ScenarioError(f"{self.scenario.path}: {exc}") from None
 
     @functools.cached_property
     def trajectory(self):
