@@ -15,8 +15,10 @@ __all__ = ["register"]
 
 
 def _run(args) -> int:
+    from bagwec.config.paths import writable_dir
     from bagwec.workflow.batch import run_batch, summary_markdown
 
+    writable_dir(args.out, "--out")  # before the runs, not at the end
     summaries = run_batch(args.scenarios, args.out, jobs=args.jobs, shorten=args.short,
                           fmu=False if args.no_fmu else None, max_seas=args.max_seas,
                           stream=None if args.quiet else sys.stderr)

@@ -29,7 +29,7 @@ def _run(args) -> int:
         raise ValueError(f"--database: only with --hydro bem, got --hydro {args.hydro}")
     case = assemble(args.scenario, hydro=args.hydro, database=args.database)
     result = export_case(case, args.output, fmi_version=args.fmi,
-                         optimisation=args.optimisation)
+                         optimisation=args.optimisation, option="-o")
     summary = {"fmu": str(result.path), "fmu_bytes": result.fmu_bytes,
                "model_identifier": result.model_identifier, "guid": result.guid,
                "n_states": result.n_states, "generated_c_bytes": result.generated_c_bytes,

@@ -18,9 +18,12 @@ JSON_KEYS = ("database", "n_modes", "n_omega", "wall_time_s", "heave_natural_per
 
 
 def _run(args) -> int:
+    from bagwec.config.paths import writable_file
     from bagwec.hydro import bem as hydro
     from bagwec.workflow.case import assemble
 
+    if args.out is not None:
+        writable_file(args.out, "--out")  # before the BEM (minutes), not after
     start = time.perf_counter()
     case = assemble(args.scenario, hydro="bem", progress=True)
     eq = case.equilibrium

@@ -18,9 +18,12 @@ __all__ = ["register"]
 
 
 def _run(args) -> int:
+    from bagwec.config.paths import writable_dir
     from bagwec.workflow.batch import verdict
     from bagwec.workflow.run import run
 
+    if args.out is not None:
+        writable_dir(args.out, "--out")  # before the stages, not at the end
     overrides = {}
     if args.no_fmu:
         overrides["fmu"] = False

@@ -42,7 +42,8 @@ def _run(args) -> int:
                     pto_law=args.pto_law, pto_quadratic=args.pto_quadratic)
     result = simulate_case(case, sea, duration=args.duration, dt=args.dt, rtol=args.rtol,
                            atol=args.atol, compiled=args.compiled,
-                           progress=not args.json and not args.quiet, out=args.out)
+                           progress=not args.json and not args.quiet, out=args.out,
+                           option="--")
     summary = {"sea": sea.label, **result.summary()}
     if args.out is not None:
         summary["out"] = str(args.out)

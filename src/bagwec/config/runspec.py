@@ -52,7 +52,7 @@ from numbers import Integral, Real
 from bagwec.config.scenario import ScenarioError
 
 __all__ = ["SeaState", "RunSettings", "SEA_KEYS", "RUN_KEYS", "sea_states", "run_settings",
-           "SEA_DEFAULTS", "DEFAULT_SEA"]
+           "SEA_DEFAULTS", "DEFAULT_SEA", "SIMULATE_KEYS", "MAX_SAMPLES", "check_simulation"]
 
 SEA_KINDS = ("jonswap", "regular", "calm")
 #: key -> (kind, lower, upper, unit, meaning); lower/upper are inclusive bounds
@@ -88,6 +88,17 @@ RUN_KEYS = {
     "tol_fmu": ("real", 1e-6, 1.0, "", "FMU vs nonlinear tolerance"),
 }
 HYDRO_KINDS = ("bem", "strip")
+#: The numbers of one time-domain run (``bagwec simulate``, `bagwec.workflow.simulate`):
+#: key -> the spec of `RUN_KEYS` (kind, lower, upper, unit, meaning), inclusive bounds.
+SIMULATE_KEYS = {
+    "duration": ("real", 1e-3, 1e6, "s", "simulated time"),
+    "dt": RUN_KEYS["dt_s"][:4] + ("output interval",),
+    "rtol": RUN_KEYS["rtol"],
+    "atol": RUN_KEYS["atol"],
+}
+#: Most output samples (duration / dt) of one run: its arrays stay below about 1 GB
+#: (3 h at dt 0.01 s is 1.08e6).
+MAX_SAMPLES = 2e6
 
 #: The one table of sea defaults, used by every command (``bagwec run`` / ``simulate``, the
 #: FMU's parameter start values): small waves of the model scale, in the linear regime.
@@ -216,6 +227,39 @@ def _check(where: str, key: str, value, spec):
         raise ScenarioError(f"{where}.{key} = {value!r}: must be in [{lo:g}, {hi:g}]{u} "
                             f"({meaning})")
     return int(value) if kind == "int" else float(value)
+
+
+def check_simulation(*, duration, dt, rtol, atol, option: str = "") -> None:
+    """Check the numbers of one time-domain run against `SIMULATE_KEYS` and `MAX_SAMPLES`.
+
+    Parameters
+    ----------
+    duration, dt : float
+        Simulated time and output interval [s].
+    rtol, atol : float
+        CVODES tolerances.
+    option : str
+        Prefix of the names in the messages: ``"--"`` for the command line's options.
+
+    Raises
+    ------
+    ScenarioError
+        ``"<option><name> = <value>: must be in [lo, hi] <unit> (<meaning>)"``.
+    """
+    values = {"duration": duration, "dt": dt, "rtol": rtol, "atol": atol}
+    for key, value in values.items():
+        kind, lo, hi, unit, meaning = SIMULATE_KEYS[key]
+        ok = (not isinstance(value, bool) and isinstance(value, Real)
+              and math.isfinite(value) and lo <= value <= hi)
+        if not ok:
+            shown = f"{value:g}" if isinstance(value, Real) else repr(value)
+            raise ScenarioError(f"{option}{key} = {shown}: must be a number in "
+                                f"[{lo:g}, {hi:g}]{f' [{unit}]' if unit else ''} ({meaning})")
+    samples = duration / dt
+    if samples > MAX_SAMPLES:
+        raise ScenarioError(f"{option}duration / {option}dt = {samples:.3g} output samples: must "
+                            f"be <= {MAX_SAMPLES:g} (the run's arrays in memory); a larger "
+                            f"{option}dt or a shorter {option}duration")
 
 
 def _unknown(where: str, table: dict, allowed) -> None:

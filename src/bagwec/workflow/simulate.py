@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from bagwec.config.runspec import SeaState
+from bagwec.config.paths import writable_file
+from bagwec.config.runspec import SeaState, check_simulation
 from bagwec.timedomain.integrate import SimulationResult, save_run, simulate
 from bagwec.timedomain.waves import REPEAT_FACTOR, RegularWave, jonswap_wave
 from bagwec.workflow.case import CaseAssembly
@@ -64,7 +65,7 @@ def sea_attributes(sea: SeaState) -> dict:
 def simulate_case(case: CaseAssembly, sea: SeaState, *, duration: float, dt: float = 0.05,
                   rtol: float = 1e-4, atol: float = 1e-7, compiled: bool | None = None,
                   progress: bool = False, repeat_period: float | None = None,
-                  out=None) -> SimulationResult:
+                  out=None, option: str = "") -> SimulationResult:
     """Run a case's nonlinear model from its mean equilibrium in one sea state.
 
     Parameters
@@ -85,12 +86,23 @@ def simulate_case(case: CaseAssembly, sea: SeaState, *, duration: float, dt: flo
         Of a JONSWAP realisation [s] (default REPEAT_FACTOR times ``duration``).
     out : path, optional
         netCDF file to write.
+    option : str
+        Prefix of the argument names in error messages (``"--"`` for ``bagwec simulate``).
+
+    Raises
+    ------
+    ScenarioError, PathError
+        (ValueErrors) A number out of `bagwec.config.runspec.SIMULATE_KEYS`, or an ``out``
+        that cannot be written: checked before the model is built.
     """
     if not isinstance(case, CaseAssembly):
         raise ValueError(f"case: {type(case).__name__}: must be a CaseAssembly "
                          "(bagwec.workflow.case.assemble)")
     if not isinstance(sea, SeaState):
         raise ValueError(f"sea: {type(sea).__name__}: must be a bagwec.config.runspec.SeaState")
+    check_simulation(duration=duration, dt=dt, rtol=rtol, atol=atol, option=option)
+    if out is not None:
+        writable_file(out, f"{option}out")
     model = case.nonlinear
     if repeat_period is None:
         repeat_period = REPEAT_FACTOR * duration
