@@ -508,7 +508,7 @@ def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=
             best = cand
             break
     if best is None:
-        raise ValueError("fit_radiation: vector fitting failed at every order")
+        raise RuntimeError("fit_radiation: vector fitting failed at every order")
     if "passivity_margin" not in best:  # the best order was not the checked one
         weight = vf.fit_weights(omega, k_sub, band)[0]
         gam, enforced, min_eig = vf.enforce_passivity(
