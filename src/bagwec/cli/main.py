@@ -175,6 +175,18 @@ def _quiet_stdout() -> None:
         pass
 
 
+def _interrupted(exc: BaseException) -> bool:
+    """A KeyboardInterrupt in the exception's chain: Ctrl-C inside a C extension (CasADi,
+    NumPy) can surface as ``SystemError: ... returned a result with an exception set``."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 def _close_progress_bars() -> None:
     """Close the tqdm bars an exception left open: their last redraw (at exit) would
     otherwise land after the message, and the message on the bar's line."""
@@ -184,6 +196,14 @@ def _close_progress_bars() -> None:
             bar.close()
         except Exception:  # a bar in a bad state must not hide the error  # noqa: BLE001
             pass
+
+
+def _interrupt(args) -> int:
+    _close_progress_bars()
+    if getattr(args, "debug", False):
+        traceback.print_exc()
+    print("bagwec: interrupted", file=sys.stderr)
+    return EXIT_INTERRUPTED
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -200,15 +220,13 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.flush()
         return EXIT_OK if status is None else int(status)
     except KeyboardInterrupt:
-        _close_progress_bars()
-        if getattr(args, "debug", False):
-            traceback.print_exc()
-        print("bagwec: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return _interrupt(args)
     except BrokenPipeError:
         _quiet_stdout()
         return EXIT_BROKEN_PIPE
     except Exception as exc:
+        if _interrupted(exc):
+            return _interrupt(args)
         _close_progress_bars()
         status, message = describe_failure(exc, getattr(args, "command", "") or "")
         if getattr(args, "debug", False):
