@@ -31,6 +31,7 @@ import errno
 import importlib
 import os
 import re
+import signal
 import subprocess
 import sys
 import traceback
@@ -175,9 +176,38 @@ def _quiet_stdout() -> None:
         pass
 
 
+class _SigintWatch:
+    """Remember a SIGINT while main runs (then raise KeyboardInterrupt, as Python does).
+
+    Ctrl-C inside a C extension does not always come out as a KeyboardInterrupt: CasADi's
+    argument conversion turns it into ``NotImplementedError: Wrong number or type of
+    arguments``, the interpreter into ``SystemError: ... returned a result with an exception
+    set``. Whatever comes out after a SIGINT is the interrupt.
+    """
+
+    def __init__(self):
+        self.seen = False
+        self.previous = None
+
+    def __enter__(self):
+        try:
+            self.previous = signal.signal(signal.SIGINT, self._handler)
+        except ValueError:  # not the main thread: no handler, Python's own behaviour
+            self.previous = None
+        return self
+
+    def _handler(self, signum, frame):
+        self.seen = True
+        raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+        return False
+
+
 def _interrupted(exc: BaseException) -> bool:
-    """A KeyboardInterrupt in the exception's chain: Ctrl-C inside a C extension (CasADi,
-    NumPy) can surface as ``SystemError: ... returned a result with an exception set``."""
+    """A KeyboardInterrupt in the exception's chain (see `_SigintWatch`)."""
     seen = set()
     while exc is not None and id(exc) not in seen:
         if isinstance(exc, KeyboardInterrupt):
@@ -208,6 +238,11 @@ def _interrupt(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (`EPILOG`: 0, 1, 2, 130 or 141)."""
+    with _SigintWatch() as sigint:
+        return _main(argv, sigint)
+
+
+def _main(argv, sigint: _SigintWatch) -> int:
     args = None
     try:
         parser = build_parser()
@@ -225,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
         _quiet_stdout()
         return EXIT_BROKEN_PIPE
     except Exception as exc:
-        if _interrupted(exc):
+        if sigint.seen or _interrupted(exc):
             return _interrupt(args)
         _close_progress_bars()
         status, message = describe_failure(exc, getattr(args, "command", "") or "")
