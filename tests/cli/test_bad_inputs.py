@@ -200,6 +200,14 @@ ROWS = {
         lambda tmp, ro: ["hydro", str(write_case(tmp, replace={"bag_volume_L": "11.0"})),
                          "--out", str(ro / "x.nc")], 2,
         ("--out", "{ro}", "cannot write in folder")),
+    "rao --plot a folder": Row(
+        lambda tmp, ro: ["rao", str(write_case(tmp)), "--periods", "1:2:3", "--plot",
+                         str(tmp)], 2,
+        ("--plot", "{tmp}", "is a folder")),
+    "fit --plot in a read-only folder": Row(
+        lambda tmp, ro: ["fit", str(write_case(tmp, replace={"bag_volume_L": "11.0"})),
+                         "--plot", str(ro / "fit.png")], 2,
+        ("--plot", "{ro}", "cannot write in folder")),
     "read-only BEM cache": Row(
         lambda tmp, ro: ["hydro", str(write_case(tmp, replace={"bag_volume_L": "11.0"}))], 2,
         ("cache folder", "BAGWEC_CACHE_DIR", "not writable"),

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from bagwec.cli.common import print_json
+from bagwec.config.paths import writable_file
 
 __all__ = ["register", "fit_summary", "fit_scenario"]
 
@@ -62,6 +63,8 @@ def _run(args) -> int:
         transform = np.load(args.transform)
     if not 0 < args.max_rel_error < 1:
         raise ValueError(f"--max-rel-error = {args.max_rel_error}: must be in (0, 1)")
+    if args.plot is not None:
+        writable_file(args.plot, "--plot")  # before a BEM the database may need
     fit = fit_scenario(args.scenario, database=args.database, transform=transform,
                        max_rel_error=args.max_rel_error)
     if args.plot is not None:

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from bagwec.cli.common import print_json
+from bagwec.config.paths import writable_file
 from bagwec.plotting.rao import plot_figure10
 
 __all__ = ["register", "parse_periods", "rao_summary"]
@@ -91,6 +92,8 @@ def _run(args) -> int:
         raise ValueError("--database: allowed with one SCENARIO only")
     if args.tubes is not None and args.tubes < 1:
         raise ValueError(f"--tubes = {args.tubes}: must be >= 1")
+    if args.plot is not None:
+        writable_file(args.plot, "--plot")  # before a BEM the database may need
     datasets = [_response_of(p, args, periods) for p in args.scenario]
     for ds in datasets:
         if float(ds["static_stiffness_min"]) < 0:

@@ -10,9 +10,12 @@ __all__ = ["register"]
 
 
 def _run(args) -> int:
+    from bagwec.config.paths import writable_file
     from bagwec.config.scenario import load_scenario
     from bagwec.statics.trajectory import trajectory
 
+    if args.plot:
+        writable_file(args.plot, "--plot")
     scenario = load_scenario(args.scenario)
     device = scenario.device
     traj = trajectory(device, n_points=args.points)
