@@ -124,7 +124,7 @@ def test_export_fmu_refuses_a_statically_unstable_device(tmp_path, capsys):
     status = main(["export-fmu", str(path), "-o", str(out), "--hydro", "synthetic"])
     err = capsys.readouterr().err
     assert status == 1 and not out.exists()
-    assert (f"bagwec export-fmu: error: {path}: case M: the mean equilibrium is statically "
+    assert (f"bagwec: error: {path}: case M: the mean equilibrium is statically "
             "unstable (smallest quasi-static stiffness -10.2 N/m < 0 with the PTO open") in err
     assert "tanks 20+3 of 220 L" in err and "--force" in err
 

@@ -43,7 +43,7 @@ def _need_mingw():
                     "gcc-mingw-w64-x86-64)")
 
 
-def test_missing_cross_compiler_is_named(monkeypatch):
+def test_missing_cross_compiler_is_named(monkeypatch, tmp_path, capsys):
     """No mingw-w64: a clear error naming the compiler and the Debian package, before any
     code generation."""
     import bagwec.fmu.export as ex
@@ -56,9 +56,11 @@ def test_missing_cross_compiler_is_named(monkeypatch):
         ex.platform_compiler("win32")
     from bagwec.cli.main import main
 
-    with pytest.raises(RuntimeError, match="gcc-mingw-w64-x86-64"):
-        main(["export-fmu", str(scenario_path("M")), "-o", "never.fmu", "--hydro", "strip",
-              "--platforms", "linux64,win64"])
+    status = main(["export-fmu", str(scenario_path("M")), "-o", str(tmp_path / "never.fmu"),
+                   "--hydro", "strip", "--platforms", "linux64,win64"])
+    err = capsys.readouterr().err
+    assert status == 1 and err.startswith("bagwec: error:") and "gcc-mingw-w64-x86-64" in err
+    assert "Traceback" not in err and not (tmp_path / "never.fmu").exists()
 
 
 @pytest.fixture(scope="module")

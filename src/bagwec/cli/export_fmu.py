@@ -43,9 +43,9 @@ def _run(args) -> int:
     try:
         result = export_case(case, args.output, fmi_version=args.fmi,
                              optimisation=args.optimisation, force=args.force,
-                             platforms=platforms)
+                             platforms=platforms, option="-o")
     except UnstableEquilibriumError as exc:
-        print(f"bagwec export-fmu: error: {exc}", file=sys.stderr)
+        print(f"bagwec: error: {exc}", file=sys.stderr)
         return 1
     summary = {"fmu": str(result.path), "fmu_bytes": result.fmu_bytes,
                "model_identifier": result.model_identifier, "guid": result.guid,

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from bagwec.cli.common import plot_path, print_json
+from bagwec.config.paths import writable_file
 
 __all__ = ["register", "fit_summary", "fit_scenario"]
 
@@ -63,6 +64,8 @@ def _run(args) -> int:
     if not 0 < args.max_rel_error < 1:
         raise ValueError(f"--max-rel-error = {args.max_rel_error}: must be in (0, 1)")
     plot = None if args.plot is None else plot_path(args.plot)
+    if plot is not None:
+        writable_file(plot, "--plot")  # before a BEM the database may need
     fit = fit_scenario(args.scenario, database=args.database, transform=transform,
                        max_rel_error=args.max_rel_error)
     written = None

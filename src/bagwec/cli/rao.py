@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from bagwec.cli.common import plot_path, print_json
+from bagwec.config.paths import writable_file
 from bagwec.plotting.rao import plot_figure10
 
 __all__ = ["register", "parse_periods", "rao_summary"]
@@ -123,6 +124,8 @@ def _run(args) -> int:
     if args.tubes is not None and args.tubes < 1:
         raise ValueError(f"--tubes = {args.tubes}: must be >= 1")
     plot = None if args.plot is None else plot_path(args.plot)
+    if plot is not None:
+        writable_file(plot, "--plot")  # before a BEM the database may need
     results = [_response_of(p, args, periods) for p in args.scenario]
     datasets = [ds for _, ds in results]
     for ds in datasets:

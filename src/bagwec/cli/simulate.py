@@ -179,7 +179,7 @@ def _run(args) -> int:
     result = simulate_case(case, sea, duration=args.duration, dt=settings["dt"],
                            rtol=settings["rtol"], atol=settings["atol"],
                            compiled=args.compiled, progress=not args.json and not args.quiet,
-                           out=args.out)
+                           out=args.out, option="--")
     summary = {"sea": sea.label, "sea_source": source, "sea_index": index,
                **result.summary(), "dt_s": settings["dt"], "rtol": settings["rtol"],
                "atol": settings["atol"]}

@@ -14,10 +14,13 @@ __all__ = ["register"]
 
 
 def _run(args) -> int:
+    from bagwec.config.paths import writable_file
     from bagwec.statics.trajectory import trajectory
     from bagwec.workflow.case import assemble
 
     plot = None if args.plot is None else plot_path(args.plot)
+    if plot is not None:
+        writable_file(plot, "--plot")
     case = assemble(args.scenario)  # [sea] and [run] checked
     case.equilibrium  # [case] branch checked against the statics
     device = case.device

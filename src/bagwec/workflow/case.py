@@ -36,7 +36,7 @@ import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from bagwec.config.scenario import Scenario, load_scenario
+from bagwec.config.scenario import Scenario, ScenarioError, load_scenario
 
 __all__ = ["assemble", "settings_database", "CaseAssembly", "DatabaseRecord", "LinearCase",
            "HYDRO_SOURCES", "DATABASE_ORIGINS"]
@@ -173,10 +173,16 @@ class CaseAssembly:
         bagwec.statics.trajectory.BranchMismatchError
             (a ValueError) If the scenario's ``[case] branch`` is not the section of the S
             trajectory the mean bag volume lies on (naming the file and both sections).
+        ScenarioError
+            A bag volume outside the device's (naming the scenario file and the range).
         """
+        from bagwec.statics.chain import BagVolumeError
         from bagwec.statics.trajectory import solve_case
 
-        return solve_case(self.device, self.case, where=str(self.scenario.path))
+        try:
+            return solve_case(self.device, self.case, where=str(self.scenario.path))
+        except BagVolumeError as exc:
+            raise ScenarioError(f"{self.scenario.path}: {exc}") from None
 
     @functools.cached_property
     def trajectory(self):

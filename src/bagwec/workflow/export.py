@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import warnings
 
+from bagwec.config.paths import writable_file
 from bagwec.fmu.export import ExportResult, export_fmu, model_identifier_for
 from bagwec.workflow.case import CaseAssembly
 
@@ -61,8 +62,11 @@ def stability_problem(case: CaseAssembly) -> str | None:
 
 def export_case(case: CaseAssembly, path, *, fmi_version: int = 2,
                 optimisation: str = "-O2", force: bool = False,
-                platforms=("linux64",)) -> ExportResult:
+                platforms=("linux64",), option: str = "path") -> ExportResult:
     """Export a case's nonlinear model as an FMU (FMI 2.0 or 3.0, ME + CS) at ``path``.
+
+    ``path`` is checked first (`bagwec.config.paths.writable_file`; ``option`` names it in
+    the message, e.g. ``"-o"``), before the model is built and compiled.
 
     Parameters
     ----------
@@ -78,6 +82,8 @@ def export_case(case: CaseAssembly, path, *, fmi_version: int = 2,
     platforms : tuple of str
         Binaries to build: "linux64", "win64" (`bagwec.fmu.export.PLATFORMS`; win64 with
         mingw-w64).
+    option : str
+        The name of ``path`` in error messages.
 
     Raises
     ------
@@ -90,6 +96,7 @@ def export_case(case: CaseAssembly, path, *, fmi_version: int = 2,
                          "(bagwec.workflow.case.assemble)")
     if fmi_version not in (2, 3):
         raise ValueError(f"fmi_version = {fmi_version!r}: must be 2 or 3")
+    writable_file(path, option)
     problem = stability_problem(case)
     if problem is not None:
         if not force:
