@@ -56,9 +56,10 @@ typedef struct {
  * padded to BW_NXP rows: the products are axpy loops of fixed length that the compiler
  * vectorises. */
 #define BW_NXP (((BW_NX) + 3) / 4 * 4)
-#define BW_N_ETD_SLOTS 2
+#define BW_N_ETD_SLOTS 4
 typedef struct {
     double h;            /* <= 0: empty */
+    double g;            /* PTO conductance of the linearisation L the matrices are for */
     unsigned long used;  /* last use (the least recently used slot is replaced) */
     double a1[BW_NX * BW_NXP], a2[BW_NX * BW_NXP], b0[BW_NX * BW_NXP];
 } bw_etd_slot;

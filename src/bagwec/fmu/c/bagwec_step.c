@@ -17,23 +17,40 @@ static void follow_epoch(bw_model *m) {
     w->epoch = m->epoch;
 }
 
-/* L for the conductance g (the step matrices of another L are void); 0 ok */
+/* L for the conductance g in w->jac; 0 ok */
 static int linearise(bw_model *m, double g) {
     bw_step_work *w = &m->step;
-    int k, rc = bw_model_jacobian(m, g, w->jac);
-    w->jac_g = g;
-    for (k = 0; k < BW_N_ETD_SLOTS; k++) w->slot[k].h = -1.0;
+    int rc = bw_model_jacobian(m, g, w->jac);
+    w->jac_g = rc == 0 ? g : -1.0;
     return rc;
 }
 
-/* the step matrices A1, A2, B0 for step h (cached in the least recently used slot) */
-static const bw_etd_slot *etd_matrices(bw_step_work *w, double h) {
+/* Relinearise when the effective PTO conductance g moved relatively by more than
+ * BW_RELIN_TOL from the conductance g_lin of the linearisation in use, in either direction
+ * (|g - g_lin| > tol max(g, g_lin)), unless the change is below BW_RELIN_FLOOR times the
+ * nominal conductance (negligible in absolute terms; g = 0 <-> tiny g). */
+#define BW_RELIN_TOL 0.05
+#define BW_RELIN_FLOOR 1e-3
+int bw_step_needs_relinearisation(double g, double g_lin, double g_nominal) {
+    double d = fabs(g - g_lin);
+    if (g_lin < 0.0) return 1;
+    return d > BW_RELIN_TOL * fmax(g, g_lin) && d > BW_RELIN_FLOOR * g_nominal;
+}
+
+/* the step matrices A1, A2, B0 for step h on L at conductance g (cached, the least
+ * recently used slot replaced); NULL if L or the matrix functions are not finite */
+static const bw_etd_slot *etd_matrices(bw_model *m, double h, double g) {
+    bw_step_work *w = &m->step;
     bw_etd_slot *sl = &w->slot[0];
     int k, q, i, j, n;
     for (k = 0; k < BW_N_ETD_SLOTS; k++) {
-        if (w->slot[k].h == h) { w->slot[k].used = ++w->slot_clock; return &w->slot[k]; }
+        if (w->slot[k].h == h && w->slot[k].g == g) {
+            w->slot[k].used = ++w->slot_clock;
+            return &w->slot[k];
+        }
         if (w->slot[k].used < sl->used) sl = &w->slot[k];
     }
+    if (w->jac_g != g && linearise(m, g) != 0) return NULL;
     for (q = 0; q < BW_NX * BW_NX; q++) w->hl[q] = h * w->jac[q];
     if (bagwec_phi_functions(w->hl, BW_NX, w->phi_e, w->phi_1, w->phi_2, w->phi_work) != 0)
         return NULL;
@@ -50,6 +67,7 @@ static const bw_etd_slot *etd_matrices(bw_step_work *w, double h) {
             sl->b0[j * BW_NXP + i] = b0;
         }
     sl->h = h;
+    sl->g = g;
     sl->used = ++w->slot_clock;
     return sl;
 }
@@ -83,7 +101,6 @@ static int etd2_step(bw_model *m, const bw_etd_slot *mat, double t, double *x, d
 }
 
 bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
-    bw_step_work *w = &m->step;
     double x_save[BW_NX];
     double h_max = bw_model_max_step(m), h, g, g_nominal = bw_model_nominal_pto_conductance(m);
     const bw_etd_slot *mat;
@@ -96,18 +113,16 @@ bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
                               "time %.12g", fn, t, m->s.time);
     follow_epoch(m);
     memcpy(x_save, m->s.x, sizeof(x_save));
-    /* linearisation: at the conductance in use unless pto_control moved it by more than
-     * max(g_lin, nominal conductance) (explicit treatment of a large change is unstable) */
+    /* linearisation: kept while the effective conductance stays within a relative
+     * BW_RELIN_TOL of the one of L (the difference is treated explicitly in N) */
     g = bw_model_pto_conductance(m);
-    if (m->s.g_lin < 0.0 || fabs(g - m->s.g_lin) > fmax(m->s.g_lin, g_nominal))
-        m->s.g_lin = g;
-    if (w->jac_g != m->s.g_lin && linearise(m, m->s.g_lin) != 0)
-        return bw_model_error(m, "%s: non-finite Jacobian at the equilibrium", fn);
+    if (bw_step_needs_relinearisation(g, m->s.g_lin, g_nominal)) m->s.g_lin = g;
     n = (long)ceil(H / h_max - 1e-9);
     if (n < 1) n = 1;
     h = H / (double)n;
-    mat = etd_matrices(w, h);
-    if (!mat) return bw_model_error(m, "%s: matrix exponential of h L not finite", fn);
+    mat = etd_matrices(m, h, m->s.g_lin);
+    if (!mat) return bw_model_error(m, "%s: Jacobian at the equilibrium or matrix exponential "
+                                    "of h L not finite", fn);
     for (i = 0; i < n; i++) {
         if (etd2_step(m, mat, t + (double)i * h, m->s.x, h) != 0) {
             memcpy(m->s.x, x_save, sizeof(x_save));

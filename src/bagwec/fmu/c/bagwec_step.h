@@ -21,6 +21,9 @@
  * most the parameter step_size. BW_OK; BW_DISCARD if the state left the model's domain or
  * a validity limit (logged, the state kept at t, the simulation marked terminated);
  * BW_ERROR for an invalid call (fn names the FMI function in the message). */
+/* Does the step relinearise for conductance g, L being at g_lin (< 0: none)? */
+int bw_step_needs_relinearisation(double g, double g_lin, double g_nominal);
+
 bw_status bw_do_step(bw_model *m, double t, double H, const char *fn);
 
 #endif
