@@ -66,3 +66,118 @@ def test_pto_control_pulse_up_and_down_relinearises(built):  # noqa: F811
             assert err < 0.01, (name, history, err)
 
 
+
+
+def _error(fmu, messages, call, *words):
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2Error
+
+    with pytest.raises(FMICallException) as err:
+        call()
+    assert err.value.status == fmi2Error
+    assert all(w in messages[-1][2] for w in words), messages[-1]
+
+
+def test_do_step_rules(built):  # noqa: F811
+    """doStep beyond the stop time, with a non-finite or negative communication point or
+    step size, or one needing more than BW_MAX_SUBSTEPS sub-steps: fmi2Error with a message
+    (a NaN communication point returned fmi2Discard, 1e12 s hung, 1e18 s overflowed)."""
+    import time
+
+    fmu, vr, messages, _cb = _slave(built)
+    fmu.setupExperiment(startTime=0.0, stopTime=1.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 0.5)
+    nan, inf = float("nan"), float("inf")
+    _error(fmu, messages, lambda: fmu.doStep(nan, 0.05), "fmi2DoStep", "not finite")
+    _error(fmu, messages, lambda: fmu.doStep(inf, 0.05), "not finite")
+    _error(fmu, messages, lambda: fmu.doStep(-1.0, 0.05), "differs from the FMU time")
+    for h in (nan, inf, -0.05, 0.0):
+        _error(fmu, messages, lambda: fmu.doStep(0.5, h), "communicationStepSize")
+    _error(fmu, messages, lambda: fmu.doStep(0.5, 0.6), "beyond the stop time 1")
+    fmu.doStep(0.5, 0.5)  # up to the stop time exactly
+    fmu.freeInstance()
+    fmu, vr, messages, _cb = _slave(built)
+    _start(fmu, vr)
+    t0 = time.perf_counter()
+    for h in (1e12, 1e18, 1e300):
+        _error(fmu, messages, lambda: fmu.doStep(0.0, h), "sub-steps", "allowed")
+    assert time.perf_counter() - t0 < 1.0
+    fmu.doStep(0.0, 0.05)  # the refused calls changed nothing
+    fmu.freeInstance()
+
+
+def test_model_exchange_limit_logged_once(built):  # noqa: F811
+    """A validity limit left in Model Exchange is logged once, although both
+    fmi2CompletedIntegratorStep and the event update (fmi2NewDiscreteStates) report it
+    (twice before)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Model
+
+    md = read_model_description(built["path"])
+    folder = built.setdefault("unzipped", extract(built["path"]))
+    _cs, _vr, messages, cb = _slave(built)  # for its logger and callbacks
+    fmu = FMU2Model(guid=md.guid, unzipDirectory=folder,
+                    modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me")
+    fmu.instantiate(callbacks=cb)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.enterContinuousTimeMode()
+    n = md.numberOfContinuousStates
+    from ctypes import c_double
+
+    buf = (c_double * n)()
+    fmu.fmi2GetContinuousStates(fmu.component, buf, n)
+    x = np.array(buf[:])
+    x[0] += 50.0  # draught far out: a validity limit
+    fmu.fmi2SetContinuousStates(fmu.component, (c_double * n)(*x), n)
+    before = len(messages)
+    _enter, terminate = fmu.completedIntegratorStep()
+    assert terminate
+    fmu.enterEventMode()
+    info = fmu.newDiscreteStates()
+    assert info[1]  # terminateSimulation
+    logged = [m for m in messages[before:] if "validity limit" in m[2]]
+    assert len(logged) == 1, messages[before:]
+    fmu.freeInstance()
+    _cs.freeInstance()
+
+
+def test_serialized_state_restores_into_a_fresh_instance(built):  # noqa: F811
+    """The serialised FMU state holds the parameters and the sea: deserialised into a fresh
+    instance (no parameter set, not initialised) it continues bit for bit; another FMU's
+    state or a damaged buffer is refused with a message."""
+    from fmpy.fmi1 import FMICallException
+
+    names = ("z_float", "p1", "tension", "eta")
+    start = {"wave_amplitude": 0.0, "hs": 0.03, "tp": 1.4, "gamma": 2.0, "ramp_time": 4.0,
+             "wave_duration": 600.0, "wave_dt": 0.2, "step_size": 0.02,
+             "pto_conductance": 2e-5}
+    for ints in ({"wave_mode": 1, "seed": 7}, {"wave_mode": 0}):
+        fmu, vr, _m, _cb = _slave(built, "a")
+        _start(fmu, vr, {**start, "wave_amplitude": 0.01} if ints["wave_mode"] == 0 else start,
+               ints)
+        for i in range(60):
+            fmu.doStep(i * 0.05, 0.05)
+        fmu.setReal([vr["pto_control"]], [0.5])
+        blob = fmu.serializeFMUstate(fmu.getFMUstate())
+        first = [fmu.doStep(3.0 + i * 0.05, 0.05) or fmu.getReal([vr[k] for k in names])
+                 for i in range(60)]
+        fresh, _, messages, _cb2 = _slave(built, "b")
+        state = fresh.deSerializeFMUstate(blob)
+        fresh.setFMUstate(state)
+        again = [fresh.doStep(3.0 + i * 0.05, 0.05) or fresh.getReal([vr[k] for k in names])
+                 for i in range(60)]
+        assert np.array_equal(np.array(first), np.array(again)), ints
+        # a damaged buffer, a truncated one, another FMU's (other GUID)
+        bad = bytearray(blob)
+        bad[len(bad) // 2] ^= 0x55
+        for data, words in ((bytes(bad), "corrupt"), (blob[:-8], "bytes"),
+                            (blob.replace(b"{", b"[", 1), "another FMU")):
+            with pytest.raises(FMICallException):
+                fresh.deSerializeFMUstate(data)
+            assert words in messages[-1][2], messages[-1]
+        for f in (fmu, fresh):
+            f.freeInstance()

@@ -280,8 +280,9 @@ void fmi2FreeInstance(fmi2Component comp) {
 fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean tol_defined, fmi2Real tol,
                                fmi2Real start, fmi2Boolean stop_defined, fmi2Real stop) {
     BEGIN(SetupExperiment);
-    (void)tol_defined; (void)tol; (void)stop_defined; (void)stop;  /* fixed-step / importer */
+    (void)tol_defined; (void)tol;  /* fixed-step / importer */
     bw_model_set_start_time(&c->m, start);
+    bw_model_set_stop_time(&c->m, stop_defined, stop);
     return fmi2OK;
 }
 

@@ -279,8 +279,9 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tol_de
                                        fmi3Float64 tol, fmi3Float64 start,
                                        fmi3Boolean stop_defined, fmi3Float64 stop) {
     BEGIN(EnterInitializationMode);
-    (void)tol_defined; (void)tol; (void)stop_defined; (void)stop;  /* fixed-step / importer */
+    (void)tol_defined; (void)tol;  /* fixed-step / importer */
     bw_model_set_start_time(&c->m, start);
+    bw_model_set_stop_time(&c->m, stop_defined, stop);
     c->m.s.phase = ST_INIT;
     return fmi3OK;
 }

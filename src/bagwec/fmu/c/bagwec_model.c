@@ -181,6 +181,8 @@ static void set_defaults(bw_model *m) {
     m->wave_mode = BW_WAVE_MODE_DEFAULT;
     m->seed = BW_SEED_DEFAULT;
     m->s.g_lin = -1.0;
+    m->stop_defined = 0;
+    m->stop_time = 0.0;
     invalidate(m);
 }
 
@@ -215,6 +217,11 @@ void bw_model_set_start_time(bw_model *m, double start) {
     m->s.last_time = start;
 }
 
+void bw_model_set_stop_time(bw_model *m, int defined, double stop) {
+    m->stop_defined = defined ? 1 : 0;
+    m->stop_time = stop;
+}
+
 /* ---------------------------------------------------------------- checks */
 /* integer range check through long long: the limits may be those of the int type itself */
 static int in_int_range(long long v, long long lo, long long hi) { return v >= lo && v <= hi; }
@@ -240,6 +247,25 @@ static bw_status check_seed(bw_model *m, int v) {
     return BW_OK;
 }
 
+/* the JONSWAP sea of the parameters (wave_mode 1) */
+static bw_status build_sea(bw_model *m, const char *fn) {
+    int rc;
+    rc = bagwec_sea_init(&m->sea, m->par[BW_P_HS], m->par[BW_P_TP], m->par[BW_P_GAMMA],
+                         (uint64_t)m->seed, m->par[BW_P_WAVE_DURATION], m->par[BW_P_WAVE_DT],
+                         m->par[BW_P_RAMP_TIME], BW_REPEAT_FACTOR, BW_JONSWAP_BAND_LO,
+                         BW_JONSWAP_BAND_HI, bw_omega_db, bw_x_re, bw_x_im, BW_NW,
+                         BW_NEXC, m->alloc);
+    if (rc != 0) {
+        bagwec_sea_free(&m->sea, m->release);
+        if (rc == -1) return bw_model_error(m, "%s: JONSWAP sea: out of memory", fn);
+        return bw_model_error(m, "%s: JONSWAP sea (hs, tp, wave_duration): no wave component "
+                              "in the band [0.5, 5] 2 pi / tp within the hydrodynamic "
+                              "table, or too many (code %d)", fn, rc);
+    }
+    m->sea_ok = 1;
+    return BW_OK;
+}
+
 bw_status bw_model_initialise(bw_model *m) {
     double omega = 2.0 * PI_D / m->par[BW_P_WAVE_PERIOD];
     int i;
@@ -254,21 +280,8 @@ bw_status bw_model_initialise(bw_model *m) {
                               m->par[BW_P_WAVE_PERIOD], omega, bw_omega_db[0],
                               bw_omega_db[BW_NW - 1]);
     if (m->wave_mode == 1) {
-        int rc;
         free_sea(m);
-        rc = bagwec_sea_init(&m->sea, m->par[BW_P_HS], m->par[BW_P_TP], m->par[BW_P_GAMMA],
-                             (uint64_t)m->seed, m->par[BW_P_WAVE_DURATION], m->par[BW_P_WAVE_DT],
-                             m->par[BW_P_RAMP_TIME], BW_REPEAT_FACTOR, BW_JONSWAP_BAND_LO,
-                             BW_JONSWAP_BAND_HI, bw_omega_db, bw_x_re, bw_x_im, BW_NW,
-                             BW_NEXC, m->alloc);
-        if (rc != 0) {
-            bagwec_sea_free(&m->sea, m->release);
-            if (rc == -1) return bw_model_error(m, "JONSWAP sea: out of memory");
-            return bw_model_error(m, "JONSWAP sea (hs, tp, wave_duration): no wave component "
-                                  "in the band [0.5, 5] 2 pi / tp within the hydrodynamic "
-                                  "table, or too many (code %d)", rc);
-        }
-        m->sea_ok = 1;
+        if (build_sea(m, "fmi*ExitInitializationMode") != BW_OK) return BW_ERROR;
     }
     make_parameters(m);
     invalidate(m);
@@ -424,6 +437,9 @@ bw_status bw_model_get_event_indicators(bw_model *m, double g[], size_t n, const
 bw_status bw_model_check_limits(bw_model *m) {
     int lim = bw_model_violated_limit(m, m->s.time, m->s.x);
     if (lim < 0) return BW_OK;
+    /* fmi*CompletedIntegratorStep and the event update both check: one message (the
+     * terminated flag is set only here and by a failed Co-Simulation step) */
+    if (m->s.terminated) return BW_WARNING;
     bw_model_log(m, BW_WARNING, "logLimits", "validity limit %s left at t = %.9g s: simulation "
                  "terminated", bw_model_limit_name(lim), m->s.time);
     m->s.terminated = 1;
@@ -469,17 +485,35 @@ bw_status bw_model_directional_derivative(bw_model *m, const unsigned int unknow
 
 /* ---------------------------------------------------------------- FMU state */
 bw_status bw_model_get_fmu_state(bw_model *m, void **state, const char *fn) {
-    bw_snapshot *s = *state ? (bw_snapshot *)*state
-                            : (bw_snapshot *)m->alloc(1, sizeof(bw_snapshot));
+    bw_fmu_state *s = *state ? (bw_fmu_state *)*state
+                             : (bw_fmu_state *)m->alloc(1, sizeof(bw_fmu_state));
     if (!s) return bw_model_error(m, "%s: out of memory", fn);
-    *s = m->s;
+    s->s = m->s;
+    memcpy(s->par, m->par, sizeof(s->par));
+    s->wave_mode = m->wave_mode;
+    s->seed = m->seed;
     *state = s;
     return BW_OK;
 }
 
+static int same_parameters(const bw_model *m, const bw_fmu_state *s) {
+    return memcmp(m->par, s->par, sizeof(m->par)) == 0 && m->wave_mode == s->wave_mode
+           && m->seed == s->seed;
+}
+
 bw_status bw_model_set_fmu_state(bw_model *m, const void *state, const char *fn) {
+    const bw_fmu_state *s = (const bw_fmu_state *)state;
     if (!state) return bw_model_error(m, "%s: null state", fn);
-    m->s = *(const bw_snapshot *)state;
+    if (!same_parameters(m, s) || (s->wave_mode == 1 && !m->sea_ok)) {
+        /* other parameters (or a fresh instance): take them, rebuild the sea */
+        memcpy(m->par, s->par, sizeof(m->par));
+        m->wave_mode = s->wave_mode;
+        m->seed = s->seed;
+        free_sea(m);
+        if (m->wave_mode == 1 && build_sea(m, fn) != BW_OK) return BW_ERROR;
+        invalidate(m);
+    }
+    m->s = s->s;
     make_parameters(m);
     m->u_valid = 0;
     return BW_OK;
@@ -489,27 +523,96 @@ void bw_model_free_fmu_state(bw_model *m, void **state) {
     if (state && *state) { m->release(*state); *state = NULL; }
 }
 
-/* serialised: a tag (this FMU's states only) and the snapshot */
-size_t bw_model_serialized_size(void) { return sizeof(unsigned) + sizeof(bw_snapshot); }
+/* Serialised FMU state: a header (magic, format version, this FMU's GUID, payload size),
+ * the bw_fmu_state and an FNV-1a checksum of all that. Another FMU's state (GUID, sizes)
+ * or a damaged buffer is refused with a message. */
+#define BW_SER_MAGIC 0x42575331u /* "BWS1" */
+#define BW_SER_VERSION 2u
+#define BW_SER_GUID 64
+typedef struct {
+    unsigned magic, version, tag;
+    char guid[BW_SER_GUID];
+    unsigned long long payload, n_x, n_par;
+} bw_ser_header;
+
+static unsigned long long fnv1a(const unsigned char *p, size_t n) {
+    unsigned long long h = 1469598103934665603ULL;
+    size_t i;
+    for (i = 0; i < n; i++) { h ^= p[i]; h *= 1099511628211ULL; }
+    return h;
+}
+
+static void make_header(bw_ser_header *h) {
+    memset(h, 0, sizeof(*h));
+    h->magic = BW_SER_MAGIC;
+    h->version = BW_SER_VERSION;
+    h->tag = BW_STATE_TAG;
+    strncpy(h->guid, BW_GUID, BW_SER_GUID - 1);
+    h->payload = sizeof(bw_fmu_state);
+    h->n_x = BW_NX;
+    h->n_par = BW_N_REAL_PAR;
+}
+
+size_t bw_model_serialized_size(void) {
+    return sizeof(bw_ser_header) + sizeof(bw_fmu_state) + sizeof(unsigned long long);
+}
 
 bw_status bw_model_serialize(bw_model *m, const void *state, void *bytes, size_t size,
                              const char *fn) {
-    unsigned tag = BW_STATE_TAG;
-    if (!state) return bw_model_error(m, "%s: null state", fn);
-    if (size < bw_model_serialized_size()) return bw_model_error(m, "%s: buffer too small", fn);
-    memcpy(bytes, &tag, sizeof(tag));
-    memcpy((unsigned char *)bytes + sizeof(tag), state, sizeof(bw_snapshot));
+    bw_ser_header h;
+    unsigned char *b = (unsigned char *)bytes;
+    unsigned long long sum;
+    size_t n = sizeof(h) + sizeof(bw_fmu_state);
+    if (!state || !bytes) return bw_model_error(m, "%s: null state or buffer", fn);
+    if (size < bw_model_serialized_size())
+        return bw_model_error(m, "%s: buffer of %lu bytes too small (%lu needed)", fn,
+                              (unsigned long)size, (unsigned long)bw_model_serialized_size());
+    make_header(&h);
+    memcpy(b, &h, sizeof(h));
+    memcpy(b + sizeof(h), state, sizeof(bw_fmu_state));
+    sum = fnv1a(b, n);
+    memcpy(b + n, &sum, sizeof(sum));
     return BW_OK;
 }
 
 bw_status bw_model_deserialize(bw_model *m, const void *bytes, size_t size, void **state,
                                const char *fn) {
-    unsigned tag;
-    if (size != bw_model_serialized_size()) return bw_model_error(m, "%s: wrong size", fn);
-    memcpy(&tag, bytes, sizeof(tag));
-    if (tag != BW_STATE_TAG) return bw_model_error(m, "%s: not a state of this FMU", fn);
-    if (!*state) *state = m->alloc(1, sizeof(bw_snapshot));
+    bw_ser_header h, want;
+    bw_fmu_state s;
+    const unsigned char *b = (const unsigned char *)bytes;
+    unsigned long long sum;
+    size_t n = sizeof(h) + sizeof(bw_fmu_state);
+    int i;
+    make_header(&want);
+    if (size < sizeof(h))
+        return bw_model_error(m, "%s: %lu bytes are not a serialised FMU state", fn,
+                              (unsigned long)size);
+    memcpy(&h, b, sizeof(h));
+    if (h.magic != BW_SER_MAGIC)
+        return bw_model_error(m, "%s: not a serialised bagwec FMU state (bad magic number)", fn);
+    h.guid[BW_SER_GUID - 1] = 0;
+    if (h.version != want.version || h.tag != want.tag || strcmp(h.guid, want.guid) != 0
+        || h.payload != want.payload || h.n_x != want.n_x || h.n_par != want.n_par)
+        return bw_model_error(m, "%s: the state is one of another FMU (GUID %s, %llu states, "
+                              "format %u); this FMU is %s with %d states, format %u", fn,
+                              h.guid, h.n_x, h.version, BW_GUID, BW_NX, BW_SER_VERSION);
+    if (size != bw_model_serialized_size())
+        return bw_model_error(m, "%s: %lu bytes, a state of this FMU has %lu", fn,
+                              (unsigned long)size, (unsigned long)bw_model_serialized_size());
+    memcpy(&sum, b + n, sizeof(sum));
+    if (sum != fnv1a(b, n))
+        return bw_model_error(m, "%s: corrupt state (checksum mismatch)", fn);
+    memcpy(&s, b + sizeof(h), sizeof(s));
+    for (i = 0; i < BW_N_REAL_PAR; i++)
+        if (!(s.par[i] >= bw_real_par_min[i] && s.par[i] <= bw_real_par_max[i]))
+            return bw_model_error(m, "%s: corrupt state (parameter %s = %g)", fn,
+                                  bw_real_par_names[i], s.par[i]);
+    if (!bw_all_finite(s.s.x, BW_NX) || !in_int_range(s.wave_mode, BW_WAVE_MODE_MIN,
+                                                      BW_WAVE_MODE_MAX)
+        || !in_int_range(s.seed, BW_SEED_MIN, BW_SEED_MAX))
+        return bw_model_error(m, "%s: corrupt state (state, wave_mode or seed)", fn);
+    if (!*state) *state = m->alloc(1, sizeof(bw_fmu_state));
     if (!*state) return bw_model_error(m, "%s: out of memory", fn);
-    memcpy(*state, (const unsigned char *)bytes + sizeof(tag), sizeof(bw_snapshot));
+    memcpy(*state, &s, sizeof(s));
     return BW_OK;
 }

@@ -38,10 +38,10 @@ typedef void (*bw_free_fn)(void *p);
 typedef void (*bw_log_fn)(void *env, bw_status status, const char *category,
                           const char *message);
 
-/* What fmi*GetFMUstate saves: the time, the continuous state, the inputs, the linearisation
- * in use and the front-end's interface state (an FMI 2 or FMI 3 state of bagwec_fmi2.c or
- * bagwec_fmi3.c, opaque here). Parameters are not part of it: they are fixed after
- * initialisation. */
+/* The dynamic part of what fmi*GetFMUstate saves: the time, the continuous state, the
+ * inputs, the linearisation in use and the front-end's interface state (an FMI 2 or FMI 3
+ * state of bagwec_fmi2.c or bagwec_fmi3.c, opaque here). The saved FMU state (bw_fmu_state)
+ * adds the parameters, so a state restored into a fresh instance continues the same run. */
 typedef struct {
     double time, last_time;
     double x[BW_NX];
@@ -51,6 +51,14 @@ typedef struct {
     int terminated;
     int phase;
 } bw_snapshot;
+
+/* An FMU state: the snapshot first (the front-ends read its phase) and the parameters,
+ * which fix the sea (mode, seed, Hs, Tp, gamma, duration, knot spacing, ramp). */
+typedef struct {
+    bw_snapshot s;
+    double par[BW_N_REAL_PAR];
+    int wave_mode, seed;
+} bw_fmu_state;
 
 /* Matrices of the exponential step for one step size (bagwec_step.c), stored by columns
  * padded to BW_NXP rows: the products are axpy loops of fixed length that the compiler
@@ -93,6 +101,9 @@ typedef struct {
     casadi_real w[BW_SZ_W];
     int sea_ok;
     bagwec_sea sea;
+    /* stop time of the experiment (fmi2SetupExperiment / fmi3EnterInitializationMode) */
+    int stop_defined;
+    double stop_time;
     bw_step_work step;
     /* environment given by the front-end */
     bw_alloc_fn alloc;
@@ -114,6 +125,8 @@ void bw_model_reset(bw_model *m);
 int bw_model_token_matches(const char *token);
 /* Start time of the experiment. */
 void bw_model_set_start_time(bw_model *m, double start);
+/* Stop time of the experiment (defined: a Co-Simulation step beyond it is an error). */
+void bw_model_set_stop_time(bw_model *m, int defined, double stop);
 /* End of initialisation: check the parameters together, build the sea. */
 bw_status bw_model_initialise(bw_model *m);
 

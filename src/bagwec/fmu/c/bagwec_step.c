@@ -106,18 +106,30 @@ bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
     const bw_etd_slot *mat;
     long n, i;
     int lim;
+    double n_real;
     if (m->s.terminated) return bw_model_error(m, "%s: simulation was terminated", fn);
-    if (!(H > 0.0)) return bw_model_error(m, "%s: communication step must be > 0", fn);
+    if (!(fabs(t) <= DBL_MAX))
+        return bw_model_error(m, "%s: currentCommunicationPoint %g is not finite", fn, t);
+    if (!(H > 0.0 && H <= DBL_MAX))
+        return bw_model_error(m, "%s: communicationStepSize %g must be finite and > 0", fn, H);
     if (fabs(t - m->s.time) > 1e-9 * (1.0 + fabs(t)))
         return bw_model_error(m, "%s: currentCommunicationPoint %.12g differs from the FMU "
                               "time %.12g", fn, t, m->s.time);
+    if (m->stop_defined && t + H > m->stop_time + 1e-9 * (1.0 + fabs(m->stop_time)))
+        return bw_model_error(m, "%s: step to %.12g s goes beyond the stop time %.12g s of the "
+                              "experiment", fn, t + H, m->stop_time);
+    n_real = ceil(H / h_max - 1e-9);
+    if (!(n_real <= BW_MAX_SUBSTEPS))
+        return bw_model_error(m, "%s: communicationStepSize %g s needs %.3g sub-steps of at "
+                              "most step_size = %g s: more than the %.0f allowed in one call",
+                              fn, H, n_real, h_max, BW_MAX_SUBSTEPS);
     follow_epoch(m);
     memcpy(x_save, m->s.x, sizeof(x_save));
     /* linearisation: kept while the effective conductance stays within a relative
      * BW_RELIN_TOL of the one of L (the difference is treated explicitly in N) */
     g = bw_model_pto_conductance(m);
     if (bw_step_needs_relinearisation(g, m->s.g_lin, g_nominal)) m->s.g_lin = g;
-    n = (long)ceil(H / h_max - 1e-9);
+    n = (long)n_real;
     if (n < 1) n = 1;
     h = H / (double)n;
     mat = etd_matrices(m, h, m->s.g_lin);

@@ -17,10 +17,17 @@
 
 #include "bagwec_model.h"
 
+/* Most sub-steps of one communication step (H / step_size rounded up): a longer step is
+ * refused with BW_ERROR (1e6 sub-steps: 25 000 s at the default step_size, about 20 s of
+ * computing; the bound keeps a call finite and its count inside a long). */
+#define BW_MAX_SUBSTEPS 1000000.0
+
 /* Advance m from t (its current time) by the communication step H > 0 in sub-steps of at
  * most the parameter step_size. BW_OK; BW_DISCARD if the state left the model's domain or
  * a validity limit (logged, the state kept at t, the simulation marked terminated);
- * BW_ERROR for an invalid call (fn names the FMI function in the message). */
+ * BW_ERROR for an invalid call (fn names the FMI function in the message): a terminated
+ * simulation, t or H not finite, H <= 0, t not the FMU's time, t + H beyond a defined
+ * stop time, or more than BW_MAX_SUBSTEPS sub-steps. */
 /* Does the step relinearise for conductance g, L being at g_lin (< 0: none)? */
 int bw_step_needs_relinearisation(double g, double g_lin, double g_nominal);
 
