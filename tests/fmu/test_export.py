@@ -421,11 +421,14 @@ def test_invalid_parameters_are_refused(built):
     with pytest.raises(FMICallException):
         fmu.setInteger([vr["wave_mode"]], [7])
     assert "wave_mode" in messages[-1][2]
-    # consistent values only checked at the end of initialisation: a period outside the table
-    fmu.setReal([vr["wave_period"]], [90.0])
+    # consistent values only checked at the end of initialisation: the longest peak period
+    # with the shortest realisation leaves no component in the band
+    fmu.setInteger([vr["wave_mode"]], [1])
+    fmu.setReal([vr["tp"]], [20.0])
+    fmu.setReal([vr["wave_duration"]], [1.0])
     with pytest.raises(FMICallException):
         fmu.exitInitializationMode()
-    assert "hydrodynamic table" in messages[-1][2]
+    assert "no wave component" in messages[-1][2]
     fmu.freeInstance()
 
 
@@ -795,13 +798,16 @@ def test_c_checks_the_parameter_table(small):
     generated from bagwec.fmu.parameters, the sea defaults from SEA_DEFAULTS)."""
     from bagwec.config.runspec import SEA_DEFAULTS
     from bagwec.fmu.description import VR
-    from bagwec.fmu.parameters import INTEGER_PARAMETERS, PTO_CONTROL, REAL_PARAMETERS
+    from bagwec.fmu.parameters import INTEGER_PARAMETERS, PTO_CONTROL, case_parameters
 
     msgs = []
     fmu = _small_fmu2(small, "cs", msgs)
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     model = small["model"]
+    omega = model.excitation.omega
+    REAL_PARAMETERS = case_parameters(model.defaults["pto_conductance"],  # noqa: N806
+                                      (omega.min(), omega.max()))
     defaults = fmu.getReal([VR["par0"] + i for i in range(len(REAL_PARAMETERS))])
     for p, got in zip(REAL_PARAMETERS, defaults):
         want = model.defaults["pto_conductance"] if p.default is None else p.default
@@ -848,7 +854,9 @@ def test_readme_variables_are_the_table():
         assert causality.startswith(p.causality) and kind == p.type, name
         assert unit == (p.unit or "-"), name
         assert default == ("case value" if p.default is None else repr(p.default)), name
-        if p.type == "Real":
+        if p.type == "Real" and p.minimum is None:  # bagwec.fmu.parameters.case_parameters
+            assert meaning.endswith("range: the periods of the excitation table"), name
+        elif p.type == "Real":
             assert meaning.endswith(f"range [{p.minimum!r}, {p.maximum!r}]"), name
 
 

@@ -181,3 +181,30 @@ def test_serialized_state_restores_into_a_fresh_instance(built):  # noqa: F811
             assert words in messages[-1][2], messages[-1]
         for f in (fmu, fresh):
             f.freeInstance()
+
+
+def test_declared_ranges_are_accepted_by_initialisation(built):  # noqa: F811
+    """Every parameter at the min and at the max of its modelDescription range (the others
+    at their defaults) passes fmi2ExitInitializationMode and a step, in the regular-wave
+    and the JONSWAP mode: the declared ranges are what the FMU accepts (wave_period 0.1 s
+    and 100 s, tp 0.1 s and wave_duration 1e7 s were declared and refused before)."""
+    from fmpy import read_model_description
+
+    md = read_model_description(built["path"])
+    params = [v for v in md.modelVariables if v.causality == "parameter"]
+    assert len(params) == 12
+    failed = []
+    for v in params:
+        for bound in (v.min, v.max):
+            value = int(bound) if v.type == "Integer" else float(bound)
+            for mode in ((0, 1) if v.name != "wave_mode" else (value,)):
+                fmu, vr, messages, _cb = _slave(built)
+                reals = {} if v.type == "Integer" else {v.name: value}
+                ints = {"wave_mode": mode, **({v.name: value} if v.type == "Integer" else {})}
+                try:
+                    _start(fmu, vr, reals, ints)
+                    fmu.doStep(0.0, 0.05)
+                except Exception:  # noqa: BLE001  (collected, reported below)
+                    failed.append((v.name, value, mode, messages[-1][2] if messages else ""))
+                fmu.freeInstance()
+    assert not failed, failed

@@ -29,6 +29,7 @@ from bagwec.fmu.parameters import (
     INTEGER_PARAMETERS,
     PTO_CONTROL,
     REAL_PARAMETERS,
+    case_parameters,
 )
 
 __all__ = ["REAL_PARAMETERS", "INTEGER_PARAMETERS", "OUTPUTS", "UNITS", "FmuVariable",
@@ -89,7 +90,7 @@ class FmuVariable:
 
 
 def fmu_variables(basis_names, n_states: int, pto_conductance: float,
-                  state_descriptions=None) -> list[FmuVariable]:
+                  state_descriptions=None, *, omega_range) -> list[FmuVariable]:
     """The variable list in XML order (parameters, inputs, outputs, states, derivatives).
 
     Parameters
@@ -102,12 +103,15 @@ def fmu_variables(basis_names, n_states: int, pto_conductance: float,
         Default PTO conductance of the case [m3/(s Pa)].
     state_descriptions : sequence of str, optional
         One description per state.
+    omega_range : (float, float)
+        Frequencies of the excitation table [rad/s] (ranges of the periods:
+        `bagwec.fmu.parameters.case_parameters`).
     """
     # no "time" variable: optional in FMI 2, and FMI Library (libcosim) rejects one without
     # a start value, which the standard forbids for the independent variable
     out = []
-    for i, p in enumerate(REAL_PARAMETERS):
-        start = pto_conductance if p.default is None else p.default
+    for i, p in enumerate(case_parameters(pto_conductance, omega_range)):
+        start = p.default
         out.append(FmuVariable(p.name, VR["par0"] + i, "Real", p.causality, p.variability,
                                p.unit, p.description, start=float(start), initial="exact",
                                minimum=float(p.minimum), maximum=float(p.maximum)))

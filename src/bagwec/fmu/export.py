@@ -165,6 +165,12 @@ def _model_functions(model: BagModel):
     return [model.ode, model.outputs, model.limits, ode_fwd, out_fwd]
 
 
+def _omega_range(model) -> tuple[float, float]:
+    """Frequencies [rad/s] of the model's excitation table (the FMU's period ranges)."""
+    omega = model.excitation.omega
+    return float(omega.min()), float(omega.max())
+
+
 def generate_sources(model: BagModel, folder, *, guid: str = "{GUID}",
                      fmi_version: int = 2) -> dict:
     """Write the C sources of the FMU into ``folder``.
@@ -252,7 +258,8 @@ def generate_sources(model: BagModel, folder, *, guid: str = "{GUID}",
         + ", ".join(f'"{EXCITATION_INPUT.name.format(mode=n)}"' for n in basis) + "};",
         "#endif", ""]
     (folder / "model_data.h").write_text("\n".join(lines))
-    (folder / "bagwec_parameters.h").write_text(c_header(model.defaults["pto_conductance"]))
+    (folder / "bagwec_parameters.h").write_text(c_header(model.defaults["pto_conductance"],
+                                                            _omega_range(model)))
     files = ["bag_model.c", "bag_model.h", "model_data.h", "bagwec_parameters.h", *wrapper]
     return {"files": files, "generated_c_bytes": c_bytes}
 
@@ -326,7 +333,7 @@ def export_fmu(model: BagModel, path, *, fmi_version: int = 2,
     path = Path(path)
     basis = basis_mode_names(model.equilibrium.n_elements)
     variables = fmu_variables(basis, model.n_x, model.defaults["pto_conductance"],
-                              _state_descriptions(model))
+                              _state_descriptions(model), omega_range=_omega_range(model))
     desc = description or (f"bagwec air-bag WEC, case {model.case.name}: {model.n_x} states "
                            f"({model.n_r} radiation), hydrodynamics: {model.hydro.source}")
     with tempfile.TemporaryDirectory(prefix="bagwec_fmu_") as tmp:

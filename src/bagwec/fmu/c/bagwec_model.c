@@ -258,9 +258,12 @@ static bw_status build_sea(bw_model *m, const char *fn) {
     if (rc != 0) {
         bagwec_sea_free(&m->sea, m->release);
         if (rc == -1) return bw_model_error(m, "%s: JONSWAP sea: out of memory", fn);
+        if (rc == -3)
+            return bw_model_error(m, "%s: JONSWAP sea: more than 4e6 wave components (lower "
+                                  "wave_duration = %g s)", fn, m->par[BW_P_WAVE_DURATION]);
         return bw_model_error(m, "%s: JONSWAP sea (hs, tp, wave_duration): no wave component "
                               "in the band [0.5, 5] 2 pi / tp within the hydrodynamic "
-                              "table, or too many (code %d)", fn, rc);
+                              "table (code %d)", fn, rc);
     }
     m->sea_ok = 1;
     return BW_OK;
