@@ -208,3 +208,26 @@ def test_declared_ranges_are_accepted_by_initialisation(built):  # noqa: F811
                     failed.append((v.name, value, mode, messages[-1][2] if messages else ""))
                 fmu.freeInstance()
     assert not failed, failed
+
+
+def test_jonswap_grid_is_built_at_initialisation(built):  # noqa: F811
+    """The JONSWAP grid is computed in fmi2ExitInitializationMode: no doStep pays for it
+    (before, the first doStep built the whole grid, 0.2-0.55 s, and every B knots a
+    refill cost 6-205 ms). CPU time of the thread per call, robust to a busy machine."""
+    import time
+
+    fmu, vr, _messages, _cb = _slave(built)
+    fmu.setupExperiment(startTime=0.0, stopTime=120.0)
+    fmu.enterInitializationMode()
+    fmu.setInteger([vr["wave_mode"]], [1])
+    fmu.setReal([vr[k] for k in ("hs", "tp", "wave_duration", "wave_dt", "ramp_time")],
+                [0.03, 1.5, 600.0, 0.01, 2.0])  # blocks of ~29 s: refills before
+    fmu.exitInitializationMode()
+    h, cost = 0.05, []
+    for i in range(round(120.0 / h)):
+        t0 = time.thread_time()
+        fmu.doStep(i * h, h)
+        cost.append(time.thread_time() - t0)
+    fmu.freeInstance()
+    cost = np.array(cost)
+    assert cost[0] < 3e-3 and cost.max() < 3e-3, (cost[0], cost.max(), np.median(cost))

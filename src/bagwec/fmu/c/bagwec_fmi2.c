@@ -294,7 +294,8 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component comp) {
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     BEGIN(ExitInitializationMode);
-    if (bw_model_initialise(&c->m) != BW_OK) {
+    if (bw_model_initialise(&c->m) != BW_OK
+        || (c->type == fmi2CoSimulation && bw_step_prepare(&c->m) != BW_OK)) {
         c->m.s.phase = ST_ERROR;
         return fmi2Error;
     }

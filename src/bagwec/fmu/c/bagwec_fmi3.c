@@ -288,7 +288,8 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tol_de
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     BEGIN(ExitInitializationMode);
-    if (bw_model_initialise(&c->m) != BW_OK) {
+    if (bw_model_initialise(&c->m) != BW_OK
+        || (!c->model_exchange && bw_step_prepare(&c->m) != BW_OK)) {
         c->m.s.phase = ST_ERROR;
         return fmi3Error;
     }

@@ -269,6 +269,27 @@ static bw_status build_sea(bw_model *m, const char *fn) {
     return BW_OK;
 }
 
+/* Precompute the sea's grid from the knot of `start` to the stop time of the experiment
+ * (or, without one, one repeat period 1.05 wave_duration), at most BW_SEA_GRID_BYTES: no
+ * transform is left for fmi*DoStep / the Model Exchange calls inside that range. */
+#define BW_SEA_GRID_BYTES (512.0 * 1024.0 * 1024.0)
+static bw_status precompute_sea(bw_model *m, double start, const char *fn) {
+    double dt = m->sea.dt, end, per_knot = 3.0 * 8.0 * (1 + BW_NEXC), n_max;
+    long n_first = start > 0.0 ? (long)floor(start / dt) : 0, n_last;
+    end = m->stop_defined && m->stop_time > start ? m->stop_time
+                                                   : start + BW_REPEAT_FACTOR
+                                                     * m->par[BW_P_WAVE_DURATION];
+    n_max = floor(BW_SEA_GRID_BYTES / per_knot);
+    n_last = (long)fmin(ceil(end / dt) + 2.0, (double)n_first + n_max - 1.0);
+    if ((double)n_last < ceil(end / dt) + 2.0)
+        bw_model_log(m, BW_WARNING, "logStatusWarning", "%s: JONSWAP grid precomputed up to "
+                     "%.6g s only (%.0f MB at most): later knots are computed in blocks "
+                     "inside the steps", fn, (double)n_last * dt, BW_SEA_GRID_BYTES / 1048576.0);
+    if (bagwec_sea_precompute(&m->sea, n_first, n_last, m->alloc) != 0)
+        return bw_model_error(m, "%s: JONSWAP sea grid: out of memory", fn);
+    return BW_OK;
+}
+
 bw_status bw_model_initialise(bw_model *m) {
     double omega = 2.0 * PI_D / m->par[BW_P_WAVE_PERIOD];
     int i;
@@ -284,7 +305,9 @@ bw_status bw_model_initialise(bw_model *m) {
                               bw_omega_db[BW_NW - 1]);
     if (m->wave_mode == 1) {
         free_sea(m);
-        if (build_sea(m, "fmi*ExitInitializationMode") != BW_OK) return BW_ERROR;
+        if (build_sea(m, "fmi*ExitInitializationMode") != BW_OK
+            || precompute_sea(m, m->s.time, "fmi*ExitInitializationMode") != BW_OK)
+            return BW_ERROR;
     }
     make_parameters(m);
     invalidate(m);
@@ -513,7 +536,9 @@ bw_status bw_model_set_fmu_state(bw_model *m, const void *state, const char *fn)
         m->wave_mode = s->wave_mode;
         m->seed = s->seed;
         free_sea(m);
-        if (m->wave_mode == 1 && build_sea(m, fn) != BW_OK) return BW_ERROR;
+        if (m->wave_mode == 1 && (build_sea(m, fn) != BW_OK
+                                  || precompute_sea(m, s->s.time, fn) != BW_OK))
+            return BW_ERROR;
         invalidate(m);
     }
     m->s = s->s;

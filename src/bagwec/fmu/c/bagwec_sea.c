@@ -186,14 +186,14 @@ int bagwec_sea_init(bagwec_sea *sea, double hs, double tp, double gamma, uint64_
 }
 
 void bagwec_sea_free(bagwec_sea *sea, void (*release)(void *)) {
-    void *ptrs[16];
+    void *ptrs[19];
     int i;
     ptrs[0] = sea->c_re; ptrs[1] = sea->c_im; ptrs[2] = sea->omega; ptrs[3] = sea->chirp_re;
     ptrs[4] = sea->chirp_im; ptrs[5] = sea->work_re; ptrs[6] = sea->work_im;
     ptrs[7] = sea->tw_re; ptrs[8] = sea->tw_im; ptrs[9] = sea->pre_re; ptrs[10] = sea->pre_im;
     ptrs[11] = sea->post_re; ptrs[12] = sea->post_im; ptrs[13] = sea->val; ptrs[14] = sea->der;
-    ptrs[15] = sea->der2;
-    for (i = 0; i < 16; i++) if (ptrs[i]) release(ptrs[i]);
+    ptrs[15] = sea->der2; ptrs[16] = sea->g_val; ptrs[17] = sea->g_der; ptrs[18] = sea->g_der2;
+    for (i = 0; i < 19; i++) if (ptrs[i]) release(ptrs[i]);
     memset(sea, 0, sizeof(*sea));
     sea->n0 = -1;
 }
@@ -269,6 +269,53 @@ static void fill_block(bagwec_sea *sea, long n0) {
         }
     }
     sea->n0 = n0;
+    sea->fills++;
+}
+
+int bagwec_sea_precompute(bagwec_sea *sea, long n_first, long n_last,
+                          void *(*alloc)(size_t, size_t)) {
+    int n_col = 1 + sea->n_exc, B = sea->block, col;
+    long len = n_last - n_first + 1, n0, m;
+    if (n_first < 0 || len < 2) return 0;
+    sea->g_val = alloc((size_t)n_col * (size_t)len, sizeof(double));
+    sea->g_der = alloc((size_t)n_col * (size_t)len, sizeof(double));
+    sea->g_der2 = alloc((size_t)n_col * (size_t)len, sizeof(double));
+    if (!sea->g_val || !sea->g_der || !sea->g_der2) return -1;
+    /* blocks at multiples of B: the values (round-off included) do not depend on n_first,
+     * so an FMU state restored into another instance continues bit for bit */
+    for (n0 = n_first / B * B; n0 <= n_last; n0 += B) {
+        long lo = n0 < n_first ? n_first - n0 : 0;
+        long hi = n_last - n0 < B - 1 ? n_last - n0 : B - 1;
+        fill_block(sea, n0);
+        for (col = 0; col < n_col; col++)
+            for (m = lo; m <= hi; m++) {
+                size_t src = (size_t)col * (B + 1) + (size_t)m;
+                size_t dst = (size_t)col * (size_t)len + (size_t)(n0 + m - n_first);
+                sea->g_val[dst] = sea->val[src];
+                sea->g_der[dst] = sea->der[src];
+                sea->g_der2[dst] = sea->der2[src];
+            }
+    }
+    sea->g_n0 = n_first;
+    sea->g_len = len;
+    return 0;
+}
+
+/* the samples n and n + 1: arrays, row stride and index of n */
+typedef struct { const double *val, *der, *der2; size_t stride, m; } sea_view;
+
+static sea_view view_of(bagwec_sea *sea, long n) {
+    sea_view v;
+    if (sea->g_val && n >= sea->g_n0 && n + 1 < sea->g_n0 + sea->g_len) {
+        v.val = sea->g_val; v.der = sea->g_der; v.der2 = sea->g_der2;
+        v.stride = (size_t)sea->g_len;
+        v.m = (size_t)(n - sea->g_n0);
+        return v;
+    }
+    v.m = (size_t)bagwec_sea_locate(sea, n);
+    v.val = sea->val; v.der = sea->der; v.der2 = sea->der2;
+    v.stride = (size_t)sea->block + 1;
+    return v;
 }
 
 long bagwec_sea_locate(bagwec_sea *sea, long n) {
@@ -281,17 +328,18 @@ long bagwec_sea_locate(bagwec_sea *sea, long n) {
 }
 
 void bagwec_sea_input(bagwec_sea *sea, double t, double *u, double *eta) {
-    int n_exc = sea->n_exc, B = sea->block, col;
+    int n_exc = sea->n_exc, col;
     double D = sea->dt, D2 = D * D, D3 = D2 * D, D4 = D3 * D, D5 = D4 * D;
-    long n = (long)floor(t / D), m;
+    long n = (long)floor(t / D);
     double tau;
+    sea_view v;
     if (n < 0) n = 0;
-    m = bagwec_sea_locate(sea, n);
+    v = view_of(sea, n);
     tau = t - (double)n * D;
     for (col = 0; col <= n_exc; col++) {
-        size_t o = (size_t)col * (B + 1) + (size_t)m;
-        double f0 = sea->val[o], f1 = sea->val[o + 1], g0 = sea->der[o], g1 = sea->der[o + 1];
-        double e0 = sea->der2[o], e1 = sea->der2[o + 1];
+        size_t o = (size_t)col * v.stride + v.m;
+        double f0 = v.val[o], f1 = v.val[o + 1], g0 = v.der[o], g1 = v.der[o + 1];
+        double e0 = v.der2[o], e1 = v.der2[o + 1];
         double d0 = f1 - f0 - g0 * D - e0 * D2 / 2.0, d1 = g1 - g0 - e0 * D, d2 = e1 - e0;
         double c[6];
         c[0] = f0;
@@ -313,12 +361,12 @@ void bagwec_sea_input(bagwec_sea *sea, double t, double *u, double *eta) {
 size_t bagwec_sea_struct_size(void) { return sizeof(bagwec_sea); }
 
 void bagwec_sea_knot(bagwec_sea *sea, long n, double *val, double *der, double *der2) {
-    int col, B = sea->block;
-    long m = bagwec_sea_locate(sea, n);
+    int col;
+    sea_view v = view_of(sea, n);
     for (col = 0; col <= sea->n_exc; col++) {
-        size_t o = (size_t)col * (B + 1) + (size_t)m;
-        val[col] = sea->val[o];
-        der[col] = sea->der[o];
-        der2[col] = sea->der2[o];
+        size_t o = (size_t)col * v.stride + v.m;
+        val[col] = v.val[o];
+        der[col] = v.der[o];
+        der2[col] = v.der2[o];
     }
 }

@@ -45,6 +45,11 @@ typedef struct {
     double *val;         /* (1 + n_exc, B + 1) values */
     double *der;         /* (1 + n_exc, B + 1) exact first time derivatives */
     double *der2;        /* (1 + n_exc, B + 1) exact second time derivatives */
+    /* the precomputed grid (bagwec_sea_precompute): samples g_n0 .. g_n0 + g_len - 1,
+     * (1 + n_exc, g_len) each; NULL: none */
+    double *g_val, *g_der, *g_der2;
+    long g_n0, g_len;
+    long fills;          /* blocks computed so far (for tests and benchmarks) */
 } bagwec_sea;
 
 /* Build the sea; returns 0 or a negative code (allocation -1, empty band -2, too many
@@ -58,6 +63,11 @@ int bagwec_sea_init(bagwec_sea *sea, double hs, double tp, double gamma, uint64_
                     const double *x_re, const double *x_im, int n_w, int n_exc,
                     void *(*alloc)(size_t, size_t));
 void bagwec_sea_free(bagwec_sea *sea, void (*release)(void *));
+/* Precompute the knots n_first .. n_last (0 <= n_first <= n_last) into one table, block by
+ * block: afterwards bagwec_sea_input and bagwec_sea_knot do no transform inside that range
+ * (outside it they fill blocks on demand, as without). 0, or -1 out of memory. */
+int bagwec_sea_precompute(bagwec_sea *sea, long n_first, long n_last,
+                          void *(*alloc)(size_t, size_t));
 /* Make the block hold samples n and n + 1 (n >= 0); returns the index m = n - n0. */
 long bagwec_sea_locate(bagwec_sea *sea, long n);
 /* Quintic Hermite coefficients (value, first and second derivative at both knots) of the

@@ -100,6 +100,15 @@ static int etd2_step(bw_model *m, const bw_etd_slot *mat, double t, double *x, d
     return 0;
 }
 
+bw_status bw_step_prepare(bw_model *m) {
+    follow_epoch(m);
+    m->s.g_lin = bw_model_pto_conductance(m);
+    if (!etd_matrices(m, bw_model_max_step(m), m->s.g_lin))
+        return bw_model_error(m, "fmi*ExitInitializationMode: Jacobian at the equilibrium or "
+                              "matrix exponential of h L not finite");
+    return BW_OK;
+}
+
 bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
     double x_save[BW_NX];
     double h_max = bw_model_max_step(m), h, g, g_nominal = bw_model_nominal_pto_conductance(m);

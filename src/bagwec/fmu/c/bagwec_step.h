@@ -28,6 +28,11 @@
  * BW_ERROR for an invalid call (fn names the FMI function in the message): a terminated
  * simulation, t or H not finite, H <= 0, t not the FMU's time, t + H beyond a defined
  * stop time, or more than BW_MAX_SUBSTEPS sub-steps. */
+/* At the end of initialisation (Co-Simulation): L for the conductance in use and the step
+ * matrices for h = step_size, so that the first fmi*DoStep does no matrix work (a
+ * communication step that is a multiple of step_size uses them). BW_OK or BW_ERROR. */
+bw_status bw_step_prepare(bw_model *m);
+
 /* Does the step relinearise for conductance g, L being at g_lin (< 0: none)? */
 int bw_step_needs_relinearisation(double g, double g_lin, double g_nominal);
 
