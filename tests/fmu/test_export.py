@@ -64,11 +64,16 @@ def _parameters(model, excitation, mode, *, amplitude=0.0, period=1.5, ramp=0.0,
                             wave_omega=omega, wave_amplitude=amplitude if mode == 0 else 0.0)
 
 
+#: the embedded error test of the C step (bagwec_step.c: BW_ETD_TOL, BW_ETD_LEVELS)
+ETD_TOL, ETD_LEVELS = 4e-3, 3
+
+
 def _etd2_reference(model, p, u_of_t, stop, comm, step, *, x0=None, t_start=0.0,
                     return_state=False):
     """The C Co-Simulation step in Python: ETD2RK on L = df/dx at the equilibrium (zero
-    input, t = 0), its phi functions from scipy's expm of the augmented matrix; outputs at
-    the communication points t_start + k comm (and the final state)."""
+    input, t = 0), its phi functions from scipy's expm of the augmented matrix, each step
+    halved (down to 1/8) while max |x+ - a| (the embedded ETD1 estimate) exceeds ETD_TOL;
+    outputs at the communication points t_start + k comm (and the final state)."""
     import casadi as ca
     import scipy.linalg as sl
 
@@ -78,26 +83,37 @@ def _etd2_reference(model, p, u_of_t, stop, comm, step, *, x0=None, t_start=0.0,
         model.ode(0.0, x_sym, model.zero_input(), p), x_sym)])(model.initial_state()))
     x = model.initial_state() if x0 is None else np.array(x0, dtype=float)
     n_sub = max(1, math.ceil(comm / step - 1e-9))
-    h = comm / n_sub
-    aug = np.zeros((3 * n, 3 * n))
-    aug[:n, :n] = h * jac
-    aug[:n, n:2 * n] = np.eye(n)
-    aug[n:2 * n, 2 * n:] = np.eye(n)
-    big = sl.expm(aug)  # [[e^{hL}, phi_1(hL), phi_2(hL)], ...]
-    phi1, phi2 = big[:n, n:2 * n], big[:n, 2 * n:]
+    phis = {}
+
+    def phi(h):
+        if h not in phis:
+            aug = np.zeros((3 * n, 3 * n))
+            aug[:n, :n] = h * jac
+            aug[:n, n:2 * n] = np.eye(n)
+            aug[n:2 * n, 2 * n:] = np.eye(n)
+            big = sl.expm(aug)  # [[e^{hL}, phi_1(hL), phi_2(hL)], ...]
+            phis[h] = big[:n, n:2 * n], big[:n, 2 * n:]
+        return phis[h]
 
     def f(t, xx):
         return np.array(model.ode(t, xx, u_of_t(t), p)).ravel()
 
+    def advance(t, x, h, level):
+        phi1, phi2 = phi(h)
+        f0 = f(t, x)
+        a = x + h * phi1 @ f0
+        xn = a + h * phi2 @ (f(t + h, a) - jac @ a - f0 + jac @ x)
+        if np.max(np.abs(xn - a)) > ETD_TOL and level < ETD_LEVELS:
+            return advance(t + h / 2, advance(t, x, h / 2, level + 1), h / 2, level + 1)
+        return xn
+
+    h = comm / n_sub
     n_comm = int(round(stop / comm))
     ys = [np.array(model.outputs(t_start, x, u_of_t(t_start), p)).ravel()]
     for k in range(n_comm):
         t0 = t_start + k * comm
         for i in range(n_sub):
-            t = t0 + i * h
-            f0 = f(t, x)
-            a = x + h * phi1 @ f0
-            x = a + h * phi2 @ (f(t + h, a) - jac @ a - f0 + jac @ x)
+            x = advance(t0 + i * h, x, h, 0)
         tc = t0 + comm
         ys.append(np.array(model.outputs(tc, x, u_of_t(tc), p)).ravel())
     return (np.array(ys), x) if return_state else np.array(ys)

@@ -231,3 +231,26 @@ def test_jonswap_grid_is_built_at_initialisation(built):  # noqa: F811
     fmu.freeInstance()
     cost = np.array(cost)
     assert cost[0] < 3e-3 and cost.max() < 3e-3, (cost[0], cost.max(), np.median(cost))
+
+
+def test_accuracy_at_amplitude_against_model_exchange(built):  # noqa: F811
+    """Regular wave A = 5 cm, T = 1.4 s at the default step: mean power within 1 %, heave
+    amplitudes within 1 %, p1 and tension within 2 % (max error over the steady state, as
+    a fraction of the amplitude) of Model Exchange at rtol 1e-9. The fixed ETD2RK step was
+    3.4 % (power), 5.9 % (p1) and 8.9 % (tension) off; the embedded error test halves the
+    steps where the nonlinearity is large."""
+    from fmpy import simulate_fmu
+
+    names = ["z_float", "z_bottom", "p1", "tension", "pto_power"]
+    kw = {"stop_time": 30.0, "output_interval": 0.05, "output": names,
+          "start_values": {"wave_amplitude": 0.05, "wave_period": 1.4, "ramp_time": 5.0}}
+    me = simulate_fmu(built["path"], fmi_type="ModelExchange", relative_tolerance=1e-9, **kw)
+    cs = simulate_fmu(built["path"], fmi_type="CoSimulation", **kw)
+    assert len(cs) == len(me)
+    late = me["time"] >= 20.0
+    power = np.mean(cs["pto_power"][late]) / np.mean(me["pto_power"][late]) - 1
+    assert abs(power) < 0.01, power
+    for name, tol in (("z_float", 0.01), ("z_bottom", 0.01), ("p1", 0.02), ("tension", 0.02)):
+        ref, got = me[name][late], cs[name][late]
+        err = np.max(np.abs(got - ref)) / (0.5 * np.ptp(ref))
+        assert err < tol, (name, err)

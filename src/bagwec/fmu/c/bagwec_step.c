@@ -29,6 +29,10 @@ static int linearise(bw_model *m, double g) {
  * BW_RELIN_TOL from the conductance g_lin of the linearisation in use, in either direction
  * (|g - g_lin| > tol max(g, g_lin)), unless the change is below BW_RELIN_FLOOR times the
  * nominal conductance (negligible in absolute terms; g = 0 <-> tiny g). */
+#ifndef BW_ETD_TOL
+#define BW_ETD_TOL 4e-3
+#endif
+#define BW_ETD_LEVELS 3
 #define BW_RELIN_TOL 0.05
 #define BW_RELIN_FLOOR 1e-3
 int bw_step_needs_relinearisation(double g, double g_lin, double g_nominal) {
@@ -83,9 +87,13 @@ static void col_matvec_add(const double *restrict mat, const double *restrict x,
     }
 }
 
-/* one ETD2RK step of size h from (t, x) in place; 0, or -2 if the state is not finite */
-static int etd2_step(bw_model *m, const bw_etd_slot *mat, double t, double *x, double h) {
+/* One ETD2RK step of size h from (t, x) into xn; returns max_i |xn_i - a_i|, a the
+ * exponential Euler (ETD1) stage: the embedded estimate of the local error (of ETD1, so an
+ * upper bound of ETD2RK's), free (no further products). Infinite if xn is not finite. */
+static double etd2_trial(bw_model *m, const bw_etd_slot *mat, double t, const double *x,
+                         double h, double *xn) {
     bw_step_work *w = &m->step;
+    double err = 0.0;
     int i;
     bw_model_rhs(m, t, x, w->f0);
     memset(w->xa, 0, sizeof(w->xa));
@@ -95,24 +103,48 @@ static int etd2_step(bw_model *m, const bw_etd_slot *mat, double t, double *x, d
     memset(w->dx, 0, sizeof(w->dx));
     col_matvec_add(mat->b0, w->f0, w->dx);
     col_matvec_add(mat->a2, w->f1, w->dx);
-    for (i = 0; i < BW_NX; i++) x[i] += w->dx[i];
-    for (i = 0; i < BW_NX; i++) if (!(fabs(x[i]) <= DBL_MAX)) return -2;
+    for (i = 0; i < BW_NX; i++) {
+        double e;
+        xn[i] = x[i] + w->dx[i];
+        e = fabs(xn[i] - w->xa[i]);
+        if (!(fabs(xn[i]) <= DBL_MAX)) return HUGE_VAL;
+        if (e > err) err = e;
+    }
+    return err;
+}
+
+/* A step of size h from (t, x) in place, halved (recursively, down to h / 2^BW_ETD_LEVELS)
+ * while the embedded estimate exceeds BW_ETD_TOL (states are scaled to order one); 0, -2
+ * if the state is not finite at the finest level, -3 if the matrices are not finite. */
+static int adaptive_step(bw_model *m, double t, double *x, double h, double g, int level) {
+    double xn[BW_NX], err;
+    const bw_etd_slot *mat = etd_matrices(m, h, g);
+    int rc;
+    if (!mat) return -3;
+    err = etd2_trial(m, mat, t, x, h, xn);
+    if (err > BW_ETD_TOL && level < BW_ETD_LEVELS) {
+        if ((rc = adaptive_step(m, t, x, 0.5 * h, g, level + 1)) != 0) return rc;
+        return adaptive_step(m, t + 0.5 * h, x, 0.5 * h, g, level + 1);
+    }
+    if (!(err <= DBL_MAX)) return -2;
+    memcpy(x, xn, sizeof(xn));
     return 0;
 }
 
 bw_status bw_step_prepare(bw_model *m) {
+    int k;
     follow_epoch(m);
     m->s.g_lin = bw_model_pto_conductance(m);
-    if (!etd_matrices(m, bw_model_max_step(m), m->s.g_lin))
-        return bw_model_error(m, "fmi*ExitInitializationMode: Jacobian at the equilibrium or "
-                              "matrix exponential of h L not finite");
+    for (k = BW_ETD_LEVELS; k >= 0; k--)  /* step_size first in the LRU order: kept longest */
+        if (!etd_matrices(m, ldexp(bw_model_max_step(m), -k), m->s.g_lin))
+            return bw_model_error(m, "fmi*ExitInitializationMode: Jacobian at the equilibrium "
+                                  "or matrix exponential of h L not finite");
     return BW_OK;
 }
 
 bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
     double x_save[BW_NX];
     double h_max = bw_model_max_step(m), h, g, g_nominal = bw_model_nominal_pto_conductance(m);
-    const bw_etd_slot *mat;
     long n, i;
     int lim;
     double n_real;
@@ -141,11 +173,14 @@ bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
     n = (long)n_real;
     if (n < 1) n = 1;
     h = H / (double)n;
-    mat = etd_matrices(m, h, m->s.g_lin);
-    if (!mat) return bw_model_error(m, "%s: Jacobian at the equilibrium or matrix exponential "
-                                    "of h L not finite", fn);
     for (i = 0; i < n; i++) {
-        if (etd2_step(m, mat, t + (double)i * h, m->s.x, h) != 0) {
+        int rc = adaptive_step(m, t + (double)i * h, m->s.x, h, m->s.g_lin, 0);
+        if (rc == -3) {
+            memcpy(m->s.x, x_save, sizeof(x_save));
+            return bw_model_error(m, "%s: Jacobian at the equilibrium or matrix exponential "
+                                  "of h L not finite", fn);
+        }
+        if (rc != 0) {
             memcpy(m->s.x, x_save, sizeof(x_save));
             m->s.terminated = 1;
             m->s.last_time = t;
