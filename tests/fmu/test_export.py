@@ -65,7 +65,7 @@ def _parameters(model, excitation, mode, *, amplitude=0.0, period=1.5, ramp=0.0,
 
 
 #: the embedded error test of the C step (bagwec_step.c: BW_ETD_TOL, BW_ETD_LEVELS)
-ETD_TOL, ETD_LEVELS = 4e-3, 3
+ETD_TOL, ETD_LEVELS = 4e-3, 5
 
 
 def _etd2_reference(model, p, u_of_t, stop, comm, step, *, x0=None, t_start=0.0,

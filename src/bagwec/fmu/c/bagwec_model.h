@@ -64,7 +64,7 @@ typedef struct {
  * padded to BW_NXP rows: the products are axpy loops of fixed length that the compiler
  * vectorises. */
 #define BW_NXP (((BW_NX) + 3) / 4 * 4)
-#define BW_N_ETD_SLOTS 8
+#define BW_N_ETD_SLOTS 16
 typedef struct {
     double h;            /* <= 0: empty */
     double g;            /* PTO conductance of the linearisation L the matrices are for */

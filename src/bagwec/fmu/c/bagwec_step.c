@@ -32,7 +32,7 @@ static int linearise(bw_model *m, double g) {
 #ifndef BW_ETD_TOL
 #define BW_ETD_TOL 4e-3
 #endif
-#define BW_ETD_LEVELS 3
+#define BW_ETD_LEVELS 5
 #define BW_RELIN_TOL 0.05
 #define BW_RELIN_FLOOR 1e-3
 int bw_step_needs_relinearisation(double g, double g_lin, double g_nominal) {
