@@ -25,10 +25,11 @@ def _me_with_control(built, history, stop, dt, start, names):  # noqa: F811
     res = simulate_fmu(built["path"], fmi_type="ModelExchange", stop_time=stop,
                        output_interval=dt, start_values=start, input=signal, output=names,
                        relative_tolerance=1e-9)
-    # the events add rows at the switching times: keep the last row of every grid time
+    # the events add rows at the switching times: keep the first (before the switch, as the
+    # Co-Simulation outputs read before setting the next control)
     grid = np.arange(round(stop / dt) + 1) * dt
     t = res["time"]
-    idx = [np.flatnonzero(np.abs(t - g) < 1e-9)[-1] for g in grid]
+    idx = [np.flatnonzero(np.abs(t - g) < 1e-9)[0] for g in grid]
     return {"time": grid, **{k: res[k][idx] for k in names}}
 
 
