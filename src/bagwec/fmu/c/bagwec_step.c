@@ -17,23 +17,44 @@ static void follow_epoch(bw_model *m) {
     w->epoch = m->epoch;
 }
 
-/* L for the conductance g (the step matrices of another L are void); 0 ok */
+/* L for the conductance g in w->jac; 0 ok */
 static int linearise(bw_model *m, double g) {
     bw_step_work *w = &m->step;
-    int k, rc = bw_model_jacobian(m, g, w->jac);
-    w->jac_g = g;
-    for (k = 0; k < BW_N_ETD_SLOTS; k++) w->slot[k].h = -1.0;
+    int rc = bw_model_jacobian(m, g, w->jac);
+    w->jac_g = rc == 0 ? g : -1.0;
     return rc;
 }
 
-/* the step matrices A1, A2, B0 for step h (cached in the least recently used slot) */
-static const bw_etd_slot *etd_matrices(bw_step_work *w, double h) {
+/* Relinearise when the effective PTO conductance g moved relatively by more than
+ * BW_RELIN_TOL from the conductance g_lin of the linearisation in use, in either direction
+ * (|g - g_lin| > tol max(g, g_lin)), unless the change is below BW_RELIN_FLOOR times the
+ * nominal conductance (negligible in absolute terms; g = 0 <-> tiny g). */
+#ifndef BW_ETD_TOL
+#define BW_ETD_TOL 4e-3
+#endif
+#define BW_ETD_LEVELS 5
+#define BW_RELIN_TOL 0.05
+#define BW_RELIN_FLOOR 1e-3
+int bw_step_needs_relinearisation(double g, double g_lin, double g_nominal) {
+    double d = fabs(g - g_lin);
+    if (g_lin < 0.0) return 1;
+    return d > BW_RELIN_TOL * fmax(g, g_lin) && d > BW_RELIN_FLOOR * g_nominal;
+}
+
+/* the step matrices A1, A2, B0 for step h on L at conductance g (cached, the least
+ * recently used slot replaced); NULL if L or the matrix functions are not finite */
+static const bw_etd_slot *etd_matrices(bw_model *m, double h, double g) {
+    bw_step_work *w = &m->step;
     bw_etd_slot *sl = &w->slot[0];
     int k, q, i, j, n;
     for (k = 0; k < BW_N_ETD_SLOTS; k++) {
-        if (w->slot[k].h == h) { w->slot[k].used = ++w->slot_clock; return &w->slot[k]; }
+        if (w->slot[k].h == h && w->slot[k].g == g) {
+            w->slot[k].used = ++w->slot_clock;
+            return &w->slot[k];
+        }
         if (w->slot[k].used < sl->used) sl = &w->slot[k];
     }
+    if (w->jac_g != g && linearise(m, g) != 0) return NULL;
     for (q = 0; q < BW_NX * BW_NX; q++) w->hl[q] = h * w->jac[q];
     if (bagwec_phi_functions(w->hl, BW_NX, w->phi_e, w->phi_1, w->phi_2, w->phi_work) != 0)
         return NULL;
@@ -50,6 +71,7 @@ static const bw_etd_slot *etd_matrices(bw_step_work *w, double h) {
             sl->b0[j * BW_NXP + i] = b0;
         }
     sl->h = h;
+    sl->g = g;
     sl->used = ++w->slot_clock;
     return sl;
 }
@@ -65,9 +87,13 @@ static void col_matvec_add(const double *restrict mat, const double *restrict x,
     }
 }
 
-/* one ETD2RK step of size h from (t, x) in place; 0, or -2 if the state is not finite */
-static int etd2_step(bw_model *m, const bw_etd_slot *mat, double t, double *x, double h) {
+/* One ETD2RK step of size h from (t, x) into xn; returns max_i |xn_i - a_i|, a the
+ * exponential Euler (ETD1) stage: the embedded estimate of the local error (of ETD1, so an
+ * upper bound of ETD2RK's), free (no further products). Infinite if xn is not finite. */
+static double etd2_trial(bw_model *m, const bw_etd_slot *mat, double t, const double *x,
+                         double h, double *xn) {
     bw_step_work *w = &m->step;
+    double err = 0.0;
     int i;
     bw_model_rhs(m, t, x, w->f0);
     memset(w->xa, 0, sizeof(w->xa));
@@ -77,39 +103,84 @@ static int etd2_step(bw_model *m, const bw_etd_slot *mat, double t, double *x, d
     memset(w->dx, 0, sizeof(w->dx));
     col_matvec_add(mat->b0, w->f0, w->dx);
     col_matvec_add(mat->a2, w->f1, w->dx);
-    for (i = 0; i < BW_NX; i++) x[i] += w->dx[i];
-    for (i = 0; i < BW_NX; i++) if (!(fabs(x[i]) <= DBL_MAX)) return -2;
+    for (i = 0; i < BW_NX; i++) {
+        double e;
+        xn[i] = x[i] + w->dx[i];
+        e = fabs(xn[i] - w->xa[i]);
+        if (!(fabs(xn[i]) <= DBL_MAX)) return HUGE_VAL;
+        if (e > err) err = e;
+    }
+    return err;
+}
+
+/* A step of size h from (t, x) in place, halved (recursively, down to h / 2^BW_ETD_LEVELS)
+ * while the embedded estimate exceeds BW_ETD_TOL (states are scaled to order one); 0, -2
+ * if the state is not finite at the finest level, -3 if the matrices are not finite. */
+static int adaptive_step(bw_model *m, double t, double *x, double h, double g, int level) {
+    double xn[BW_NX], err;
+    const bw_etd_slot *mat = etd_matrices(m, h, g);
+    int rc;
+    if (!mat) return -3;
+    err = etd2_trial(m, mat, t, x, h, xn);
+    if (err > BW_ETD_TOL && level < BW_ETD_LEVELS) {
+        if ((rc = adaptive_step(m, t, x, 0.5 * h, g, level + 1)) != 0) return rc;
+        return adaptive_step(m, t + 0.5 * h, x, 0.5 * h, g, level + 1);
+    }
+    if (!(err <= DBL_MAX)) return -2;
+    memcpy(x, xn, sizeof(xn));
     return 0;
 }
 
+bw_status bw_step_prepare(bw_model *m) {
+    int k;
+    follow_epoch(m);
+    m->s.g_lin = bw_model_pto_conductance(m);
+    for (k = BW_ETD_LEVELS; k >= 0; k--)  /* step_size first in the LRU order: kept longest */
+        if (!etd_matrices(m, ldexp(bw_model_max_step(m), -k), m->s.g_lin))
+            return bw_model_error(m, "fmi*ExitInitializationMode: Jacobian at the equilibrium "
+                                  "or matrix exponential of h L not finite");
+    return BW_OK;
+}
+
 bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
-    bw_step_work *w = &m->step;
     double x_save[BW_NX];
     double h_max = bw_model_max_step(m), h, g, g_nominal = bw_model_nominal_pto_conductance(m);
-    const bw_etd_slot *mat;
     long n, i;
     int lim;
+    double n_real;
     if (m->s.terminated) return bw_model_error(m, "%s: simulation was terminated", fn);
-    if (!(H > 0.0)) return bw_model_error(m, "%s: communication step must be > 0", fn);
+    if (!(fabs(t) <= DBL_MAX))
+        return bw_model_error(m, "%s: currentCommunicationPoint %g is not finite", fn, t);
+    if (!(H > 0.0 && H <= DBL_MAX))
+        return bw_model_error(m, "%s: communicationStepSize %g must be finite and > 0", fn, H);
     if (fabs(t - m->s.time) > 1e-9 * (1.0 + fabs(t)))
         return bw_model_error(m, "%s: currentCommunicationPoint %.12g differs from the FMU "
                               "time %.12g", fn, t, m->s.time);
+    if (m->stop_defined && t + H > m->stop_time + 1e-9 * (1.0 + fabs(m->stop_time)))
+        return bw_model_error(m, "%s: step to %.12g s goes beyond the stop time %.12g s of the "
+                              "experiment", fn, t + H, m->stop_time);
+    n_real = ceil(H / h_max - 1e-9);
+    if (!(n_real <= BW_MAX_SUBSTEPS))
+        return bw_model_error(m, "%s: communicationStepSize %g s needs %.3g sub-steps of at "
+                              "most step_size = %g s: more than the %.0f allowed in one call",
+                              fn, H, n_real, h_max, BW_MAX_SUBSTEPS);
     follow_epoch(m);
     memcpy(x_save, m->s.x, sizeof(x_save));
-    /* linearisation: at the conductance in use unless pto_control moved it by more than
-     * max(g_lin, nominal conductance) (explicit treatment of a large change is unstable) */
+    /* linearisation: kept while the effective conductance stays within a relative
+     * BW_RELIN_TOL of the one of L (the difference is treated explicitly in N) */
     g = bw_model_pto_conductance(m);
-    if (m->s.g_lin < 0.0 || fabs(g - m->s.g_lin) > fmax(m->s.g_lin, g_nominal))
-        m->s.g_lin = g;
-    if (w->jac_g != m->s.g_lin && linearise(m, m->s.g_lin) != 0)
-        return bw_model_error(m, "%s: non-finite Jacobian at the equilibrium", fn);
-    n = (long)ceil(H / h_max - 1e-9);
+    if (bw_step_needs_relinearisation(g, m->s.g_lin, g_nominal)) m->s.g_lin = g;
+    n = (long)n_real;
     if (n < 1) n = 1;
     h = H / (double)n;
-    mat = etd_matrices(w, h);
-    if (!mat) return bw_model_error(m, "%s: matrix exponential of h L not finite", fn);
     for (i = 0; i < n; i++) {
-        if (etd2_step(m, mat, t + (double)i * h, m->s.x, h) != 0) {
+        int rc = adaptive_step(m, t + (double)i * h, m->s.x, h, m->s.g_lin, 0);
+        if (rc == -3) {
+            memcpy(m->s.x, x_save, sizeof(x_save));
+            return bw_model_error(m, "%s: Jacobian at the equilibrium or matrix exponential "
+                                  "of h L not finite", fn);
+        }
+        if (rc != 0) {
             memcpy(m->s.x, x_save, sizeof(x_save));
             m->s.terminated = 1;
             m->s.last_time = t;

@@ -1,0 +1,257 @@
+"""The Co-Simulation step (bagwec_step.c) and the doStep rules against Model Exchange.
+
+Uses the session FMU of tests/fmu/test_export.py (case M, BEM database, radiation fit).
+"""
+
+import numpy as np
+import pytest
+
+from tests.fmu.test_export import _slave, _start, built  # noqa: F401  (session fixture)
+
+pytest.importorskip("fmpy")
+pytestmark = pytest.mark.integration
+
+
+def _me_with_control(built, history, stop, dt, start, names):  # noqa: F811
+    """Model Exchange in fmpy at rtol 1e-9 with the piecewise-constant pto_control history
+    [(t, value), ...] (steps as repeated times: fmpy stops the integrator there)."""
+    from fmpy import simulate_fmu
+
+    rows = [(0.0, history[0][1])]
+    for t, v in history[1:]:
+        rows += [(t, rows[-1][1]), (t, v)]
+    rows.append((stop, rows[-1][1]))
+    signal = np.array(rows, dtype=[("time", float), ("pto_control", float)])
+    res = simulate_fmu(built["path"], fmi_type="ModelExchange", stop_time=stop,
+                       output_interval=dt, start_values=start, input=signal, output=names,
+                       relative_tolerance=1e-9)
+    # the events add rows at the switching times: keep the first (before the switch, as the
+    # Co-Simulation outputs read before setting the next control)
+    grid = np.arange(round(stop / dt) + 1) * dt
+    t = res["time"]
+    idx = [np.flatnonzero(np.abs(t - g) < 1e-9)[0] for g in grid]
+    return {"time": grid, **{k: res[k][idx] for k in names}}
+
+
+def _cs_with_control(built, history, stop, dt, start, names):  # noqa: F811
+    fmu, vr, messages, _cb = _slave(built)
+    _start(fmu, vr, start)
+    changes = dict((round(t / dt), v) for t, v in history)
+    out = [fmu.getReal([vr[k] for k in names])]
+    for i in range(round(stop / dt)):
+        if i in changes:
+            fmu.setReal([vr["pto_control"]], [changes[i]])
+        fmu.doStep(i * dt, dt)
+        out.append(fmu.getReal([vr[k] for k in names]))
+    fmu.terminate()
+    fmu.freeInstance()
+    return np.array(out)
+
+
+def test_pto_control_pulse_up_and_down_relinearises(built):  # noqa: F811
+    """pto_control 1 -> 20 -> 1 (and 1 -> 0 -> 1): after the pulse the step goes back to the
+    Jacobian of the nominal conductance. With L kept at the pulse's conductance (the former
+    criterion relinearised only upwards) the mean power afterwards was 75 % low."""
+    names = ["z_float", "p1", "pto_power"]
+    start = {"wave_amplitude": 0.01, "wave_period": 1.5, "ramp_time": 3.0}
+    stop, dt = 14.0, 0.05
+    for history in ([(0.0, 1.0), (4.0, 20.0), (6.0, 1.0)],
+                    [(0.0, 1.0), (4.0, 0.0), (6.0, 1.0)]):
+        me = _me_with_control(built, history, stop, dt, start, names)
+        cs = _cs_with_control(built, history, stop, dt, start, names)
+        late = me["time"] >= 9.0 - 1e-9
+        p_me, p_cs = np.mean(me["pto_power"][late]), np.mean(cs[late, 2])
+        assert abs(p_cs / p_me - 1) < 0.01, (history, p_cs, p_me)
+        for j, name in enumerate(names[:2]):
+            err = np.max(np.abs(cs[:, j] - me[name])) / np.max(np.abs(me[name]))
+            assert err < 0.01, (name, history, err)
+
+
+
+
+def _error(fmu, messages, call, *words):
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2Error
+
+    with pytest.raises(FMICallException) as err:
+        call()
+    assert err.value.status == fmi2Error
+    assert all(w in messages[-1][2] for w in words), messages[-1]
+
+
+def test_do_step_rules(built):  # noqa: F811
+    """doStep beyond the stop time, with a non-finite or negative communication point or
+    step size, or one needing more than BW_MAX_SUBSTEPS sub-steps: fmi2Error with a message
+    (a NaN communication point returned fmi2Discard, 1e12 s hung, 1e18 s overflowed)."""
+    import time
+
+    fmu, vr, messages, _cb = _slave(built)
+    fmu.setupExperiment(startTime=0.0, stopTime=1.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 0.5)
+    nan, inf = float("nan"), float("inf")
+    _error(fmu, messages, lambda: fmu.doStep(nan, 0.05), "fmi2DoStep", "not finite")
+    _error(fmu, messages, lambda: fmu.doStep(inf, 0.05), "not finite")
+    _error(fmu, messages, lambda: fmu.doStep(-1.0, 0.05), "differs from the FMU time")
+    for h in (nan, inf, -0.05, 0.0):
+        _error(fmu, messages, lambda: fmu.doStep(0.5, h), "communicationStepSize")
+    _error(fmu, messages, lambda: fmu.doStep(0.5, 0.6), "beyond the stop time 1")
+    fmu.doStep(0.5, 0.5)  # up to the stop time exactly
+    fmu.freeInstance()
+    fmu, vr, messages, _cb = _slave(built)
+    _start(fmu, vr)
+    t0 = time.perf_counter()
+    for h in (1e12, 1e18, 1e300):
+        _error(fmu, messages, lambda: fmu.doStep(0.0, h), "sub-steps", "allowed")
+    assert time.perf_counter() - t0 < 1.0
+    fmu.doStep(0.0, 0.05)  # the refused calls changed nothing
+    fmu.freeInstance()
+
+
+def test_model_exchange_limit_logged_once(built):  # noqa: F811
+    """A validity limit left in Model Exchange is logged once, although both
+    fmi2CompletedIntegratorStep and the event update (fmi2NewDiscreteStates) report it
+    (twice before)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Model
+
+    md = read_model_description(built["path"])
+    folder = built.setdefault("unzipped", extract(built["path"]))
+    _cs, _vr, messages, cb = _slave(built)  # for its logger and callbacks
+    fmu = FMU2Model(guid=md.guid, unzipDirectory=folder,
+                    modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me")
+    fmu.instantiate(callbacks=cb)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.enterContinuousTimeMode()
+    n = md.numberOfContinuousStates
+    from ctypes import c_double
+
+    buf = (c_double * n)()
+    fmu.fmi2GetContinuousStates(fmu.component, buf, n)
+    x = np.array(buf[:])
+    x[0] += 50.0  # draught far out: a validity limit
+    fmu.fmi2SetContinuousStates(fmu.component, (c_double * n)(*x), n)
+    before = len(messages)
+    _enter, terminate = fmu.completedIntegratorStep()
+    assert terminate
+    fmu.enterEventMode()
+    info = fmu.newDiscreteStates()
+    assert info[1]  # terminateSimulation
+    logged = [m for m in messages[before:] if "validity limit" in m[2]]
+    assert len(logged) == 1, messages[before:]
+    fmu.freeInstance()
+    _cs.freeInstance()
+
+
+def test_serialized_state_restores_into_a_fresh_instance(built):  # noqa: F811
+    """The serialised FMU state holds the parameters and the sea: deserialised into a fresh
+    instance (no parameter set, not initialised) it continues bit for bit; another FMU's
+    state or a damaged buffer is refused with a message."""
+    from fmpy.fmi1 import FMICallException
+
+    names = ("z_float", "p1", "tension", "eta")
+    start = {"wave_amplitude": 0.0, "hs": 0.03, "tp": 1.4, "gamma": 2.0, "ramp_time": 4.0,
+             "wave_duration": 600.0, "wave_dt": 0.2, "step_size": 0.02,
+             "pto_conductance": 2e-5}
+    for ints in ({"wave_mode": 1, "seed": 7}, {"wave_mode": 0}):
+        fmu, vr, _m, _cb = _slave(built, "a")
+        _start(fmu, vr, {**start, "wave_amplitude": 0.01} if ints["wave_mode"] == 0 else start,
+               ints)
+        for i in range(60):
+            fmu.doStep(i * 0.05, 0.05)
+        fmu.setReal([vr["pto_control"]], [0.5])
+        blob = fmu.serializeFMUstate(fmu.getFMUstate())
+        first = [fmu.doStep(3.0 + i * 0.05, 0.05) or fmu.getReal([vr[k] for k in names])
+                 for i in range(60)]
+        fresh, _, messages, _cb2 = _slave(built, "b")
+        state = fresh.deSerializeFMUstate(blob)
+        fresh.setFMUstate(state)
+        again = [fresh.doStep(3.0 + i * 0.05, 0.05) or fresh.getReal([vr[k] for k in names])
+                 for i in range(60)]
+        assert np.array_equal(np.array(first), np.array(again)), ints
+        # a damaged buffer, a truncated one, another FMU's (other GUID)
+        bad = bytearray(blob)
+        bad[len(bad) // 2] ^= 0x55
+        for data, words in ((bytes(bad), "corrupt"), (blob[:-8], "bytes"),
+                            (blob.replace(b"{", b"[", 1), "another FMU")):
+            with pytest.raises(FMICallException):
+                fresh.deSerializeFMUstate(data)
+            assert words in messages[-1][2], messages[-1]
+        for f in (fmu, fresh):
+            f.freeInstance()
+
+
+def test_declared_ranges_are_accepted_by_initialisation(built):  # noqa: F811
+    """Every parameter at the min and at the max of its modelDescription range (the others
+    at their defaults) passes fmi2ExitInitializationMode and a step, in the regular-wave
+    and the JONSWAP mode: the declared ranges are what the FMU accepts (wave_period 0.1 s
+    and 100 s, tp 0.1 s and wave_duration 1e7 s were declared and refused before)."""
+    from fmpy import read_model_description
+
+    md = read_model_description(built["path"])
+    params = [v for v in md.modelVariables if v.causality == "parameter"]
+    assert len(params) == 12
+    failed = []
+    for v in params:
+        for bound in (v.min, v.max):
+            value = int(bound) if v.type == "Integer" else float(bound)
+            for mode in ((0, 1) if v.name != "wave_mode" else (value,)):
+                fmu, vr, messages, _cb = _slave(built)
+                reals = {} if v.type == "Integer" else {v.name: value}
+                ints = {"wave_mode": mode, **({v.name: value} if v.type == "Integer" else {})}
+                try:
+                    _start(fmu, vr, reals, ints)
+                    fmu.doStep(0.0, 0.05)
+                except Exception:  # noqa: BLE001  (collected, reported below)
+                    failed.append((v.name, value, mode, messages[-1][2] if messages else ""))
+                fmu.freeInstance()
+    assert not failed, failed
+
+
+def test_jonswap_grid_is_built_at_initialisation(built):  # noqa: F811
+    """The JONSWAP grid is computed in fmi2ExitInitializationMode: no doStep pays for it
+    (before, the first doStep built the whole grid, 0.2-0.55 s, and every B knots a
+    refill cost 6-205 ms). CPU time of the thread per call, robust to a busy machine."""
+    import time
+
+    fmu, vr, _messages, _cb = _slave(built)
+    fmu.setupExperiment(startTime=0.0, stopTime=120.0)
+    fmu.enterInitializationMode()
+    fmu.setInteger([vr["wave_mode"]], [1])
+    fmu.setReal([vr[k] for k in ("hs", "tp", "wave_duration", "wave_dt", "ramp_time")],
+                [0.03, 1.5, 600.0, 0.01, 2.0])  # blocks of ~29 s: refills before
+    fmu.exitInitializationMode()
+    h, cost = 0.05, []
+    for i in range(round(120.0 / h)):
+        t0 = time.thread_time()
+        fmu.doStep(i * h, h)
+        cost.append(time.thread_time() - t0)
+    fmu.freeInstance()
+    cost = np.array(cost)
+    assert cost[0] < 3e-3 and cost.max() < 3e-3, (cost[0], cost.max(), np.median(cost))
+
+
+def test_accuracy_at_amplitude_against_model_exchange(built):  # noqa: F811
+    """Regular wave A = 5 cm, T = 1.4 s at the default step: mean power within 1 %, heave
+    amplitudes within 1 %, p1 and tension within 2 % (max error over the steady state, as
+    a fraction of the amplitude) of Model Exchange at rtol 1e-9. The fixed ETD2RK step was
+    3.4 % (power), 5.9 % (p1) and 8.9 % (tension) off; the embedded error test halves the
+    steps where the nonlinearity is large."""
+    from fmpy import simulate_fmu
+
+    names = ["z_float", "z_bottom", "p1", "tension", "pto_power"]
+    kw = {"stop_time": 30.0, "output_interval": 0.05, "output": names,
+          "start_values": {"wave_amplitude": 0.05, "wave_period": 1.4, "ramp_time": 5.0}}
+    me = simulate_fmu(built["path"], fmi_type="ModelExchange", relative_tolerance=1e-9, **kw)
+    cs = simulate_fmu(built["path"], fmi_type="CoSimulation", **kw)
+    assert len(cs) == len(me)
+    late = me["time"] >= 20.0
+    power = np.mean(cs["pto_power"][late]) / np.mean(me["pto_power"][late]) - 1
+    assert abs(power) < 0.01, power
+    for name, tol in (("z_float", 0.01), ("z_bottom", 0.01), ("p1", 0.02), ("tension", 0.02)):
+        ref, got = me[name][late], cs[name][late]
+        err = np.max(np.abs(got - ref)) / (0.5 * np.ptp(ref))
+        assert err < tol, (name, err)
