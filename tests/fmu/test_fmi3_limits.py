@@ -111,7 +111,7 @@ def test_fmi3_do_step_flags(strip_fmus):
         event, terminate, early, last = fmu.doStep(0.0, 1.0)
         assert (event, terminate, early, last) == (False, False, False, 1.0)
         event, terminate, early, last = fmu.doStep(1.0, 1.0)
-        assert terminate and not event and early == allowed
+        assert terminate and not event and early == allowed, (event, terminate, early, last)
         assert 1.0 < last < 1.5
         fmu.terminate()
         fmu.freeInstance()

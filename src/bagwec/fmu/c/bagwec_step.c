@@ -173,8 +173,14 @@ bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
     n = (long)n_real;
     if (n < 1) n = 1;
     h = H / (double)n;
+    /* the validity limits are checked after every internal step, not only at the end of
+     * the communication step: a limit left and re-entered inside a long communication step
+     * must still stop the run. A failed communication step is undone whole (the state and
+     * the time go back to t, the last successful time of FMI 2; the FMI 3 front-end then
+     * locates the last valid internal step itself, see bagwec_fmi3.c locate_limit). */
     for (i = 0; i < n; i++) {
-        int rc = adaptive_step(m, t + (double)i * h, m->s.x, h, m->s.g_lin, 0);
+        double t_i = t + (double)i * h, t_next = (i + 1 == n) ? t + H : t_i + h;
+        int rc = adaptive_step(m, t_i, m->s.x, h, m->s.g_lin, 0);
         if (rc == -3) {
             memcpy(m->s.x, x_save, sizeof(x_save));
             return bw_model_error(m, "%s: Jacobian at the equilibrium or matrix exponential "
@@ -185,18 +191,19 @@ bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
             m->s.terminated = 1;
             m->s.last_time = t;
             bw_model_log(m, BW_WARNING, "logLimits", "integration failed (non-finite state) "
-                         "in [%.9g, %.9g] s: the state left the model's domain", t, t + H);
+                         "in [%.9g, %.9g] s: the state left the model's domain", t_i, t_next);
             return BW_DISCARD;
         }
-    }
-    lim = bw_model_violated_limit(m, t + H, m->s.x);
-    if (lim >= 0) {
-        memcpy(m->s.x, x_save, sizeof(x_save));
-        m->s.terminated = 1;
-        m->s.last_time = t;
-        bw_model_log(m, BW_WARNING, "logLimits", "validity limit %s left in [%.9g, %.9g] s: "
-                     "simulation terminated at %.9g s", bw_model_limit_name(lim), t, t + H, t);
-        return BW_DISCARD;
+        lim = bw_model_violated_limit(m, t_next, m->s.x);
+        if (lim >= 0) {
+            memcpy(m->s.x, x_save, sizeof(x_save));
+            m->s.terminated = 1;
+            m->s.last_time = t;
+            bw_model_log(m, BW_WARNING, "logLimits", "validity limit %s left in [%.9g, %.9g] "
+                         "s: simulation terminated at %.9g s", bw_model_limit_name(lim), t_i,
+                         t_next, t);
+            return BW_DISCARD;
+        }
     }
     m->s.time = t + H;
     m->s.last_time = m->s.time;
