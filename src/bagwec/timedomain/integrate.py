@@ -236,6 +236,47 @@ def _integrator(model: BagModel, dt: float, n_intervals: int, rtol: float, atol:
     return cache[key]
 
 
+_SIGINT = {"seen": False}  # set by the handler of `_sigint_watch`
+
+
+@contextlib.contextmanager
+def _sigint_watch():
+    """Note a Ctrl-C (SIGINT) that CasADi swallows.
+
+    A SIGINT during an integrator call reaches Python inside CVODES's right-hand side, where
+    CasADi turns the KeyboardInterrupt into "rhs failed" and CVODES into CV_RHSFUNC_FAIL, a
+    RuntimeError that says nothing of the interrupt: the run would go on as an integration
+    failure. The handler installed here (main thread only) records the signal, then behaves
+    as the previous handler (KeyboardInterrupt), so `_reraise_interrupt` can tell.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.getsignal(signal.SIGINT)
+
+    def handler(signum, frame):
+        _SIGINT["seen"] = True
+        if callable(previous):
+            previous(signum, frame)
+        else:
+            raise KeyboardInterrupt
+
+    _SIGINT["seen"] = False
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        _SIGINT["seen"] = False
+
+
+def _reraise_interrupt(exc: RuntimeError | None = None) -> None:
+    """Raise KeyboardInterrupt if a Ctrl-C was swallowed by CasADi (see `_sigint_watch`)."""
+    if _SIGINT["seen"] or (exc is not None and "KeyboardInterrupt" in str(exc)):
+        raise KeyboardInterrupt("interrupted during the time integration") from exc
+
+
+@_sigint_watch()
 def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
              parameters: dict | None = None,
              rtol: float = 1e-6, atol: float = 1e-9, chunk_duration: float = 5.0,
@@ -276,20 +317,6 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
     -------
     SimulationResult
     """
-    with _sigint_watch():
-        return _simulate(model, duration=duration, dt=dt, wave=wave, parameters=parameters,
-                         rtol=rtol, atol=atol, chunk_duration=chunk_duration,
-                         max_steps=max_steps, compiled=compiled, progress=progress,
-                         ramp_duration=ramp_duration, input_interval=input_interval)
-
-
-def _simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
-             parameters: dict | None = None,
-             rtol: float = 1e-6, atol: float = 1e-9, chunk_duration: float = 5.0,
-             max_steps: int = 20000, compiled: bool = False, progress: bool = False,
-             ramp_duration: float | None = None,
-             input_interval: float = 0.25) -> SimulationResult:
-    """`simulate` inside its SIGINT watch (`_sigint_watch`)."""
     from bagwec.timedomain.waves import RegularWave, WaveComponents
 
     if not (duration > 0 and math.isfinite(duration)):
@@ -382,46 +409,6 @@ def _simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
 
 
 _RHS_STATS = [0, 0.0]  # right-hand side calls and their wall time in the last `simulate`
-
-
-_SIGINT = {"seen": False}  # set by the handler of `_sigint_watch`
-
-
-@contextlib.contextmanager
-def _sigint_watch():
-    """Note a Ctrl-C (SIGINT) that CasADi swallows.
-
-    A SIGINT during an integrator call reaches Python inside CVODES's right-hand side, where
-    CasADi turns the KeyboardInterrupt into "rhs failed" and CVODES into CV_RHSFUNC_FAIL, a
-    RuntimeError that says nothing of the interrupt: the run would go on as an integration
-    failure. The handler installed here (main thread only) records the signal, then behaves
-    as the previous handler (KeyboardInterrupt), so `_reraise_interrupt` can tell.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.getsignal(signal.SIGINT)
-
-    def handler(signum, frame):
-        _SIGINT["seen"] = True
-        if callable(previous):
-            previous(signum, frame)
-        else:
-            raise KeyboardInterrupt
-
-    _SIGINT["seen"] = False
-    signal.signal(signal.SIGINT, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        _SIGINT["seen"] = False
-
-
-def _reraise_interrupt(exc: RuntimeError | None = None) -> None:
-    """Raise KeyboardInterrupt if a Ctrl-C was swallowed by CasADi (see `_sigint_watch`)."""
-    if _SIGINT["seen"] or (exc is not None and "KeyboardInterrupt" in str(exc)):
-        raise KeyboardInterrupt("interrupted during the time integration") from exc
 
 
 def _run_chunk(model, dt, m, x0, p, u, rtol, atol, max_steps, compiled):
