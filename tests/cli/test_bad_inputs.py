@@ -108,6 +108,11 @@ def _strip(tmp):  # cheap hydrodynamics for the time-domain rows (no BEM, no fit
     return [str(write_case(tmp)), "--hydro", "strip", "--quiet"]
 
 
+def _matrix(tmp):  # a one-cell power matrix of case M
+    return ["power-matrix", str(write_case(tmp)), "--hm0", "0.01", "--te", "1.0",
+            "--duration", "10", "--out", str(tmp / "m"), "--quiet"]
+
+
 ROWS = {
     # --- the scenario file itself
     "scenario is a folder": Row(
@@ -171,7 +176,7 @@ ROWS = {
         ("--duration / --dt = 1e+08 output samples", "<= 2e+06")),
     "simulate --wave jonswap --tp 0": Row(
         lambda tmp, ro: ["simulate", *_strip(tmp), "--wave", "jonswap", "--tp", "0"], 2,
-        ("--tp = 0.0", "[0.5, 10]")),
+        ("--tp = 0.0", "[0.5, 30]")),
     # --- output paths, checked before any expensive work
     "simulate --out a folder": Row(
         lambda tmp, ro: ["simulate", *_strip(tmp), "--duration", "1", "--out", str(tmp)], 2,
@@ -221,6 +226,33 @@ ROWS = {
         lambda tmp, ro: ["statics", str(write_case(tmp, extra="[water]\ndepth_m = 1.12\n"))],
         1, ("stage 'statics' failed", "the cylinder reaches the seabed",
             "--debug for the traceback")),
+    # --- power-matrix: the scatter diagram, the grid, the executor (before any run)
+    "power-matrix scatter sums to 0.9": Row(
+        lambda tmp, ro: [*_matrix(tmp), "--scatter", str(raw_file(
+            tmp / "site.csv", b"hm0_m,te_s,probability\n0.01,1.0,0.5\n0.02,1.0,0.4\n"))], 2,
+        ("--scatter", "site.csv", "the probabilities sum to 0.9", "1 within 1e-3")),
+    "power-matrix scatter with a negative cell": Row(
+        lambda tmp, ro: [*_matrix(tmp), "--scatter", str(raw_file(
+            tmp / "site.csv", b"hm0_m,te_s,probability\n0.01,1.0,1.5\n0.02,1.0,-0.5\n"))], 2,
+        ("site.csv", "line 3: probability = -0.5 is negative")),
+    "power-matrix scatter with an empty cell": Row(
+        lambda tmp, ro: [*_matrix(tmp), "--scatter", str(raw_file(
+            tmp / "site.csv", b"hm0_m,te_s,probability\n0.01,,1.0\n"))], 2,
+        ("site.csv", "line 2: empty cell in column te_s")),
+    "power-matrix grid outside the BEM range": Row(
+        lambda tmp, ro: ["power-matrix", str(write_case(tmp)), "--hm0", "0.01", "--te",
+                         "0.3:1.0:3", "--out", str(tmp / "m"), "--quiet"], 2,
+        ("--te: Te = 0.3 s", "BEM database's frequency range", "0.3..14 rad/s")),
+    "power-matrix unreachable scheduler": Row(
+        lambda tmp, ro: [*_matrix(tmp), "--scheduler", "tcp://127.0.0.1:9"], 2,
+        ("--scheduler = 'tcp://127.0.0.1:9'", "cannot reach the Dask scheduler")),
+    "power-matrix --hm0 not a grid": Row(
+        lambda tmp, ro: ["power-matrix", str(write_case(tmp)), "--hm0", "0.01:0.02",
+                         "--te", "1.0", "--out", str(tmp / "m")], 2,
+        ("--hm0 = '0.01:0.02'", "must be A:B:N")),
+    "power-matrix --jobs and --scheduler": Row(
+        lambda tmp, ro: [*_matrix(tmp), "--jobs", "2", "--scheduler", "tcp://127.0.0.1:9"],
+        2, ("--jobs and --scheduler", "choose one executor")),
 }
 # rows whose folder must be read-only: the fixture is only requested by them
 READONLY = {name for name in ROWS if "read-only" in name}

@@ -51,7 +51,7 @@ def run_cli(command, path, tmp_path, capsys):
 @pytest.mark.parametrize("command", COMMANDS)
 @pytest.mark.parametrize("sea, message", [
     ('kind = "tsunami"', r"sea.kind = 'tsunami': must be one of jonswap, regular, calm"),
-    ('kind = "jonswap"\nhs_m = nan', r"sea.hs_m = nan: must be in \[1e-05, 1\] \[m\]"),
+    ('kind = "jonswap"\nhs_m = nan', r"sea.hs_m = nan: must be in \[1e-05, 30\] \[m\]"),
 ])
 def test_every_command_validates_the_sea(command, sea, message, tmp_path, capsys):
     """Failed before for trajectory (exit 0: it read only the device) and batch (exit 1
@@ -217,7 +217,7 @@ def test_simulate_sweep_and_another_kind():
      r"\(.*sweep_M_amplitude.toml \[sea\] has 6 sea states\)"),
     ("case_M.toml", ["--wave", "regular", "--sea-index", "0"], r"--sea-index = 0: selects a "
      r"jonswap sea state of SEA_DEFAULTS"),
-    ("case_M.toml", ["--hs", "nan"], r"--hs = nan: must be in \[1e-05, 1\] \[m\] \(JONSWAP"),
+    ("case_M.toml", ["--hs", "nan"], r"--hs = nan: must be in \[1e-05, 30\] \[m\] \(JONSWAP"),
     ("case_M.toml", ["--seed", "-1"], r"--seed = -1: must be in \[0, 2147483647\]"),
 ])
 def test_simulate_refuses_options_of_another_sea(path, argv, message):

@@ -163,6 +163,25 @@ def test_integration_failure_is_reported(case_m):
     assert all(np.all(np.isfinite(res.dataset[v].values)) for v in res.dataset.data_vars)
 
 
+def test_irregular_run_of_any_length(case_m):
+    """A JONSWAP run whose length is not a whole number of integrator chunks (5 s): the
+    padding of the last chunk is discarded and must not fail the run (it did, with a
+    repeated quintic input column); its samples are those of a longer run."""
+    from bagwec.timedomain.waves import jonswap_wave
+
+    model = case_m.nonlinear
+    wave = jonswap_wave(hs=0.01, tp=1.107, seed=1, duration=20.0 / 1.05,
+                        omega_range=model.excitation.omega_range)
+    short = simulate(model, duration=31.0, dt=0.05, wave=wave, ramp_duration=5.5,
+                     compiled=True)
+    long = simulate(model, duration=35.0, dt=0.05, wave=wave, ramp_duration=5.5,
+                    compiled=True)
+    assert short.status == "ok" and short.dataset.sizes["time"] == 621
+    n = short.dataset.sizes["time"]
+    assert np.allclose(short.dataset["z_top"].values, long.dataset["z_top"].values[:n],
+                       rtol=0, atol=1e-9)
+
+
 def test_irregular_input_reproduces_the_excitation(case_m):
     """The quintic input polynomials follow the exact excitation between the knots."""
     from bagwec.timedomain.waves import WaveComponents, jonswap_wave

@@ -194,3 +194,71 @@ def test_excitation_impulse_response_reproduces_regular_wave_force():
     force = np.trapezoid(kernel[:, 0] * eta, tau)
     x5 = np.interp(w, omega_db, x_db.real) + 1j * np.interp(w, omega_db, x_db.imag)
     assert force == pytest.approx((x5 * np.exp(1j * w * t0)).real, abs=0.01 * abs(x5))
+
+
+# --- IEC TS 62600-100 parameterisation (Hm0, Te) -----------------------------------------
+
+def test_period_ratios_match_the_published_values():
+    """Te/Tp and Tz/Tp integrated from the spectra against the values of IEC TS 62600-101 /
+    DNV-RP-C205: Te = 0.857 Tp (Bretschneider), 0.9 Tp (JONSWAP 3.3), Tz = 0.710 Tp (PM);
+    the published figures are rounded (3 digits; 0.9 to one), hence the tolerances."""
+    from bagwec.timedomain.waves import spectrum_shape
+
+    assert spectrum_shape(1.0).te_over_tp == pytest.approx(0.857, abs=6e-4)
+    assert spectrum_shape(1.0).tz_over_tp == pytest.approx(0.710, abs=6e-4)
+    assert spectrum_shape(3.3).te_over_tp == pytest.approx(0.9, rel=5e-3)
+    assert spectrum_shape(1.0).hs_factor == pytest.approx(1.0, abs=1e-9)  # A_gamma = 1
+
+
+@pytest.mark.parametrize("gamma", [1.0, 3.3, 7.0])
+def test_iec_spectrum_has_its_hm0_and_te(gamma):
+    """4 sqrt(m0) and 2 pi m_-1/m0 of the tabulated spectrum (trapezoid on a fine grid, an
+    independent quadrature) are the Hm0 and Te asked for."""
+    from bagwec.timedomain.waves import iec_spectrum
+
+    w = np.linspace(1e-3, 60.0, 400001)
+    s = iec_spectrum(w, 2.5, 7.0, gamma)
+    m0 = np.trapezoid(s, w)
+    m_1 = np.trapezoid(s / w, w)
+    assert 4 * np.sqrt(m0) == pytest.approx(2.5, rel=1e-5)
+    assert 2 * np.pi * m_1 / m0 == pytest.approx(7.0, rel=1e-5)
+
+
+def test_iec_spectrum_and_flux_against_mhkit():
+    """MHKiT's resource functions (another implementation) on the same spectrum in Hz:
+    Hm0, Te and the finite-depth energy flux."""
+    pd = pytest.importorskip("pandas")
+    resource = pytest.importorskip("mhkit.wave.resource")
+    from bagwec.timedomain.waves import energy_flux, iec_spectrum
+
+    for gamma, hm0, te, depth in ((1.0, 2.0, 8.0, 50.0), (3.3, 0.03, 1.4, 3.0)):
+        f = np.linspace(0.02, 15.0, 3000) / te  # up to 13 f_p: all but 0.02 % of m0
+        s_f = 2 * np.pi * iec_spectrum(2 * np.pi * f, hm0, te, gamma)  # m2/Hz
+        spectrum = pd.DataFrame({"S": s_f}, index=pd.Index(f, name="Frequency"))
+        assert float(np.ravel(resource.significant_wave_height(spectrum))[0]) == \
+            pytest.approx(hm0, rel=2e-3)
+        assert float(np.ravel(resource.energy_period(spectrum))[0]) == \
+            pytest.approx(te, rel=2e-3)
+        theirs = float(np.ravel(resource.energy_flux(spectrum, depth, rho=1025.0, g=9.81))[0])
+        assert energy_flux(hm0, te, gamma, depth, 1025.0, 9.81) == pytest.approx(theirs,
+                                                                                rel=3e-3)
+
+
+def test_energy_flux_deep_water_closed_form():
+    """J = rho g^2 Hm0^2 Te / (64 pi) in deep water, for any spectrum shape."""
+    from bagwec.timedomain.waves import energy_flux
+
+    for gamma in (1.0, 3.3):
+        expected = 1025 * 9.81**2 * 3.0**2 * 9.0 / (64 * np.pi)
+        assert energy_flux(3.0, 9.0, gamma, np.inf, 1025.0, 9.81) == pytest.approx(
+            expected, rel=1e-8)
+
+
+def test_energy_fraction_of_the_band():
+    from bagwec.timedomain.waves import energy_fraction
+
+    assert energy_fraction(1.5, 3.3, 0.0, np.inf) == pytest.approx(1.0, rel=1e-8)
+    inner = energy_fraction(1.5, 3.3, 1.0, 14.0)
+    assert 0.9 < inner < 1.0
+    assert energy_fraction(1.5, 3.3, 0.0, 1.0) + inner + energy_fraction(
+        1.5, 3.3, 14.0, np.inf) == pytest.approx(1.0, rel=1e-8)

@@ -168,7 +168,7 @@ def _scenario(tmp_path, sea: str = "", run_: str = "") -> Path:
 
 @pytest.mark.parametrize("sea, run_, pattern", [
     ("kind = 'swell'\n", "", r"sea.kind = 'swell': must be one of"),
-    ("kind = 'jonswap'\nhs_m = -1.0\n", "", r"sea.hs_m = -1.0: must be in \[1e-05, 1\] \[m\]"),
+    ("kind = 'jonswap'\nhs_m = -1.0\n", "", r"sea.hs_m = -1.0: must be in \[1e-05, 30\] \[m\]"),
     ("kind = 'jonswap'\nhs = 0.1\n", "", r"unknown key 'hs'"),
     ("kind = 'jonswap'\nperiod_s = 1.4\n", "", r"sea.period_s: not a key of a 'jonswap' sea"),
     ("kind = 'regular'\nperiod_s = [1.0, 1.2]\namplitude_m = [0.01, 0.02]\n", "",

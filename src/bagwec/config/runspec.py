@@ -58,8 +58,8 @@ SEA_KINDS = ("jonswap", "regular", "calm")
 #: key -> (kind, lower, upper, unit, meaning); lower/upper are inclusive bounds
 SEA_KEYS = {
     "kind": ("str", None, None, "", 'sea kind: "jonswap", "regular" or "calm"'),
-    "hs_m": ("real", 1e-5, 1.0, "m", "JONSWAP significant wave height"),
-    "tp_s": ("real", 0.5, 10.0, "s", "JONSWAP peak period"),
+    "hs_m": ("real", 1e-5, 30.0, "m", "JONSWAP significant wave height"),
+    "tp_s": ("real", 0.5, 30.0, "s", "JONSWAP peak period"),
     "gamma": ("real", 1.0, 10.0, "", "JONSWAP peak enhancement factor"),
     "seed": ("int", 0, 2**31 - 1, "", "SplitMix64 seed of the random phases"),
     "amplitude_m": ("real", 1e-6, 0.5, "m", "regular wave amplitude"),

@@ -364,8 +364,10 @@ def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
             u = irregular[2][:, k:k + m]
         else:
             u = np.repeat(u_zero_col(model), m, axis=1)
-        # one integrator for every chunk (one compilation): pad the last one
-        u_run = np.hstack([u, np.repeat(u[:, -1:], n_chunk - m, axis=1)])
+        # one integrator for every chunk (one compilation): pad the last one, with no
+        # excitation (a repeated irregular-sea column would extrapolate its quintic far
+        # beyond its knot interval and could make CVODES fail in the discarded padding)
+        u_run = np.hstack([u, np.repeat(u_zero_col(model), n_chunk - m, axis=1)])
         states, steps, failed = _run_chunk(model, dt, n_chunk, x_out[k], p, u_run, rtol, atol,
                                            max_steps, compiled)
         n_steps += steps
@@ -443,7 +445,9 @@ def _run_chunk(model, dt, m, x0, p, u, rtol, atol, max_steps, compiled):
             break
         states.append(xj)
         x = xj
-    return np.array(states).reshape(-1, model.n_x), steps, True
+    # failed only if an interval the caller asked for failed (the padding of a last, shorter
+    # chunk may fail where the m intervals of the run do not)
+    return np.array(states).reshape(-1, model.n_x), steps, len(states) < m
 
 
 def u_zero_col(model):

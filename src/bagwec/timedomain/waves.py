@@ -18,6 +18,7 @@ and JONSWAP
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Callable
 
@@ -30,6 +31,7 @@ __all__ = [
     "pierson_moskowitz_spectrum", "jonswap_spectrum",
     "RegularWave", "WaveComponents", "irregular_wave", "jonswap_wave", "interpolate_excitation",
     "spectral_moment", "excitation_impulse_response",
+    "SpectrumShape", "spectrum_shape", "iec_spectrum", "energy_fraction", "energy_flux",
 ]
 
 #: Repeat period of an irregular realisation over its nominal duration: dw = 2 pi /
@@ -113,6 +115,121 @@ def spectral_moment(omega, spectrum, order: int = 0) -> float:
     """m_n = int w^n S(w) dw by the trapezoidal rule [m^2 rad^n / s^n]."""
     omega = np.asarray(omega, dtype=float)
     return float(np.trapezoid(omega**order * np.asarray(spectrum, dtype=float), omega))
+
+
+@dataclass(frozen=True)
+class SpectrumShape:
+    """Period ratios and normalisation of a JONSWAP shape (gamma = 1: Bretschneider / PM).
+
+    All from the spectrum itself, integrated numerically over 0 < w < inf (`spectrum_shape`).
+
+    Attributes
+    ----------
+    gamma : float
+        Peak enhancement factor [-].
+    te_over_tp : float
+        Energy period over peak period, Te / Tp = m_{-1} / m0 / Tp [-] (IEC TS 62600-100).
+    tz_over_tp : float
+        Zero-crossing period over peak period, Tz / Tp = 2 pi sqrt(m0 / m2) / Tp [-].
+    hs_factor : float
+        `jonswap_spectrum`'s ``hs`` parameter that gives Hm0 = 4 sqrt(m0) = 1 m [-]
+        (1 / (4 sqrt(m0)) for hs = 1; A_gamma makes it close to 1).
+    """
+
+    gamma: float
+    te_over_tp: float
+    tz_over_tp: float
+    hs_factor: float
+
+
+@functools.lru_cache(maxsize=64)
+def spectrum_shape(gamma: float = 3.3) -> SpectrumShape:
+    """Te / Tp, Tz / Tp and the Hm0 normalisation of `jonswap_spectrum` by quadrature.
+
+    With Tp = 1 s and hs = 1 m:  m_n = int_0^inf w^n S(w) dw  (n = -1, 0, 2),
+    Te = 2 pi m_{-1} / m0,  Tz = 2 pi sqrt(m0 / m2),  hs_factor = 1 / (4 sqrt(m0)).
+    Every spectrum of this shape has the same ratios (S scales as Hs^2 and as a function of
+    w / w_p). Published values (IEC TS 62600-101, DNV-RP-C205 3.5.5): Te = 0.857 Tp for
+    Bretschneider (gamma = 1), 0.9 Tp for JONSWAP gamma = 3.3; Tz = 0.710 Tp (gamma = 1).
+    """
+    from scipy.integrate import quad
+
+    gamma = float(gamma)
+    if not 1.0 <= gamma <= 10.0:
+        raise ValueError(f"gamma = {gamma!r}: must be in [1, 10]")
+    wp = 2 * np.pi
+
+    def moment(n):
+        # the peak region and the two tails separately: quad on [0, inf) misses the peak
+        edges = [0.0, 0.5 * wp, 0.8 * wp, wp, 1.2 * wp, 2 * wp, 8 * wp, np.inf]
+        total = 0.0
+        for a, b in zip(edges[:-1], edges[1:]):
+            value, _ = quad(lambda w: w**n * float(jonswap_spectrum(w, 1.0, 1.0, gamma))
+                            if w > 0 else 0.0, a, b, limit=200, epsabs=0, epsrel=1e-12)
+            total += value
+        return total
+
+    m_1, m0, m2 = moment(-1), moment(0), moment(2)
+    return SpectrumShape(gamma=gamma, te_over_tp=float(2 * np.pi * m_1 / m0),
+                         tz_over_tp=float(2 * np.pi * np.sqrt(m0 / m2)),
+                         hs_factor=float(1.0 / (4.0 * np.sqrt(m0))))
+
+
+def iec_spectrum(omega, hm0: float, te: float, gamma: float = 3.3) -> np.ndarray:
+    """The JONSWAP (gamma = 1: Bretschneider) spectrum of a given Hm0 and energy period.
+
+    IEC TS 62600-100 conventions: Hm0 = 4 sqrt(m0), Te = 2 pi m_{-1} / m0. The shape is
+    `jonswap_spectrum` with Tp = Te / (Te/Tp) and hs = Hm0 hs_factor (`spectrum_shape`), so
+    m0 = Hm0^2 / 16 and m_{-1} / m0 = Te / (2 pi) exactly (not A_gamma's approximation).
+
+    Returns
+    -------
+    numpy.ndarray
+        S(w) [m^2 s/rad].
+    """
+    shape = spectrum_shape(gamma)
+    hm0, te = _positive("hm0", hm0), _positive("te", te)
+    return jonswap_spectrum(omega, hm0 * shape.hs_factor, te / shape.te_over_tp, gamma)
+
+
+def _spectrum_integral(te: float, gamma: float, weight, lo: float = 0.0,
+                       hi: float = np.inf) -> float:
+    """int_lo^hi weight(w) S(w) dw of the Hm0 = 1 m `iec_spectrum`, by pieces around w_p."""
+    from scipy.integrate import quad
+
+    wp = 2 * np.pi * spectrum_shape(gamma).te_over_tp / te
+    inner = [x * wp for x in (0.5, 0.8, 1.0, 1.2, 2.0, 8.0) if lo < x * wp < hi]
+    edges = [lo, *inner, hi]
+    return float(sum(quad(lambda w: weight(w) * float(iec_spectrum(w, 1.0, te, gamma))
+                          if w > 0 else 0.0, a, b, limit=200, epsabs=0, epsrel=1e-10)[0]
+                     for a, b in zip(edges[:-1], edges[1:])))
+
+
+def energy_fraction(te: float, gamma: float, omega_lo: float, omega_hi: float) -> float:
+    """Share of m0 of an `iec_spectrum` of energy period ``te`` in [omega_lo, omega_hi] [-].
+
+    fraction = int_lo^hi S dw / m0, m0 = Hm0^2 / 16 (`iec_spectrum`'s normalisation).
+    """
+    te = _positive("te", te)
+    lo, hi = max(float(omega_lo), 0.0), float(omega_hi)
+    if not hi > lo:
+        return 0.0
+    return 16.0 * _spectrum_integral(te, gamma, lambda w: 1.0, lo, hi)
+
+
+def energy_flux(hm0: float, te: float, gamma: float, depth: float, rho: float = 1000.0,
+                g: float = 9.81) -> float:
+    """Omnidirectional wave energy flux of an `iec_spectrum` sea [W/m] (IEC TS 62600-101).
+
+    J = rho g int_0^inf S(w) c_g(w, h) dw,  c_g the finite-depth group velocity
+    (`bagwec.hydro.dispersion.group_velocity`); in deep water J = rho g^2 Hm0^2 Te / (64 pi).
+    """
+    from bagwec.hydro.dispersion import group_velocity
+
+    hm0, te = _positive("hm0", hm0), _positive("te", te)
+    integral = _spectrum_integral(
+        te, gamma, lambda w: float(np.ravel(group_velocity(w, depth, g))[0]))
+    return float(rho * g * hm0**2 * integral)
 
 
 def _ramp(t: np.ndarray, ramp_duration: float) -> np.ndarray:

@@ -16,7 +16,7 @@ import os
 import shutil
 from pathlib import Path
 
-__all__ = ["OutputFolder", "FolderInUse"]
+__all__ = ["OutputFolder", "FolderInUse", "FolderLock"]
 
 
 class FolderInUse(ValueError):
@@ -31,6 +31,58 @@ def _alive(pid: int) -> bool:
     except PermissionError:  # exists, owned by someone else
         return True
     return True
+
+
+def acquire_lock(lock: Path, destination: Path) -> None:
+    """Create ``lock`` holding this pid; take over a lock whose process is gone.
+
+    Raises
+    ------
+    FolderInUse
+        A live process holds it.
+    """
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                pid = int(lock.read_text().strip() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            if pid and pid != os.getpid() and _alive(pid):
+                raise FolderInUse(f"--out {str(destination)!r}: another run (pid "
+                                  f"{pid}) is writing this folder; wait for it or choose "
+                                  f"another --out (lock {lock})") from None
+            lock.unlink(missing_ok=True)  # stale: its process is gone
+            continue
+        with os.fdopen(fd, "w") as handle:
+            handle.write(f"{os.getpid()}\n")
+        return
+    raise FolderInUse(f"--out {str(destination)!r}: could not take the lock {lock}")
+
+
+class FolderLock:
+    """``with FolderLock(folder):`` one writer at a time in a folder that is written in
+    place (``bagwec power-matrix``, whose cell files must survive a stopped run): the lock
+    file ``.<name>.lock`` beside it, as `OutputFolder`'s.
+
+    Raises
+    ------
+    FolderInUse
+        Another live process holds the lock.
+    """
+
+    def __init__(self, destination):
+        self.destination = Path(destination)
+        self.lock = self.destination.resolve().parent / f".{self.destination.resolve().name}.lock"
+
+    def __enter__(self) -> Path:
+        acquire_lock(self.lock, self.destination)
+        return self.destination
+
+    def __exit__(self, exc_type, exc, tb):
+        self.lock.unlink(missing_ok=True)
+        return False
 
 
 class OutputFolder:
@@ -69,25 +121,7 @@ class OutputFolder:
         self.committed = False
 
     def _acquire(self) -> None:
-        for _ in range(2):
-            try:
-                fd = os.open(self.lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                try:
-                    pid = int(self.lock.read_text().strip() or 0)
-                except (OSError, ValueError):
-                    pid = 0
-                if pid and pid != os.getpid() and _alive(pid):
-                    raise FolderInUse(f"--out {str(self.destination)!r}: another run (pid "
-                                      f"{pid}) is writing this folder; wait for it or choose "
-                                      f"another --out (lock {self.lock})") from None
-                self.lock.unlink(missing_ok=True)  # stale: its process is gone
-                continue
-            with os.fdopen(fd, "w") as handle:
-                handle.write(f"{os.getpid()}\n")
-            return
-        raise FolderInUse(f"--out {str(self.destination)!r}: could not take the lock "
-                          f"{self.lock}")
+        acquire_lock(self.lock, self.destination)
 
     def __enter__(self) -> Path:
         self._acquire()
