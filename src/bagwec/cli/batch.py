@@ -52,12 +52,18 @@ def check_scenarios(paths) -> None:
 def _run(args) -> int:
     from bagwec.config.paths import writable_dir
     from bagwec.workflow.batch import run_batch, summary_markdown
+    from bagwec.workflow.distributed import check_executor, check_scheduler
 
+    check_executor(args.jobs, args.scheduler, args.local_cluster)
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
     check_scenarios(args.scenarios)
     writable_dir(args.out, "--out")  # before the runs, not at the end
     summaries = run_batch(args.scenarios, args.out, jobs=args.jobs, shorten=args.short,
                           fmu=False if args.no_fmu else None, max_seas=args.max_seas,
-                          stream=None if args.quiet else sys.stderr)
+                          stream=None if args.quiet else sys.stderr,
+                          scheduler=args.scheduler, local_cluster=args.local_cluster,
+                          resume=args.resume)
     print(summary_markdown(summaries))
     print(f"\nsummary: {Path(args.out) / 'summary.md'}")
     return batch_exit_status(summaries)
@@ -81,6 +87,12 @@ def register(subparsers) -> None:
                    help="case files, e.g. scenarios/sea_*.toml")
     p.add_argument("--jobs", "-j", type=int, default=1, metavar="N",
                    help="worker processes (default 1; the machine's cores at most)")
+    p.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="run on a Dask scheduler, tcp://HOST:PORT (instead of --jobs)")
+    p.add_argument("--local-cluster", type=int, default=None, metavar="N",
+                   help="run on a local Dask cluster of N one-thread workers")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the complete run folders of an earlier batch in DIR")
     p.add_argument("--out", type=Path, default=Path("runs/batch"), metavar="DIR",
                    help="batch folder (default runs/batch)")
     p.add_argument("--short", action="store_true", help="shortened runs (as bagwec run --short)")

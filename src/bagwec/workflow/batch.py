@@ -1,10 +1,14 @@
 """``bagwec batch``: many scenarios in parallel processes, one summary table.
 
-Each scenario is one `bagwec.workflow.run.run` in a worker process
-(`concurrent.futures.ProcessPoolExecutor`, ``spawn`` start method so that CasADi and the BLAS
-threads of the parent are not forked), written to ``<out>/<scenario stem>/``. `run_one` is a
-plain picklable function of plain arguments, so the same batch runs on a Dask cluster
-unchanged (README, "Batch runs on a Dask cluster")::
+Each scenario is one `bagwec.workflow.run.run`, written to ``<out>/<scenario stem>/`` (the
+run folder is moved into place whole when it is complete), on the executor of
+`bagwec.workflow.distributed.run_tasks`: this process, a process pool (``jobs``, ``spawn``
+start method so that CasADi and the BLAS threads of the parent are not forked), or Dask
+(``scheduler``, ``local_cluster``). With ``resume`` a scenario whose run folder is already
+complete (its ``summary.json``, written last) is not run again, so a rerun of a stopped
+batch goes on where it ended. `run_one` is a plain picklable function of plain arguments,
+so the same batch also runs from a Dask client by hand (README, "Batch runs on a Dask
+cluster")::
 
     from dask.distributed import Client
     from bagwec.workflow.batch import run_one, summary_markdown
@@ -15,16 +19,16 @@ unchanged (README, "Batch runs on a Dask cluster")::
 
 from __future__ import annotations
 
-import multiprocessing
+import json
 import os
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from bagwec.config.jsonsafe import dumps
 
-__all__ = ["run_one", "run_batch", "summary_rows", "summary_markdown", "verdict"]
+__all__ = ["run_one", "run_one_task", "run_batch", "summary_rows", "summary_markdown",
+           "verdict"]
 
 
 def run_one(scenario_path, out, shorten: bool = False, fmu: bool | None = None,
@@ -52,9 +56,30 @@ def run_one(scenario_path, out, shorten: bool = False, fmu: bool | None = None,
     return summary
 
 
+def run_one_task(args: tuple) -> dict:
+    """`run_one` of one argument tuple (the task of `bagwec.workflow.distributed.run_tasks`)."""
+    return run_one(*args)
+
+
+def _lost(args, message) -> dict:
+    return {"scenario": str(args[0]), "out": str(args[1]), "passed": False,
+            "error": f"worker lost: {message}", "seas": [], "wall_time_s": None}
+
+
+def _finished(folder: Path):
+    """The summary of a complete run folder, or None."""
+    try:
+        summary = json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return summary if isinstance(summary, dict) and "seas" in summary else None
+
+
 def run_batch(scenarios, out, *, jobs: int = 1, shorten: bool = False,
-              fmu: bool | None = None, max_seas: int | None = None, stream=None) -> list[dict]:
-    """Run scenario files in ``jobs`` processes; write ``summary.md`` / ``summary.json``.
+              fmu: bool | None = None, max_seas: int | None = None, stream=None,
+              scheduler: str | None = None, local_cluster: int | None = None,
+              resume: bool = False) -> list[dict]:
+    """Run scenario files on an executor; write ``summary.md`` / ``summary.json``.
 
     Parameters
     ----------
@@ -67,18 +92,27 @@ def run_batch(scenarios, out, *, jobs: int = 1, shorten: bool = False,
     shorten, fmu, max_seas
         As `run_one`.
     stream : file, optional
-        One line per finished scenario.
+        A progress bar and one line per finished scenario.
+    scheduler, local_cluster
+        A Dask scheduler address or a local Dask cluster of N workers instead of ``jobs``
+        (`bagwec.workflow.distributed`).
+    resume : bool
+        Keep the scenarios whose run folder is complete (``summary.json``) from an earlier
+        batch instead of running them again.
 
     Returns
     -------
     list of dict
         The summaries, in the order of ``scenarios``.
     """
+    from bagwec.workflow.distributed import check_executor, run_tasks
+
     if max_seas is not None and (isinstance(max_seas, bool) or int(max_seas) != max_seas
                                  or max_seas < 1):
         raise ValueError(f"--max-seas = {max_seas!r}: must be an integer >= 1")
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ValueError(f"jobs = {jobs!r}: must be an integer >= 1")
+    check_executor(jobs, scheduler, local_cluster)
     paths = [Path(p) for p in scenarios]
     if not paths:
         raise ValueError("scenarios: at least one scenario file is needed")
@@ -92,29 +126,48 @@ def run_batch(scenarios, out, *, jobs: int = 1, shorten: bool = False,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     results: dict[int, dict] = {}
-    args = [(str(p), str(out / p.stem), shorten, fmu, max_seas) for p in paths]
-    if jobs == 1:
-        for i, a in enumerate(args):
-            results[i] = run_one(*a)
-            _progress(stream, results[i], len(results), len(paths))
-    else:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-            futures = {pool.submit(run_one, *a): i for i, a in enumerate(args)}
-            for future in as_completed(futures):
-                results[futures[future]] = future.result()
-                _progress(stream, results[futures[future]], len(results), len(paths))
+    todo = []
+    for i, p in enumerate(paths):
+        earlier = _finished(out / p.stem) if resume else None
+        if earlier is not None:
+            earlier.setdefault("wall_time_s", 0.0)
+            results[i] = earlier
+        else:
+            # absolute paths: a Dask worker may run in another folder
+            todo.append((i, (str(p.resolve()), str((out / p.stem).resolve()), shorten, fmu,
+                             max_seas)))
+    bar = None
+    if stream is not None:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(paths), initial=len(results), desc="batch", unit="scenario",
+                   file=stream, dynamic_ncols=True)
+
+    def done(k, summary):
+        index = todo[k][0]
+        summary["scenario"] = str(paths[index])
+        results[index] = summary
+        if bar is not None:
+            bar.update(1)
+            _progress(bar, summary, len(results), len(paths))
+
+    try:
+        run_tasks(run_one_task, [a for _, a in todo], done, jobs=jobs, scheduler=scheduler,
+                  local_cluster=local_cluster, on_error=_lost)
+    finally:
+        if bar is not None:
+            bar.close()
     ordered = [results[i] for i in range(len(paths))]
     (out / "summary.json").write_text(dumps(ordered) + "\n")
     (out / "summary.md").write_text(summary_markdown(ordered) + "\n")
     return ordered
 
 
-def _progress(stream, summary, done, total):
-    if stream is not None:
-        state = "error" if "error" in summary else summary.get("verdict", "fail")
-        print(f"[{done}/{total}] {summary['scenario']}: {state} "
-              f"({summary['wall_time_s']:.1f} s)", file=stream, flush=True)
+def _progress(bar, summary, done, total):
+    state = "error" if "error" in summary else summary.get("verdict", "fail")
+    wall = summary.get("wall_time_s")
+    bar.write(f"[{done}/{total}] {summary['scenario']}: {state} "
+              f"({'-' if wall is None else f'{wall:.1f}'} s)")
 
 
 def verdict(sea: dict) -> str:

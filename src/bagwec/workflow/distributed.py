@@ -159,7 +159,7 @@ def _client(scheduler, local_cluster):
     if local_cluster is not None:
         one_thread()  # inherited by the worker processes
         cluster = LocalCluster(n_workers=local_cluster, threads_per_worker=1, processes=True,
-                               dashboard_address=None, scheduler_port=0)
+                               dashboard_address=":0", scheduler_port=0)
         return Client(cluster), cluster
     try:
         client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
