@@ -36,7 +36,7 @@ CODE_BLOCK = re.compile(r"^```(\w*)\n(.*?)^```", re.MULTILINE | re.DOTALL)
 #: Files the README asks the reader to write (the snippet saved as a script).
 READER_FILES = {"example.py"}
 #: Snippets that need what the test machine does not have, by a string in them.
-PARSE_ONLY = {"dask.distributed": "needs Dask (not a dependency) and a Dask scheduler"}
+PARSE_ONLY: dict = {}
 
 
 def _blocks(language: str) -> list[str]:

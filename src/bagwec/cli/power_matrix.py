@@ -80,9 +80,9 @@ def register(subparsers) -> None:
                    help="analysis window of every run [s] (default the scenario's "
                    "[run] window_s); a transient of 10 peak periods comes first")
     p.add_argument("--rtol", type=float, default=None, help="CVODES relative tolerance "
-                   "(default 1e-6)")
+                   "(default 1e-4, see the README)")
     p.add_argument("--atol", type=float, default=None, help="CVODES absolute tolerance "
-                   "(default 1e-9)")
+                   "(default 1e-7)")
     p.add_argument("--jobs", "-j", type=int, default=1, metavar="N",
                    help="worker processes on this machine (default 1)")
     p.add_argument("--scheduler", default=None, metavar="ADDR",

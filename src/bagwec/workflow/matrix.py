@@ -50,7 +50,7 @@ import numpy as np
 
 from bagwec.config.jsonsafe import dumps
 
-__all__ = ["HOURS_PER_YEAR", "SPECTRA", "MIN_ENERGY_FRACTION", "RAMP_PERIODS",
+__all__ = ["HOURS_PER_YEAR", "SPECTRA", "RTOL", "ATOL", "MIN_ENERGY_FRACTION", "RAMP_PERIODS",
            "TRANSIENT_PERIODS", "SAMPLES_PER_PERIOD", "parse_grid", "read_scatter",
            "Scatter", "MatrixJob", "MatrixOutcome", "matrix_cell", "power_matrix",
            "annual_energy", "characteristic_width", "matrix_markdown", "cell_name"]
@@ -68,6 +68,11 @@ RAMP_PERIODS = 5.0
 TRANSIENT_PERIODS = 10.0
 #: Output samples per peak period (max excursions and tension are taken on them) [-].
 SAMPLES_PER_PERIOD = 40
+#: CVODES tolerances of the cells (benchmarks/bench_matrix_engine.py, case M, 240 s windows:
+#: mean power within 4.3e-4 and max |z_top| within 6.3e-4 of rtol 1e-9, at a third of the
+#: cost of rtol 1e-6; the seed-to-seed spread of the mean power is larger)
+RTOL = 1e-4
+ATOL = 1e-7
 #: Version of the cell recipe, part of the job hash (change it when a cell's result would).
 CELL_RECIPE = 1
 FINAL_FILES = ("summary.json", "power_matrix.nc", "power_matrix.md", "power_matrix.png")
@@ -327,29 +332,38 @@ def matrix_cell(task: dict) -> dict:
            "status": "error", "limit_time_s": None, "power_W": None,
            "max_abs_z_top_m": None, "max_abs_z_bottom_m": None, "max_tension_N": None}
     try:
-        from bagwec.config.runspec import SeaState
-        from bagwec.validation.analysis import window_indices
-        from bagwec.workflow.simulate import simulate_case
+        from threadpoolctl import threadpool_limits
 
-        case = _case(task["scenario"])
-        sea = SeaState(kind="jonswap", hs=task["hs_parameter"], tp=task["tp"],
-                       gamma=task["gamma"], seed=task["seed"], ramp=task["ramp"])
-        sim = simulate_case(case, sea, duration=task["transient"] + task["window"],
-                            dt=task["dt"], rtol=task["rtol"], atol=task["atol"],
-                            compiled=True, repeat_period=task["window"])
-        ds = sim.dataset
-        if ds.sizes["time"]:
-            row.update(max_abs_z_top_m=float(np.max(np.abs(ds["z_top"].values))),
-                       max_abs_z_bottom_m=float(np.max(np.abs(ds["z_bottom"].values))),
-                       max_tension_N=float(np.max(ds["tension"].values)))
-        if sim.status == "ok":
-            power = ds["pto_power"].values[window_indices(ds["time"].values, task["window"])]
-            row.update(status="ok", power_W=float(np.mean(power)))
-        else:
-            row.update(status=str(sim.limit), limit_time_s=sim.limit_time)
+        with threadpool_limits(1):  # the same arithmetic in every process (BLAS threads)
+            row.update(_run_cell(task, _case(task["scenario"])))
     except Exception as exc:  # a row of the matrix, the others go on
         row["status"] = f"error: {type(exc).__name__}: {exc}".splitlines()[0][:300]
     row["wall_time_s"] = time.perf_counter() - start
+    return row
+
+
+def _run_cell(task: dict, case) -> dict:
+    """The simulation of `matrix_cell` (its numbers, not its bookkeeping)."""
+    from bagwec.config.runspec import SeaState
+    from bagwec.validation.analysis import window_indices
+    from bagwec.workflow.simulate import simulate_case
+
+    row = {}
+    sea = SeaState(kind="jonswap", hs=task["hs_parameter"], tp=task["tp"],
+                   gamma=task["gamma"], seed=task["seed"], ramp=task["ramp"])
+    sim = simulate_case(case, sea, duration=task["transient"] + task["window"],
+                        dt=task["dt"], rtol=task["rtol"], atol=task["atol"],
+                        compiled=True, repeat_period=task["window"])
+    ds = sim.dataset
+    if ds.sizes["time"]:
+        row.update(max_abs_z_top_m=float(np.max(np.abs(ds["z_top"].values))),
+                   max_abs_z_bottom_m=float(np.max(np.abs(ds["z_bottom"].values))),
+                   max_tension_N=float(np.max(ds["tension"].values)))
+    if sim.status == "ok":
+        power = ds["pto_power"].values[window_indices(ds["time"].values, task["window"])]
+        row.update(status="ok", power_W=float(np.mean(power)))
+    else:
+        row.update(status=str(sim.limit), limit_time_s=sim.limit_time)
     return row
 
 
@@ -406,7 +420,7 @@ class MatrixOutcome:
 
 def power_matrix(scenario_path, *, hm0, te, out, spectrum: str = "jonswap",
                  gamma: float | None = None, seeds: int = 1, window: float | None = None,
-                 rtol: float = 1e-6, atol: float = 1e-9, jobs: int = 1,
+                 rtol: float = None, atol: float = None, jobs: int = 1,
                  scheduler: str | None = None, local_cluster: int | None = None,
                  scatter=None, stream=sys.stderr, plots: bool = True) -> MatrixOutcome:
     """Compute (or resume) a power matrix and write its folder.
@@ -426,8 +440,9 @@ def power_matrix(scenario_path, *, hm0, te, out, spectrum: str = "jonswap",
         Realisations per cell (seeds 1..K).
     window : float, optional
         Analysis window per run [s] (default the scenario's ``[run] window_s``).
-    rtol, atol : float
-        CVODES tolerances.
+    rtol, atol : float, optional
+        CVODES tolerances (default `RTOL`, `ATOL`: the engine choice of
+        ``benchmarks/bench_matrix_engine.py``).
     jobs, scheduler, local_cluster
         Executor (`bagwec.workflow.distributed.run_tasks`).
     scatter : path or Scatter, optional
@@ -478,6 +493,8 @@ def power_matrix(scenario_path, *, hm0, te, out, spectrum: str = "jonswap",
     settings = run_settings(scenario)
     if window is None:
         window = settings.window
+    rtol = RTOL if rtol is None else rtol
+    atol = ATOL if atol is None else atol
     check_simulation(duration=window, dt=min(window, 0.5), rtol=rtol, atol=atol, option="--")
     case = assemble(scenario)
     if not case.case.inflated:
