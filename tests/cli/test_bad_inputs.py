@@ -239,6 +239,11 @@ ROWS = {
         lambda tmp, ro: [*_matrix(tmp), "--scatter", str(raw_file(
             tmp / "site.csv", b"hm0_m,te_s,probability\n0.01,,1.0\n"))], 2,
         ("site.csv", "line 2: empty cell in column te_s")),
+    "power-matrix scatter of another scale": Row(
+        lambda tmp, ro: [*_matrix(tmp), "--scatter",
+                         str(SCENARIOS / "sites" / "north_atlantic_dnv.csv")], 2,
+        ("north_atlantic_dnv.csv", "no cell with a probability lies on the grid",
+         "at the scale of the scenario")),
     "power-matrix grid outside the BEM range": Row(
         lambda tmp, ro: ["power-matrix", str(write_case(tmp)), "--hm0", "0.01", "--te",
                          "0.3:1.0:3", "--out", str(tmp / "m"), "--quiet"], 2,

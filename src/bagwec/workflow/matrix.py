@@ -485,6 +485,14 @@ def power_matrix(scenario_path, *, hm0, te, out, spectrum: str = "jonswap",
         check_scheduler(scheduler)  # before the case is built
     if scatter is not None and not isinstance(scatter, Scatter):
         scatter = read_scatter(scatter)
+    if scatter is not None:  # before any run: a site the grid does not cover at all
+        on_grid = [_weights(np.sort(hm0), h) is not None and _weights(np.sort(te), t) is not None
+                   for h, t, p in zip(scatter.hm0, scatter.te, scatter.probability) if p > 0]
+        if not any(on_grid):
+            raise ValueError(f"--scatter {scatter.path!r}: no cell with a probability lies on "
+                             f"the grid Hm0 {hm0.min():g}..{hm0.max():g} m, Te {te.min():g}.."
+                             f"{te.max():g} s (is the scatter diagram at the scale of the "
+                             "scenario?)")
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {str(out)!r}: is an existing file, not a folder")
