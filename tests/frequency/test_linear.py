@@ -64,7 +64,25 @@ def synthetic_database(model, omegas=None, seed=0):
         coords={"omega": w, "radiating_dof": names, "influenced_dof": names,
                 "wave_direction": [0.0]})
     ds.attrs["time_convention"] = "exp(+i omega t) (paper)"
+    ds.attrs.update(device_water_rho=water.rho, device_water_g=water.g,
+                    device_water_depth=water.depth)
     return ds
+
+
+def test_haskind_excitation_recovers_a_consistent_database():
+    """On a database built rank-one from X by the Haskind relation (independent of
+    `haskind_excitation`), the excitation recovered from B alone is X to round-off."""
+    from bagwec.hydro.bem import haskind_excitation
+
+    ds = synthetic_database(frequency.linear_model(solve_equilibrium("M")))
+    out = haskind_excitation(ds)
+    x, x0 = out["excitation_force"].values, ds["excitation_force"].values
+    assert np.max(np.abs(x - x0) / np.abs(x0).max(axis=-1, keepdims=True)) < 1e-9
+    assert np.array_equal(out["excitation_force_bem"].values, x0)
+    bad = ds.copy()
+    bad.attrs = {"time_convention": ds.attrs["time_convention"]}
+    with pytest.raises(ValueError, match="water 'rho'"):
+        haskind_excitation(bad)
 
 
 # --- the hand-derived model against the statics -------------------------------------------
@@ -284,29 +302,34 @@ def test_deflated_undamped_resonance_is_the_natural_period():
     assert period == pytest.approx(1.17, abs=0.03)
 
 
-@pytest.mark.parametrize("name", ["U", "M", "L"])
-def test_bem_database_energy_balance_and_bound(name):
-    """On the committed BEM database: energy balance to 1e-8 and capture width (case PTO and
-    optimal PTO) below lambda/2pi within the database's own Haskind error."""
+#: Every configuration the README shows or the CLI offers with ``--optimal-pto``: the cases U,
+#: M, L with the tanks 1+3, 1+6 and 6+3, M1-M3 with their own, and U with 1+9.
+BOUND_CONFIGURATIONS = ([(c, t) for c in ("U", "M", "L") for t in ("1+3", "1+6", "6+3")]
+                        + [("M1", None), ("M2", None), ("M3", None), ("U", "1+9")])
+
+
+@pytest.mark.parametrize("name, tanks", BOUND_CONFIGURATIONS)
+def test_bem_database_energy_balance_and_bound(name, tanks):
+    """On the committed BEM database (Haskind excitation): energy balance to 1e-8, and the
+    capture width of the case's PTO and of the optimal PTO at most 1.001 lambda/2pi at 241
+    periods over 0.6-3 s.
+
+    Before the excitation was made consistent with the damping (`haskind_excitation`), case
+    M with tanks 1+6 and the optimal PTO reached 1.024 lambda/2pi at 0.91 s, M 1+3 1.016,
+    M3 1.023, L 1+6 1.006 and L 6+3 1.008; now every configuration stays below 0.99999.
+    """
     ds_db = reference_database(name)
     scenario = load_case(name)
-    water = scenario.device.water
-    w = 2 * math.pi / np.linspace(0.6, 3.0, 60)
+    w = 2 * math.pi / np.linspace(0.6, 3.0, 241)
     for optimal in (False, True):
-        ds = response.scenario_response(scenario, ds_db, w, optimal_pto=optimal)
+        ds = response.scenario_response(scenario, ds_db, w, tanks=tanks, optimal_pto=optimal)
         absorbed = ds["power"].values
         balance = ds["excitation_power"].values - ds["radiated_power"].values
         assert np.max(np.abs(balance - absorbed) / absorbed) < 1e-8
-        # Haskind (finite depth, axisymmetric): B = k |X|^2 / (4 rho g v_g) for the rigid heave
-        model = frequency.linear_model(solve_equilibrium(name))
-        coeffs = frequency.hydro_coefficients(ds_db, model.mode_names)
-        rigid = response.rigid_reference(model, coeffs, w)
-        haskind = (ds["wavenumber"].values * np.abs(rigid["excitation"]) ** 2
-                   / (4 * water.rho * water.g * ds["group_velocity"].values))
-        error = np.max(np.abs(rigid["damping"] / haskind - 1))
-        assert error < 0.1  # the database itself is sound
-        assert np.all(ds["capture_width"].values
-                      <= ds["bound_lambda_2pi"].values * (1 + error))
+        ratio = ds["capture_width"].values / ds["bound_lambda_2pi"].values
+        worst = int(np.argmax(ratio))
+        assert ratio[worst] <= 1.001, (optimal, float(ratio[worst]),
+                                       float(ds["period"].values[worst]))
 
 
 # --- bounds ---------------------------------------------------------------------------------

@@ -50,9 +50,10 @@ def test_database_layout(case):
     # the database belongs to this equilibrium: same nodes (statics is deterministic)
     assert np.allclose(ds["bag_node_r"].values, eq.nodes_r, atol=1e-9)
     assert np.allclose(ds["bag_node_z"].values, eq.nodes_z, atol=1e-9)
-    x = ds["excitation_force"]
+    x = ds["excitation_force_bem"]  # the BEM's own; ``excitation_force`` is Haskind's
     assert np.allclose(x, ds["Froude_Krylov_force"] + ds["diffraction_force"],
                        atol=1e-9 * float(np.abs(x).max()))
+    assert ds.attrs["excitation_method"] == hydro.EXCITATION_METHOD
 
 
 @pytest.mark.parametrize("case", REFERENCE_CASES)
@@ -75,25 +76,69 @@ def test_damping_positive_semidefinite(case):
     assert np.all(eig.min(axis=1) >= -1e-4 * eig.max(axis=1))
 
 
-@pytest.mark.parametrize("case", REFERENCE_CASES)
-def test_energy_relation_float_heave(case):
-    """Haskind-type relation for axisymmetric modes in finite depth.
-
-    B_ij = k / (4 rho g V_g) Re(X_i conj(X_j)), V_g = (w / 2k)(1 + 2kh / sinh 2kh);
-    float heave within 3 % below 9 rad/s.
-    """
-    ds = reference_database(case)
+def _haskind_factor(ds, case):
     eq = solve_equilibrium(case)
     rho, g, h = eq.device.water.rho, eq.device.water.g, eq.device.water.depth
-    sel = ds.sel(radiating_dof="float_heave", influenced_dof="float_heave")
-    sel = sel.where(sel.omega < 9.0, drop=True)
-    w, k = sel.omega.values, sel.wavenumber.values
+    w, k = ds.omega.values, ds.wavenumber.values
     v_g = w / (2 * k) * (1 + 2 * k * h / np.sinh(2 * k * h))
-    x = sel["excitation_force"].sel(wave_direction=0.0).values
-    b_energy = k / (4 * rho * g * v_g) * np.abs(x) ** 2
+    return k / (4 * rho * g * v_g)  # c = k / (4 rho g v_g), B = c |X|^2
+
+
+@pytest.mark.parametrize("case", REFERENCE_CASES)
+def test_energy_relation_float_heave(case):
+    """The BEM's own excitation and damping: Haskind-type relation for axisymmetric modes
+    in finite depth, B = k / (4 rho g V_g) |X|^2, V_g = (w / 2k)(1 + 2kh / sinh 2kh), float
+    heave within 3 % below 9 rad/s (measured: 2.5 % for case M at 6.8 rad/s; this is the
+    mesh error that `haskind_excitation` removes).
+    """
+    ds = reference_database(case)
+    c = _haskind_factor(ds, case)
+    sel = ds.sel(radiating_dof="float_heave", influenced_dof="float_heave")
+    x = sel["excitation_force_bem"].sel(wave_direction=0.0).values
     b = sel["radiation_damping"].values
-    rel = np.abs(b_energy - b) / b
-    assert rel.max() < 0.03, float(rel.max())
+    rel = np.abs(c * np.abs(x) ** 2 - b) / b
+    band = ds.omega.values < 9.0
+    assert rel[band].max() < 0.03, float(rel[band].max())
+
+
+@pytest.mark.parametrize("case", REFERENCE_CASES)
+def test_haskind_excitation_is_consistent_with_the_damping(case):
+    """`haskind_excitation`: the BEM damping is of rank one, as axisymmetric radiation must
+    be (|lambda_2| / lambda_1 < 2e-4; measured at most 1.7e-5 for U, 3.5e-6 for M), c Re(X_i
+    conj X_j) misses B by no more than the rest of its spectrum, and the correction is a
+    mesh error: |X| of the float within 3 % below 12 rad/s (measured 2.1 %), the phase of
+    every mode whose damping is above the BEM's noise (B_ii > 10 max |lambda_n>=2|) moved by
+    less than 2 deg (measured 1.56 deg)."""
+    ds = reference_database(case)
+    c = _haskind_factor(ds, case)
+    names = list(ds["radiating_dof"].values)
+    b = _matrices(ds, "radiation_damping")
+    b = 0.5 * (b + b.transpose(0, 2, 1))
+    lam = np.linalg.eigvalsh(b)
+    assert np.all(np.abs(lam[:, -2]) <= 2e-4 * lam[:, -1]), float(
+        (np.abs(lam[:, -2]) / lam[:, -1]).max())
+    x = ds["excitation_force"].sel(wave_direction=0.0, influenced_dof=names).transpose(
+        "omega", "influenced_dof").values
+    bh = c[:, None, None] * np.real(x[:, :, None] * np.conj(x[:, None, :]))
+    # implementation: c Re(X_i conj X_j) = lambda_1 v_1i v_1j, so it misses B by at most the
+    # spectral norm of the rest, max_(n >= 2) |lambda_n|
+    rest = np.max(np.abs(lam[:, :-1]), axis=1)
+    assert np.all(np.abs(bh - b).max(axis=(1, 2)) <= 1.001 * rest + 1e-12 * lam[:, -1])
+    fh = names.index("float_heave")
+    x_bem = ds["excitation_force_bem"].sel(wave_direction=0.0, influenced_dof="float_heave")
+    band = ds.omega.values < 12.0
+    ratio = np.abs(x[:, fh]) / np.abs(x_bem.values)
+    assert np.all(np.abs(ratio[band] - 1) < 0.03), float(np.abs(ratio[band] - 1).max())
+    xb = ds["excitation_force_bem"].sel(wave_direction=0.0, influenced_dof=names).transpose(
+        "omega", "influenced_dof").values
+    above = np.einsum("wii->wi", b) > 10 * rest[:, None]
+    dphase = np.abs(np.angle(x[above] / xb[above], deg=True))
+    dphase = np.minimum(dphase, 180 - dphase)  # the sign of a basis mode is a convention
+    assert dphase.max() < 2.0, float(dphase.max())
+    # idempotent, and only for the paper convention
+    assert hydro.haskind_excitation(ds) is ds
+    with pytest.raises(ValueError, match="time_convention"):
+        hydro.haskind_excitation(reference_database(case, convention="capytaine"))
 
 
 @pytest.mark.parametrize("case", REFERENCE_CASES)

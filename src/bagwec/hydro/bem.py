@@ -36,6 +36,11 @@ Time convention: capytaine computes with e^{-i w t}; the stored netCDF files kee
 (attribute ``time_convention``). ``to_paper_convention`` is the one function that converts to
 the paper's x(t) = Re(X e^{+i w t}) by conjugating the complex variables; ``load_database`` and
 ``load_or_compute`` return the paper convention.
+
+Excitation: ``load_database`` and ``load_or_compute`` return the excitation made consistent
+with the BEM damping by the Haskind relation (``haskind_excitation``: the damping is the
+better converged of the two on these meshes); the BEM's own is ``excitation_force_bem``.
+Stored files keep the BEM's values, so the conversion is redone on every load.
 """
 
 from __future__ import annotations
@@ -53,6 +58,7 @@ from pathlib import Path
 import numpy as np
 
 from bagwec.config import paths
+from bagwec.hydro import dispersion as bdispersion
 from bagwec.hydro import mesh as bmesh
 from bagwec.hydro import modes as bmodes
 
@@ -81,6 +87,9 @@ VARIABLE_ATTRS = {
     "bag_node_z": ("elevation of the bag nodes at the mean equilibrium", "m"),
 }
 COMPLEX_VARIABLES = ("excitation_force", "Froude_Krylov_force", "diffraction_force")
+#: ``excitation_method`` of a database whose excitation is `haskind_excitation`'s.
+EXCITATION_METHOD = ("Haskind: |X| from the principal mode of the BEM damping, phase of the BEM "
+                     "excitation (bagwec.hydro.bem.haskind_excitation)")
 #: The coefficients every database must hold, finite: A(w), B(w), X(w), A_inf.
 COEFFICIENT_VARIABLES = ("added_mass", "radiation_damping", "excitation_force",
                          "added_mass_inf")
@@ -386,6 +395,100 @@ def to_paper_convention(ds):
     return out
 
 
+def haskind_excitation(ds):
+    """The excitation made energy-consistent with the BEM damping (Haskind), paper convention.
+
+    For modes that all radiate axisymmetric (m = 0) waves, as every basis mode here does, the
+    far field of each radiation problem is one outgoing ring wave; energy conservation and
+    the Haskind relation (Newman 1976) then tie the damping to the excitation:
+
+        B_ij(w) = k / (4 rho g v_g) Re(X_i conj(X_j)),   v_g = (w / 2k)(1 + 2kh / sinh 2kh),
+
+    so B is of rank one and the X_i share one phase (mod pi), and the power any motion of
+    the modes can absorb is at most 1/8 X^H B^+ X = J / k (the lambda/2pi bound). The BEM
+    solves of the same mesh do not meet it exactly: c |X|^2 exceeds B by up to 4 % at
+    7-10 rad/s (case M, float heave; c = k / (4 rho g v_g)), and an optimal PTO turned that
+    gap into a capture width of 1.024 lambda/2pi. Mesh refinement (``scripts/
+    haskind_convergence.py``) shows which side is wrong: at 7 and 10 rad/s the float-heave
+    B moves by 0.2-0.4 % from the default mesh to one with 9 times the panels, c |X|^2 by
+    2-3.5 %, towards B; the bag modes alike. So the damping is kept and the excitation is
+    taken from it:
+
+        B = sum_n lambda_n v_n v_n^T (symmetric part, lambda_1 the largest),
+        X = sqrt(lambda_1 / c) v_1 e^{i theta},  theta = arg(v_1^T X_BEM),
+
+    the BEM's phase (the common phase of its X_i, to 1.5 deg) and the BEM's principal
+    damping mode (lambda_2 / lambda_1 < 1e-4 at every frequency of the reference databases).
+    Then X^H B^+ X / 8 = 1 / (8 c) = J / k exactly, whatever the PTO.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Paper-convention database (``excitation_force`` over omega, influenced_dof and
+        wave_direction; ``radiation_damping``; the water's density, gravity and depth as
+        the attributes ``device_water_rho``, ``device_water_g``, ``device_water_depth``
+        that `compute_database` writes, or capytaine's scalar coordinates ``rho``, ``g``,
+        ``water_depth``).
+
+    Returns
+    -------
+    xarray.Dataset
+        A copy whose ``excitation_force`` is the Haskind excitation; the BEM's is kept as
+        ``excitation_force_bem`` and the attribute ``excitation_method`` says so. A
+        database already converted is returned as it is.
+    """
+    if ds.attrs.get("excitation_method") == EXCITATION_METHOD:
+        return ds
+    if "+i" not in str(ds.attrs.get("time_convention", "")):
+        raise ValueError(f"haskind_excitation: time_convention = "
+                         f"{ds.attrs.get('time_convention')!r}: must be the paper's")
+    water = {}
+    for attr, coord in (("device_water_rho", "rho"), ("device_water_g", "g"),
+                        ("device_water_depth", "water_depth")):
+        if attr in ds.attrs:
+            water[coord] = float(ds.attrs[attr])
+        elif coord in ds.coords and ds[coord].size == 1:
+            water[coord] = float(ds[coord].values)
+        else:
+            raise CorruptDatabaseError(
+                f"database lacks the water {coord!r} (attribute {attr!r} or capytaine's "
+                f"coordinate {coord!r}) that the Haskind relation of its excitation needs")
+    rho, g, depth = water["rho"], water["g"], water["water_depth"]
+    w = ds["omega"].values.astype(float)
+    k = bdispersion.wave_number(w, depth, g)
+    c = k / (4.0 * rho * g * bdispersion.group_velocity(w, depth, g))
+    out = ds.copy()
+    fex = ds["excitation_force"]
+    dofs = [str(d) for d in ds["radiating_dof"].values]
+    b = ds["radiation_damping"].sel(influenced_dof=dofs, radiating_dof=dofs).transpose(
+        "omega", "influenced_dof", "radiating_dof").values
+    lam, vec = np.linalg.eigh(0.5 * (b + np.swapaxes(b, 1, 2)))
+    lam1, v1 = np.maximum(lam[:, -1], 0.0), vec[:, :, -1]  # (n_w,), (n_w, n_dof)
+    x_bem = fex.sel(influenced_dof=dofs)
+    if "wave_direction" in x_bem.dims:
+        x_bem = x_bem.transpose("omega", "wave_direction", "influenced_dof")
+    else:
+        x_bem = x_bem.transpose("omega", "influenced_dof").expand_dims("wave_direction", 1)
+    xb = x_bem.values  # (n_w, n_dir, n_dof)
+    projection = np.einsum("wd,wkd->wk", v1, xb)
+    phase = np.exp(1j * np.angle(projection))  # the sign of v1 is absorbed here
+    xh = np.sqrt(lam1 / c)[:, None, None] * v1[:, None, :] * phase[:, :, None]
+    new = x_bem.copy(data=xh)
+    if "wave_direction" not in fex.dims:
+        new = new.isel(wave_direction=0, drop=True)
+    out["excitation_force_bem"] = fex
+    out["excitation_force"] = new.transpose(*fex.dims)
+    out["excitation_force"].attrs.update(
+        long_name="wave excitation force per unit incident amplitude, from the BEM damping "
+                  "by the Haskind relation (bagwec.hydro.bem.haskind_excitation)",
+        units="N/m")
+    out["excitation_force_bem"].attrs.update(
+        long_name="wave excitation force (Froude-Krylov + diffraction) of the BEM, per unit "
+                  "incident amplitude", units="N/m")
+    out.attrs["excitation_method"] = EXCITATION_METHOD
+    return out
+
+
 def save_database(ds, path) -> Path:
     """Write a capytaine-convention database to netCDF (complex split by capytaine)."""
     cpt = bmesh.import_capytaine()
@@ -474,7 +577,7 @@ def load_database(path, *, convention: str = "paper", check: bool = True):
     if check:
         check_database(ds, path)
     ds = _set_variable_attrs(ds)
-    return to_paper_convention(ds) if convention == "paper" else ds
+    return haskind_excitation(to_paper_convention(ds)) if convention == "paper" else ds
 
 
 def cache_path(eq, *, cache_dir=None, omegas=None, n_sectors: int = bmesh.DEFAULT_N_SECTORS,
@@ -601,7 +704,7 @@ def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: boo
         paths.writable_file(path, "database file")
     ds = compute_database(eq, omegas=omegas, progress=progress, **res)
     save_database(ds, path)
-    ds = to_paper_convention(ds)
+    ds = haskind_excitation(to_paper_convention(ds))
     ds.attrs.update(database_path=str(path), from_cache=0, database_origin="computed")
     return ds
 
