@@ -45,7 +45,8 @@ def _run(args) -> int:
         print_json(summary)
         return 0
     source = {"cache": "reused from the cache", "reference": "shipped reference database",
-              "computed": "computed"}.get(ds.attrs.get("database_origin"), "given file")
+              "computed": "computed", "scaled": "Froude-scaled from the model-scale database"
+              }.get(ds.attrs.get("database_origin"), "given file")
     print(f"database {summary['database']} ({source}): {summary['n_modes']} modes, "
           f"{summary['n_omega']} frequencies + infinity, {wall:.1f} s")
     if period is not None:

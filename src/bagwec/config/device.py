@@ -340,14 +340,26 @@ class AirSystem:
         Volume of one air tank [m3].
     pipe_air_volume : float
         Air volume in the bore of the central pipe and the hose; part of V1 [m3].
+    v1_tank_volume : float or None
+        Volume of one tank of V1 when it differs from the V2 tanks [m3]; None: tank_volume.
+        A Froude-scaled prototype needs it (`bagwec.config.scaling`: the bag is solid
+        geometry, so the air added to V1 follows from paper eq. 6 for the whole V1).
     """
 
     tank_volume: float = 0.220
     pipe_air_volume: float = 0.002
+    v1_tank_volume: float | None = None
 
     def __post_init__(self):
         _real(self, "tank_volume", 0.0, lower_open=True, unit="m3")
         _real(self, "pipe_air_volume", 0.0, unit="m3")
+        if self.v1_tank_volume is not None:
+            _real(self, "v1_tank_volume", 0.0, lower_open=True, unit="m3")
+
+    @property
+    def v1_tank(self) -> float:
+        """Volume of one tank of V1 [m3] (`v1_tank_volume`, else `tank_volume`)."""
+        return self.tank_volume if self.v1_tank_volume is None else self.v1_tank_volume
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -500,8 +512,8 @@ class Case:
         return device.pto.tube_resistance / self.pto_tubes
 
     def v1_mean(self, device: Device) -> float:
-        """Mean volume of chamber 1: bag + pipe and hose + n1 tanks [m3]."""
-        return self.bag_volume + device.air.pipe_air_volume + self.tanks_v1 * device.air.tank_volume
+        """Mean volume of chamber 1: bag + pipe and hose + n1 V1 tanks [m3]."""
+        return self.bag_volume + device.air.pipe_air_volume + self.tanks_v1 * device.air.v1_tank
 
     def v2_mean(self, device: Device) -> float:
         """Volume of chamber 2: n2 tanks [m3]."""

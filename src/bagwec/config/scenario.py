@@ -6,6 +6,9 @@ case file), may override any device key in its own device sections, and holds ``
 Keys carry their unit in their name where it is not SI-obvious (litres, degrees, metres of
 water); inside bagwec everything is SI.
 
+A ``[scale]`` section (`bagwec.config.scaling`) makes the loaded scenario the Froude-scaled
+prototype of the model-scale one the file describes (kept in `Scenario.model`).
+
 Sections ``[sea]`` and ``[run]`` are known but their contents are checked by their owners
 (waves, the run command); they are handed on untouched in `Scenario.extras`. Any other
 top-level section or key, and any unknown key inside a device or case section, is an error.
@@ -31,6 +34,7 @@ from bagwec.config.device import (
     FloatBody,
     Water,
 )
+from bagwec.config.scaling import ScaleError, ScaleSpec, parse_scale, scale_device_case
 
 __all__ = [
     "ScenarioError",
@@ -113,6 +117,7 @@ DEVICE_KEYS: dict[str, tuple[type, str, dict[str, _Key]]] = {
     "air": (AirSystem, "air", {
         "tank_volume_L": _real_key("tank_volume", "L", _litre_to_m3, _m3_to_litre),
         "pipe_air_volume_L": _real_key("pipe_air_volume", "L", _litre_to_m3, _m3_to_litre),
+        "v1_tank_volume_L": _real_key("v1_tank_volume", "L", _litre_to_m3, _m3_to_litre),
     }),
     "pto": (PTO, "pto", {
         "tube_resistance_Pa_s_m3": _real_key("tube_resistance", "Pa s/m3"),
@@ -151,6 +156,11 @@ class Scenario:
     extras : dict
         The raw contents of the known extra sections (``sea``, ``run``), checked by their
         owners.
+    scale : ScaleSpec or None
+        The file's ``[scale]`` section: then ``device`` and ``case`` are the Froude-scaled
+        prototype (`bagwec.config.scaling.scale_device_case`).
+    model : Scenario or None
+        With ``scale``: the model-scale scenario the prototype was scaled from.
     """
 
     name: str
@@ -158,6 +168,13 @@ class Scenario:
     case: Case
     path: Path
     extras: dict = field(default_factory=dict)
+    scale: ScaleSpec | None = None
+    model: Scenario | None = field(default=None, repr=False)
+
+    @property
+    def length_scale(self) -> float:
+        """The Froude length scale S of the scenario (1 at model scale) [-]."""
+        return 1.0 if self.scale is None else self.scale.factor
 
 
 # --- reading ----------------------------------------------------------------------------
@@ -388,7 +405,7 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ScenarioError(f"{path}: the file {what}; a scenario needs a "
                             f"[case] section ({', '.join(_REQUIRED_CASE_KEYS)}) and a device: "
                             'device = "device.toml" and/or the device sections')
-    allowed_top = ["device", *DEVICE_KEYS, "case", *EXTRA_SECTIONS]
+    allowed_top = ["device", *DEVICE_KEYS, "case", "scale", *EXTRA_SECTIONS]
     for key in data:
         if key not in allowed_top:
             raise ScenarioError(f"{path}: unknown top-level key or section {key!r}; "
@@ -425,7 +442,20 @@ def load_scenario(path: str | Path) -> Scenario:
             if not isinstance(data[section], dict):
                 raise ScenarioError(f"{path}: {section} = {data[section]!r}: must be a table")
             extras[section] = data[section]
-    return Scenario(name=case.name, device=device, case=case, path=path, extras=extras)
+    scenario = Scenario(name=case.name, device=device, case=case, path=path, extras=extras)
+    if "scale" not in data:
+        return scenario
+    try:
+        spec = parse_scale(data["scale"], str(path))
+        proto_device, proto_case = scale_device_case(device, case, spec)
+    except ScaleError as exc:
+        raise ScenarioError(str(exc) if str(exc).startswith(str(path))
+                            else f"{path}: {exc}") from None
+    except FieldValueError as exc:
+        raise ScenarioError(f"{path}: [scale] factor {spec.factor:g}: the scaled device is "
+                            f"not valid: {exc}") from None
+    return Scenario(name=proto_case.name, device=proto_device, case=proto_case, path=path,
+                    extras=extras, scale=spec, model=scenario)
 
 
 # --- writing ----------------------------------------------------------------------------
@@ -485,6 +515,8 @@ def dump_device_toml(device: Device, header: str = "") -> str:
         part = getattr(device, attribute)
         for key, spec in keys.items():
             value = getattr(part, spec.field)
+            if value is None:  # an optional key left at its default
+                continue
             if spec.kind == "real":
                 value = _file_value(value, spec)
             lines.append(f"{key} = {_toml_value(value)}")

@@ -767,3 +767,135 @@ def rigid_device_heave_period(eq, ds) -> float | None:
     mass = device.float_body.mass + device.cylinder.mass
     c33 = device.water.rho_g * np.pi * (device.float_body.tan_alpha * eq.draught) ** 2
     return rigid_heave_natural_period(ds, mass, c33)
+
+
+# --- Froude-scaled databases ------------------------------------------------------------
+
+#: Version of the Froude scaling of a database (enters the scaled database's content hash).
+SCALING_CODE_VERSION = "bagwec-froude-1"
+
+
+def froude_scale_database(ds, eq, *, length_ratio: float, density_ratio: float):
+    """The Froude-scaled copy of a model-scale database (paper convention in and out).
+
+    With S the length ratio, r the density ratio (prototype / model) and g unchanged, in
+    dimensionless form A / (rho L^3), B / (rho L^3 omega) and X / (rho g L^2) are the same at
+    both scales at the same omega sqrt(L / g) (every basis mode is a unit displacement, m):
+
+    ==========================  ==========  ===============================================
+    variable                    unit        prototype / model
+    ==========================  ==========  ===============================================
+    omega                       rad/s       S^-0.5               (time ~ (L/g)^0.5)
+    period, wavelength, k       s, m, 1/m   S^0.5, S, S^-1       (k h kept: same k L)
+    added_mass, added_mass_inf  kg          r S^3                (rho L^3)
+    radiation_damping           kg/s        r S^2.5              (rho L^3 / T = rho g^0.5 L^2.5)
+    excitation, FK, diffraction N/m         r S^2                (rho g L^3 / L = rho g L^2)
+    bag_node_r, bag_node_z      m           S
+    rho, water_depth, g         -           r rho, S h, g
+    ==========================  ==========  ===============================================
+
+    Phases are unchanged (the same k x at the scaled points and frequencies).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The model-scale database (paper convention).
+    eq : bagwec.statics.chain.Equilibrium
+        The prototype's mean equilibrium (its device and case fill the attributes).
+    length_ratio, density_ratio : float
+        S and r.
+
+    Returns
+    -------
+    xarray.Dataset
+        The prototype database, paper convention; attrs ``scaled_from`` (the model's
+        content hash), ``froude_length_ratio``, ``froude_density_ratio``, a new
+        ``content_hash`` (`scaled_content_hash`).
+    """
+    if ds.attrs.get("time_convention") != PAPER_CONVENTION:
+        raise ValueError("froude_scale_database: expects the paper's convention "
+                         f"(time_convention = {ds.attrs.get('time_convention')!r})")
+    s, r = float(length_ratio), float(density_ratio)
+    factors = {"added_mass": r * s**3, "added_mass_inf": r * s**3,
+               "radiation_damping": r * s**2.5, "excitation_force": r * s**2,
+               "Froude_Krylov_force": r * s**2, "diffraction_force": r * s**2,
+               "bag_node_r": s, "bag_node_z": s}
+    out = ds.copy(deep=True)
+    for name, factor in factors.items():
+        if name in out:
+            out[name] = out[name] * factor
+            out[name].attrs.update(ds[name].attrs)
+    coords = {"omega": s**-0.5, "freq": s**-0.5, "period": s**0.5, "wavenumber": 1 / s,
+              "wavelength": s, "water_depth": s, "rho": r}
+    out = out.assign_coords({name: out[name] * factor for name, factor in coords.items()
+                             if name in out.coords})
+    for name in coords:
+        if name in out.coords:
+            out[name].attrs.update(ds[name].attrs)
+    for key in [k for k in out.attrs if k.startswith(("device_", "case_", "equilibrium_"))]:
+        del out.attrs[key]
+    out.attrs.update(_equilibrium_inputs(eq))
+    model_key = str(ds.attrs.get("content_hash", ""))
+    out.attrs.update(
+        scaled_from=model_key,
+        scaled_from_path=str(ds.attrs.get("database_path", "")),
+        froude_length_ratio=s, froude_density_ratio=r,
+        scaling_code_version=SCALING_CODE_VERSION,
+        content_hash=scaled_content_hash(model_key, s, r),
+    )
+    if "mesh_panel_size" in out.attrs:
+        out.attrs["mesh_panel_size"] = float(out.attrs["mesh_panel_size"]) * s
+    return out
+
+
+def scaled_content_hash(model_key: str, length_ratio: float, density_ratio: float) -> str:
+    """SHA-256 of a scaled database: the model's content hash, S, r, the scaling version."""
+    payload = {"scaled_from": model_key, "length_ratio": float(length_ratio).hex(),
+               "density_ratio": float(density_ratio).hex(), "code": SCALING_CODE_VERSION}
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
+
+
+def scaled_database(model_ds, eq, *, length_ratio: float, density_ratio: float,
+                    cache_dir=None):
+    """The Froude-scaled database of a prototype, from the cache or scaled now and cached.
+
+    The file is ``<cache_dir>/hydro_<case>_scaled_<hash12>.nc`` (``cache_dir`` default
+    ``bagwec.config.paths.cache_dir("hydro")``), reused when its content hash
+    (`scaled_content_hash`) matches; a corrupt one is moved aside and rewritten.
+
+    Returns
+    -------
+    xarray.Dataset
+        Paper convention; ``attrs['database_origin']`` "scaled", ``attrs['database_path']``
+        the cached file, ``attrs['scaled_from_path']`` the model's database.
+    """
+    key = scaled_content_hash(str(model_ds.attrs.get("content_hash", "")), length_ratio,
+                              density_ratio)
+    name = getattr(getattr(eq, "case", None), "name", "device")
+    folder = paths.cache_dir("hydro") if cache_dir is None else Path(cache_dir)
+    path = folder / f"hydro_{name}_scaled_{key[:12]}.nc"
+    if path.exists():
+        try:
+            cached = load_database(path)
+            check_database(cached, path, require=COEFFICIENT_VARIABLES)
+        except CorruptDatabaseError as exc:
+            cached = None
+            _move_aside(path, exc)
+        if cached is not None and cached.attrs.get("content_hash") == key:
+            cached.attrs.update(database_path=str(path), from_cache=1,
+                                database_origin="scaled")
+            return cached
+    out = froude_scale_database(model_ds, eq, length_ratio=length_ratio,
+                                density_ratio=density_ratio)
+    paths.writable_cache_dir(folder)
+    stored = out.copy()
+    for var in COMPLEX_VARIABLES:
+        if var in stored:
+            stored[var] = np.conj(stored[var])
+            stored[var].attrs.update(out[var].attrs)
+    stored.attrs["time_convention"] = CAPYTAINE_CONVENTION
+    for k in ("database_path", "from_cache", "database_origin"):
+        stored.attrs.pop(k, None)
+    save_database(stored, path)
+    out.attrs.update(database_path=str(path), from_cache=0, database_origin="scaled")
+    return out

@@ -391,6 +391,18 @@ def _newton(fun, jac, y0, args, tol=1e-10, max_iter=40):
     return y, norm
 
 
+#: Tendon length of the tank model [m]: the volume steps of the continuation (and of the
+#: trajectory, `bagwec.statics.trajectory`) were tuned on it and are scaled by
+#: `length_ratio` ** 3 for any other size (exactly 1 for the tank model, a Froude-scaled
+#: prototype gets the same steps in model units).
+REFERENCE_TENDON_LENGTH = 0.58
+
+
+def length_ratio(device: Device) -> float:
+    """The device's size relative to the tank model, tendon_length / 0.58 m [-]."""
+    return device.bag.tendon_length / REFERENCE_TENDON_LENGTH
+
+
 def _scale(device: Device) -> np.ndarray:
     """Residual scaling: forces by the device weight, volume by the tendon length cubed."""
     return device.float_body.mass * device.water.g
@@ -509,8 +521,15 @@ def _newton_state(device, bag_volume, y0):
     return y, ok
 
 
-def continue_state(device, y0, v0, v1, max_step=1.0e-3):
-    """Predictor-corrector continuation in bag volume from (v0, y0) to v1 [m3]."""
+def continue_state(device, y0, v0, v1, max_step=None):
+    """Predictor-corrector continuation in bag volume from (v0, y0) to v1 [m3].
+
+    ``max_step`` defaults to 1 L times `length_ratio` ** 3; the step is halved down to
+    1e-9 m3 times the same factor before the continuation gives up.
+    """
+    volume_ratio = length_ratio(device) ** 3
+    if max_step is None:
+        max_step = 1.0e-3 * volume_ratio
     y, v = np.array(y0, dtype=float), float(v0)
     step = min(max_step, abs(v1 - v)) or max_step
     while abs(v1 - v) > 0:
@@ -518,7 +537,7 @@ def continue_state(device, y0, v0, v1, max_step=1.0e-3):
         y_new, ok = _newton_state(device, v + dv, y + dv * dp_dv(device, y, v)[1])
         if not ok:
             step *= 0.5
-            if step < 1e-9:
+            if step < 1e-9 * volume_ratio:
                 raise StaticsError(f"continuation failed near bag volume {v * 1e3:.4f} L",
                                    volume=v)
             continue

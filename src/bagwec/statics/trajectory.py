@@ -25,6 +25,7 @@ from bagwec.statics.chain import (
     deflated_equilibrium,
     dp_dv,
     equilibrium_from_state,
+    length_ratio,
     solve_state,
     solve_volume,
 )
@@ -82,10 +83,12 @@ def trajectory(device: Device, n_points: int = 200, volume_min: float | None = N
     n_points : int
         Number of points (>= 10), equally spaced in volume.
     volume_min : float, optional
-        Smallest bag volume [m3]; default 0.5 L (the lower section, tendons near vertical).
+        Smallest bag volume [m3]; default 0.5 L (the lower section, tendons near vertical),
+        times `bagwec.statics.chain.length_ratio` ** 3 for a device of another size.
     pressure_max : float, optional
         Stop at this bag pressure on the upper section [Pa]; default 0.05 m of water
-        above the lower vertical tangent, so every pressure with three equilibria is covered.
+        above the lower vertical tangent (times the length ratio), so every pressure with three
+        equilibria is covered.
 
     Returns
     -------
@@ -101,14 +104,15 @@ def trajectory(device: Device, n_points: int = 200, volume_min: float | None = N
 def _trajectory_cached(device, n_points, volume_min, pressure_max):
     n = device.bag.n_elements
     rho_g = device.water.rho_g
-    v_min = 0.5e-3 if volume_min is None else float(volume_min)
+    size = length_ratio(device)  # 1 for the tank model; the steps below scale with it
+    v_min = 0.5e-3 * size**3 if volume_min is None else float(volume_min)
     # Coarse march up in volume until the pressure has risen well past the upper tangent:
     # the upper section is steep in P(V), so step in volume with an adaptive size.
     v = v_min
     y = solve_state(device, v)
     p_stop = None if pressure_max is None else float(pressure_max)
     coarse_v, coarse_y = [v], [y]
-    dv = 0.5e-3
+    dv = 0.5e-3 * size**3
     while p_stop is None or y[n + 1] < p_stop:
         y = continue_state(device, y, v, v + dv)
         v += dv
@@ -119,7 +123,7 @@ def _trajectory_cached(device, n_points, volume_min, pressure_max):
             rising = p[-1] > p[-2]
             had_min = any(p[i] < p[i - 1] and p[i] < p[i + 1] for i in range(1, len(p) - 1))
             if had_min and rising:
-                p_stop = max(p) + 0.05 * rho_g
+                p_stop = max(p) + 0.05 * size * rho_g
         if len(coarse_v) > 4000:
             raise StaticsError("trajectory continuation did not reach the upper section")
     v_grid = np.linspace(coarse_v[0], coarse_v[-1], n_points)

@@ -444,7 +444,7 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
         pto_conductance=0.0 if math.isinf(case.pto_resistance(device))
         else 1.0 / case.pto_resistance(device),
         pto_quadratic=float(pto_quadratic) if law == "quadratic" else 0.0,
-        v1_extra=air.pipe_air_volume + case.tanks_v1 * air.tank_volume,
+        v1_extra=air.pipe_air_volume + case.tanks_v1 * air.v1_tank,
         v2=case.v2_mean(device), wave_amplitude=0.0, wave_omega=2 * math.pi, wave_phase=0.0,
         ramp_duration=0.0, t_offset=0.0, fabric_damping=fabric_damping,
         constraint_rate=constraint_rate)

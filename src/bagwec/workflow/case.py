@@ -23,6 +23,10 @@ mass without memory and a Froude-Krylov heave force: development without BEM) or
 "synthetic" (strip A_inf with a made-up passive memory model and excitation: tests and quick
 builds). Neither "strip" nor "synthetic" has a database, a linear model or a fit.
 
+A ``[scale]`` scenario (a Froude-scaled prototype, `bagwec.config.scaling`) gets the
+Froude-scaled copy of its model-scale case's database (`bagwec.hydro.bem.scaled_database`,
+cached; origin "scaled"), unless a database file is given.
+
 The database (hydro "bem"): the file given (``database=`` or the scenario's
 ``[run] database``, relative to the scenario file), else `bagwec.hydro.bem.load_or_compute`:
 the cache, then the reference databases shipped in the package (by content hash), and only
@@ -42,7 +46,7 @@ __all__ = ["assemble", "settings_database", "CaseAssembly", "DatabaseRecord", "L
            "HYDRO_SOURCES", "DATABASE_ORIGINS"]
 
 HYDRO_SOURCES = ("bem", "strip", "synthetic")
-DATABASE_ORIGINS = ("file", "cache", "reference", "computed")
+DATABASE_ORIGINS = ("file", "cache", "reference", "computed", "scaled")
 
 
 @dataclass(frozen=True)
@@ -54,8 +58,11 @@ class DatabaseRecord:
     dataset : xarray.Dataset
         A(w), B(w), X(w), A_inf on the basis modes, e^{+i w t} convention.
     origin : str
-        "file" (given by the user), "cache", "reference" (shipped in the package) or
-        "computed" (BEM run now, then cached).
+        "file" (given by the user), "cache", "reference" (shipped in the package),
+        "computed" (BEM run now, then cached) or "scaled" (a Froude-scaled copy of the
+        model-scale database of a ``[scale]`` scenario, cached; ``scaled_from`` says which).
+    scaled_from : DatabaseRecord or None
+        For "scaled": the model-scale database it was scaled from.
     path : Path
         The netCDF file.
     """
@@ -63,6 +70,7 @@ class DatabaseRecord:
     dataset: object = field(repr=False)
     origin: str
     path: Path
+    scaled_from: DatabaseRecord | None = None
 
     def __post_init__(self):
         if self.origin not in DATABASE_ORIGINS:
@@ -77,9 +85,13 @@ class DatabaseRecord:
     @property
     def description(self) -> str:
         """One line for reports, e.g. ``reference database hydro_M.nc (content hash ...)``."""
+        key = f" (content hash {self.content_hash[:12]})" if self.content_hash else ""
+        if self.origin == "scaled":
+            s = float(self.dataset.attrs.get("froude_length_ratio", 1.0))
+            source = self.scaled_from.description if self.scaled_from else "?"
+            return f"scaled from {source} (Froude 1:{s:g}), cached {self.path}{key}"
         what = {"file": "file", "cache": "cache", "reference": "reference database",
                 "computed": "computed now (BEM), cached"}[self.origin]
-        key = f" (content hash {self.content_hash[:12]})" if self.content_hash else ""
         name = self.path.name if self.origin == "reference" else str(self.path)
         return f"{what} {name}{key}"
 
@@ -205,6 +217,16 @@ class CaseAssembly:
             ds = bem.load_database(path)
             ds.attrs["database_path"] = str(path)
             return DatabaseRecord(dataset=ds, origin="file", path=path)
+        scenario = self.scenario
+        if scenario.scale is not None:  # a prototype: the Froude-scaled model database
+            model = CaseAssembly(scenario=scenario.model, hydro="bem", progress=self.progress)
+            source = model.database
+            ds = bem.scaled_database(source.dataset, self.equilibrium,
+                                     length_ratio=scenario.scale.factor,
+                                     density_ratio=scenario.device.water.rho
+                                     / scenario.model.device.water.rho)
+            return DatabaseRecord(dataset=ds, origin="scaled",
+                                  path=Path(ds.attrs["database_path"]), scaled_from=source)
         ds = bem.load_or_compute(self.equilibrium, progress=self.progress)
         return DatabaseRecord(dataset=ds, origin=ds.attrs["database_origin"],
                               path=Path(ds.attrs["database_path"]))
