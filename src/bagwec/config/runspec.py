@@ -20,6 +20,11 @@ One key may hold a list instead of a number: a sweep (regular ``period_s`` or
 ``amplitude_m``; jonswap ``hs_m``, ``tp_s`` or ``seed``), one sea state per value.
 Without ``[sea]`` the sea is a JONSWAP of Hs 0.02 m, Tp 1.6 s (small, linear regime).
 
+A Froude-scaled scenario (``[scale] factor = S``, `bagwec.config.scaling`) gets every
+default of both sections and every range Froude-scaled (`froude_spec`): lengths [m] x S,
+times [s] x S^0.5 (e.g. the default sea Hs 0.02 S m, Tp 1.6 S^0.5 s; window 600 S^0.5 s);
+the values written in its file are taken as they are, at full scale.
+
 ``[run]``::
 
     window_s = 600.0        # analysis window [s]: jonswap: one repeat period of the sea
@@ -52,7 +57,8 @@ from numbers import Integral, Real
 from bagwec.config.scenario import ScenarioError
 
 __all__ = ["SeaState", "RunSettings", "SEA_KEYS", "RUN_KEYS", "sea_states", "run_settings",
-           "SEA_DEFAULTS", "DEFAULT_SEA", "SIMULATE_KEYS", "MAX_SAMPLES", "check_simulation"]
+           "SEA_DEFAULTS", "DEFAULT_SEA", "SIMULATE_KEYS", "MAX_SAMPLES", "check_simulation",
+           "froude_spec", "froude_default"]
 
 SEA_KINDS = ("jonswap", "regular", "calm")
 #: key -> (kind, lower, upper, unit, meaning); lower/upper are inclusive bounds
@@ -133,6 +139,9 @@ class SeaState:
         Regular wave amplitude [m] and period [s].
     ramp : float
         Start-up ramp [s].
+    length_scale : float
+        Froude length scale of the scenario (1: the tank model): the ranges of the checks are
+        Froude-scaled (`froude_spec`).
     """
 
     kind: str
@@ -143,6 +152,7 @@ class SeaState:
     amplitude: float = 0.0
     period: float = SEA_DEFAULTS["period_s"][0]
     ramp: float = SEA_DEFAULTS["ramp_s"][0]
+    length_scale: float = 1.0
 
     def __post_init__(self):
         if self.kind not in SEA_KINDS:
@@ -152,7 +162,8 @@ class SeaState:
                   "amplitude_m": "amplitude", "period_s": "period"}
         for key in (*KIND_KEYS[self.kind], "ramp_s"):
             name = fields.get(key, "ramp")
-            value = _check("sea", key, getattr(self, name), SEA_KEYS[key])
+            value = _check("sea", key, getattr(self, name),
+                           froude_spec(SEA_KEYS[key], self.length_scale))
             object.__setattr__(self, name, value)
 
     @property
@@ -205,6 +216,24 @@ class RunSettings:
 _FIELD = {"window_s": "window", "transient_s": "transient", "dt_s": "dt",
           "fmu_step_s": "fmu_step", "tol_phase_rad": "tol_phase",
           "linear_check_max_amplitude_m": "linear_check_max_amplitude"}
+
+
+def froude_spec(spec, length_scale: float):
+    """A key spec (kind, lower, upper, unit, meaning) with its range Froude-scaled.
+
+    Lengths (unit "m") x S, times (unit "s") x S^0.5; other units unchanged (S = 1: the spec).
+    """
+    kind, lo, hi, unit, meaning = spec
+    factor = {"m": length_scale, "s": length_scale**0.5}.get(unit, 1.0)
+    if factor == 1.0 or lo is None:
+        return spec
+    return (kind, lo * factor, hi * factor, unit, meaning)
+
+
+def froude_default(value, unit: str, length_scale: float):
+    """A default value Froude-scaled like `froude_spec` (lengths x S, times x S^0.5)."""
+    factor = {"m": length_scale, "s": length_scale**0.5}.get(unit, 1.0)
+    return value if factor == 1.0 else value * factor
 
 
 def _check(where: str, key: str, value, spec):
@@ -278,7 +307,11 @@ def sea_states(scenario) -> list[SeaState]:
         swept key, or an empty sweep list.
     """
     where = f"{scenario.path}: sea"
-    table = scenario.extras.get("sea", DEFAULT_SEA)
+    size = getattr(scenario, "length_scale", 1.0)
+    table = scenario.extras.get("sea", None)
+    if table is None:
+        table = {key: froude_default(value, SEA_DEFAULTS[key][1], size)
+                 for key, value in DEFAULT_SEA.items()}
     _unknown(f"{scenario.path}: [sea]", table, SEA_KEYS)
     kind = _check(where, "kind", table.get("kind", "jonswap"), SEA_KEYS["kind"])
     if kind not in SEA_KINDS:
@@ -302,20 +335,21 @@ def sea_states(scenario) -> list[SeaState]:
     for key, value in table.items():
         if key in ("kind",) or key in swept:
             continue
-        base[names[key]] = _check(where, key, value, SEA_KEYS[key])
-    if kind == "regular":
-        base.setdefault("amplitude", SEA_DEFAULTS["amplitude_m"][0])
-    if kind == "jonswap":
-        base.setdefault("hs", SEA_DEFAULTS["hs_m"][0])
+        base[names[key]] = _check(where, key, value, froude_spec(SEA_KEYS[key], size))
+    for key, name in names.items():  # the defaults of the table, Froude-scaled
+        if key in KIND_KEYS[kind] and name not in base and key not in swept:
+            base[name] = froude_default(SEA_DEFAULTS[key][0], SEA_DEFAULTS[key][1], size)
+    if kind == "jonswap" and "ramp" not in base:
+        base["ramp"] = froude_default(SEA_DEFAULTS["ramp_s"][0], "s", size)
     out = []
     for i, value in enumerate(values):
         fields = dict(base)
         if swept:
             fields[names[swept[0]]] = _check(where, f"{swept[0]}[{i}]", value,
-                                             SEA_KEYS[swept[0]])
+                                             froude_spec(SEA_KEYS[swept[0]], size))
         if kind == "regular" and "ramp" not in fields:  # default: 5 periods
-            fields["ramp"] = 5 * fields.get("period", SeaState.period)
-        out.append(SeaState(kind=kind, **fields))
+            fields["ramp"] = 5 * fields["period"]
+        out.append(SeaState(kind=kind, length_scale=size, **fields))
     return out
 
 
@@ -331,9 +365,15 @@ def run_settings(scenario) -> RunSettings:
     where = f"{scenario.path}: run"
     table = scenario.extras.get("run", {})
     _unknown(f"{scenario.path}: [run]", table, RUN_KEYS)
+    size = getattr(scenario, "length_scale", 1.0)
     values = {}
+    if size != 1.0:  # a Froude-scaled scenario: the defaults in its units
+        for key, spec in RUN_KEYS.items():
+            name = _FIELD.get(key, key)
+            if spec[3] in ("m", "s") and hasattr(RunSettings, name):
+                values[name] = froude_default(getattr(RunSettings, name), spec[3], size)
     for key, value in table.items():
-        values[_FIELD.get(key, key)] = _check(where, key, value, RUN_KEYS[key])
+        values[_FIELD.get(key, key)] = _check(where, key, value, froude_spec(RUN_KEYS[key], size))
     if values.get("hydro", "bem") not in HYDRO_KINDS:
         raise ScenarioError(f"{where}.hydro = {values['hydro']!r}: must be one of "
                             f"{', '.join(HYDRO_KINDS)}")

@@ -91,7 +91,8 @@ class FmuVariable:
 
 
 def fmu_variables(basis_names, n_states: int, pto_conductance: float,
-                  state_descriptions=None, *, omega_range) -> list[FmuVariable]:
+                  state_descriptions=None, *, omega_range,
+                  length_scale: float = 1.0) -> list[FmuVariable]:
     """The variable list in XML order (parameters, inputs, outputs, states, derivatives).
 
     Parameters
@@ -107,11 +108,14 @@ def fmu_variables(basis_names, n_states: int, pto_conductance: float,
     omega_range : (float, float)
         Frequencies of the excitation table [rad/s] (ranges of the periods:
         `bagwec.fmu.parameters.case_parameters`).
+    length_scale : float
+        Froude length scale of the device (1: the tank model), for the defaults.
     """
     # no "time" variable: optional in FMI 2, and FMI Library (libcosim) rejects one without
     # a start value, which the standard forbids for the independent variable
     out = []
-    for i, p in enumerate(case_parameters(pto_conductance, omega_range)):
+    for i, p in enumerate(case_parameters(pto_conductance, omega_range,
+                                          length_scale=length_scale)):
         start = p.default
         out.append(FmuVariable(p.name, VR["par0"] + i, "Real", p.causality, p.variability,
                                p.unit, p.description, start=float(start), initial="exact",

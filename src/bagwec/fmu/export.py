@@ -79,6 +79,7 @@ from bagwec.fmu.description import (
     model_identifier_for,
 )
 from bagwec.fmu.parameters import EXCITATION_INPUT, c_header
+from bagwec.statics.chain import length_ratio
 from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, PARAMETER_NAMES, BagModel
 
 __all__ = ["ExportResult", "fmu_source_dir", "fmi_header_dir", "fmu_sea", "hydro_provenance",
@@ -307,7 +308,9 @@ def generate_sources(model: BagModel, folder, *, guid: str = "{GUID}",
         "#endif", ""]
     (folder / "model_data.h").write_text("\n".join(lines))
     (folder / "bagwec_parameters.h").write_text(c_header(model.defaults["pto_conductance"],
-                                                            _omega_range(model)))
+                                                            _omega_range(model),
+                                                            length_scale=length_ratio(
+                                                                model.device)))
     files = ["bag_model.c", "bag_model.h", "model_data.h", "bagwec_parameters.h", *wrapper]
     return {"files": files, "generated_c_bytes": c_bytes}
 
@@ -406,7 +409,8 @@ def export_fmu(model: BagModel, path, *, fmi_version: int = 2,
     path = Path(path)
     basis = basis_mode_names(model.equilibrium.n_elements)
     variables = fmu_variables(basis, model.n_x, model.defaults["pto_conductance"],
-                              _state_descriptions(model), omega_range=_omega_range(model))
+                              _state_descriptions(model), omega_range=_omega_range(model),
+                              length_scale=length_ratio(model.device))
     desc = description or (f"bagwec air-bag WEC, case {model.case.name}: {model.n_x} states "
                            f"({model.n_r} radiation), hydrodynamics: "
                            f"{hydro_provenance(model.hydro.source)}")

@@ -306,8 +306,8 @@ def _fabric_damping_matrix(ca, x, n_q, scale, f_mech, g_c, lam0, p, p_value, m0,
 
 def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, *,
                 equilibrium: Equilibrium | None = None, pto_law: str | None = None,
-                pto_quadratic: float = 0.0, constraint_rate: float = 20.0,
-                fabric_damping: float = 0.05, cutoff_omega: float = 60.0,
+                pto_quadratic: float = 0.0, constraint_rate: float | None = None,
+                fabric_damping: float = 0.05, cutoff_omega: float | None = None,
                 stretch_tolerance: float = 1e-3) -> BagModel:
     """Build the nonlinear model of one case (equations (1)-(5) of the module docstring).
 
@@ -322,21 +322,29 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     pto_law : {"linear", "quadratic"}, optional
         Default ``device.pto.law``. "quadratic" uses ``pto_quadratic`` K [Pa s2/m6]
         (R Q + K Q|Q| = dp); it is a parameter, so it can also be set per run.
-    constraint_rate : float
-        Baumgarte rate w_c of eq (2) [rad/s] (default parameter value).
+    constraint_rate : float, optional
+        Baumgarte rate w_c of eq (2) [rad/s] (default parameter value): default 20 rad/s for
+        the tank model, Froude-scaled, 20 / sqrt(`bagwec.statics.chain.length_ratio`).
     fabric_damping : float
         Modal damping ratio zeta of the bag's fast shape modes (default parameter value) [-].
-    cutoff_omega : float
-        Modes of the linearised undamped model above this get the fabric damping [rad/s].
+    cutoff_omega : float, optional
+        Modes of the linearised undamped model above this get the fabric damping [rad/s];
+        default 60 rad/s for the tank model, Froude-scaled like ``constraint_rate``.
     stretch_tolerance : float
         The tendon counts as fully stretched when its chord exceeds (1 - tol) L [-].
     """
     import casadi as ca
 
+    from bagwec.statics.chain import length_ratio
     from bagwec.statics.trajectory import solve_case
 
     if not case.inflated:
         raise ValueError(f"case {case.name}: bag_volume = 0: the model needs an inflated bag")
+    froude_rate = length_ratio(device) ** -0.5  # 1 for the tank model
+    if constraint_rate is None:
+        constraint_rate = 20.0 * froude_rate
+    if cutoff_omega is None:
+        cutoff_omega = 60.0 * froude_rate
     law = device.pto.law if pto_law is None else pto_law
     if law not in ("linear", "quadratic"):
         raise ValueError(f"pto_law = {law!r}: must be 'linear' or 'quadratic'")

@@ -576,8 +576,14 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
     drop_negligible : float
         Relative threshold for dropping modes [-].
     **kwargs
-        Passed to `fit_radiation`.
+        Passed to `fit_radiation`. Without ``band``, a Froude-scaled database (attribute
+        ``froude_length_ratio`` S, `bagwec.hydro.bem.froude_scale_database`) is fitted over
+        the Froude-scaled default band, periods 0.6 S^0.5 - 4 S^0.5 s.
     """
+    if kwargs.get("band") is None and "froude_length_ratio" in ds.attrs:
+        # a Froude-scaled database: the default band's periods (0.6-4 s) x S^0.5
+        root = float(ds.attrs["froude_length_ratio"]) ** 0.5
+        kwargs["band"] = wave_band(0.6 * root, 4.0 * root)
     a = ds["added_mass"].transpose("omega", "influenced_dof", "radiating_dof").values
     b = ds["radiation_damping"].transpose("omega", "influenced_dof", "radiating_dof").values
     a_inf = None
