@@ -31,7 +31,11 @@ from bagwec.cli.common import plot_path, print_json
 from bagwec.config.paths import writable_file
 from bagwec.plotting.rao import plot_figure10
 
-__all__ = ["register", "parse_periods", "rao_summary"]
+__all__ = ["register", "parse_periods", "rao_summary", "DEFAULT_PERIODS"]
+
+#: Default ``--periods`` start [s], stop [s], count of the tank model; a Froude-scaled
+#: scenario's are sqrt(S) times longer.
+DEFAULT_PERIODS = (0.6, 3.0, 200)
 
 #: The keys of one case's ``--json`` object, in order (arrays over ``period_s``).
 JSON_KEYS = ("scenario", "case", "tanks", "tubes", "optimal_pto", "database", "period_s",
@@ -111,14 +115,18 @@ def _response_of(path, args, periods):
     from bagwec.workflow.case import assemble
 
     case = assemble(path, hydro="bem", database=args.database)
-    omegas = None if periods is None else 2 * math.pi / periods
+    if periods is None:  # the default periods, Froude-scaled for a [scale] scenario
+        root = case.scenario.length_scale ** 0.5
+        periods = parse_periods(f"{DEFAULT_PERIODS[0] * root!r}:{DEFAULT_PERIODS[1] * root!r}:"
+                                f"{DEFAULT_PERIODS[2]}")
+    omegas = 2 * math.pi / periods
     return case, scenario_response(case.scenario, case.database.dataset, omegas,
                                    tanks=args.tanks, tubes=args.tubes,
                                    optimal_pto=args.optimal_pto)
 
 
 def _run(args) -> int:
-    periods = parse_periods(args.periods)
+    periods = None if args.periods is None else parse_periods(args.periods)
     if args.database is not None and len(args.scenario) > 1:
         raise ValueError("--database: allowed with one SCENARIO only")
     if args.tubes is not None and args.tubes < 1:
@@ -159,8 +167,9 @@ def register(subparsers) -> None:
                               "RAOs, pressures, power, capture width (paper section 2b).")
     p.add_argument("scenario", type=Path, nargs="+", metavar="SCENARIO",
                    help="case file(s), e.g. scenarios/case_M.toml")
-    p.add_argument("--periods", default="0.6:3.0:200",
-                   help="wave periods start:stop:count [s] (default 0.6:3.0:200)")
+    p.add_argument("--periods", default=None,
+                   help="wave periods start:stop:count [s] (default 0.6:3.0:200, times "
+                   "sqrt(S) for a scenario with [scale] factor = S)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object per case (the arrays, the case, its database, "
                    "units); a list of them for several SCENARIO files")

@@ -24,7 +24,13 @@ import sys
 from pathlib import Path
 
 from bagwec.cli.common import add_scenario_argument, print_json
-from bagwec.config.runspec import RUN_KEYS, SEA_DEFAULTS, SEA_KEYS
+from bagwec.config.runspec import (
+    RUN_KEYS,
+    SEA_DEFAULTS,
+    SEA_KEYS,
+    froude_default,
+    froude_spec,
+)
 
 __all__ = ["register", "sea_of", "SEA_OPTIONS", "SIMULATE_DEFAULTS"]
 
@@ -44,6 +50,8 @@ SIMULATE_DEFAULTS = {
     "rtol": ("--rtol", "rtol", 1e-4),
     "atol": ("--atol", "atol", 1e-7),
 }
+#: ``--duration`` without the option [s] (times sqrt(S) for a [scale] scenario).
+DEFAULT_DURATION = 60.0
 _SEA_FIELDS = {"amplitude": "amplitude", "period": "period", "hs": "hs", "tp": "tp",
                "gamma": "gamma", "seed": "seed", "ramp": "ramp"}
 
@@ -88,6 +96,7 @@ def sea_of(args, scenario):
     """
     from bagwec.config.runspec import SeaState, sea_states
 
+    size = scenario.length_scale  # 1, or the Froude scale of a [scale] scenario
     table = scenario.extras.get("sea")
     seas = sea_states(scenario)
     where = f"{scenario.path} [sea]" if table is not None else \
@@ -117,7 +126,7 @@ def sea_of(args, scenario):
             raise ValueError(f"{option} = {value!r}: a {' or '.join(kinds)} option, but the "
                              f"sea is {kind} (from {kind_from}); give --wave {kinds[0]} or "
                              f"drop {option}")
-        _checked(option, value, SEA_KEYS[key])
+        _checked(option, value, froude_spec(SEA_KEYS[key], size))
     if given:
         source += "; " + ", ".join(SEA_OPTIONS[d][0] for d in given) + " from the command line"
     if kind == "calm":
@@ -128,16 +137,16 @@ def sea_of(args, scenario):
             return given[dest]
         if base is not None:
             return getattr(base, _SEA_FIELDS[dest])
-        return SEA_DEFAULTS[SEA_OPTIONS[dest][1]][0]
+        return froude_default(*SEA_DEFAULTS[SEA_OPTIONS[dest][1]], size)
 
     if kind == "regular":
         period = value("period")
         ramp_set = "ramp" in given or (base is not None and "ramp_s" in (table or {}))
         ramp = value("ramp") if ramp_set else 5 * period  # default: 5 periods
         return (SeaState(kind="regular", amplitude=value("amplitude"), period=period,
-                         ramp=ramp), source, index)
+                         ramp=ramp, length_scale=size), source, index)
     return (SeaState(kind="jonswap", hs=value("hs"), tp=value("tp"), gamma=value("gamma"),
-                     seed=value("seed"), ramp=value("ramp")), source, index)
+                     seed=value("seed"), ramp=value("ramp"), length_scale=size), source, index)
 
 
 def integration_settings(args, scenario) -> dict:
@@ -147,14 +156,17 @@ def integration_settings(args, scenario) -> dict:
 
     table = scenario.extras.get("run", {})
     settings = run_settings(scenario)
+    size = scenario.length_scale
     out = {}
     for dest, (option, key, default) in SIMULATE_DEFAULTS.items():
         given = getattr(args, dest)
+        spec = froude_spec(RUN_KEYS[key], size)
         if given is not None:
-            out[dest] = _checked(option, given, RUN_KEYS[key])
+            out[dest] = _checked(option, given, spec)
         else:
             field = "dt" if key == "dt_s" else key
-            out[dest] = getattr(settings, field) if key in table else default
+            out[dest] = (getattr(settings, field) if key in table
+                         else froude_default(default, spec[3], size))
     return out
 
 
@@ -163,10 +175,12 @@ def _run(args) -> int:
     from bagwec.workflow.case import assemble
     from bagwec.workflow.simulate import simulate_case
 
-    if not (math.isfinite(args.duration) and args.duration > 0):
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise ValueError(f"--duration = {args.duration!r}: must be > 0 [s]")
     case = assemble(args.scenario, hydro=args.hydro, database=args.database,
                     pto_law=args.pto_law, pto_quadratic=args.pto_quadratic)
+    if args.duration is None:  # 60 s, Froude-scaled for a [scale] scenario
+        args.duration = froude_default(DEFAULT_DURATION, "s", case.scenario.length_scale)
     sea, source, index = sea_of(args, case.scenario)
     settings = integration_settings(args, case.scenario)
     n_seas = len(sea_states(case.scenario))
@@ -221,8 +235,9 @@ def register(subparsers) -> None:
                    help="start-up ramp [s] (default: the scenario's [sea] ramp_s, else 5 "
                    f"periods regular, {SEA_DEFAULTS['ramp_s'][0]:g} s jonswap from "
                    "SEA_DEFAULTS)")
-    p.add_argument("--duration", type=float, default=60.0,
-                   help="simulated time [s] (default 60)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="simulated time [s] (default 60, times sqrt(S) for a scenario with "
+                   "[scale] factor = S)")
     for dest, (flag, key, default) in SIMULATE_DEFAULTS.items():
         unit = RUN_KEYS[key][3]
         u = f" [{unit}]" if unit else ""

@@ -42,7 +42,7 @@ use that one in the mass matrix.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -51,7 +51,8 @@ from bagwec.timedomain import vectorfit as vf
 __all__ = [
     "fourier_integral_linear", "impulse_response", "damping_from_impulse_response",
     "added_mass_from_impulse_response", "StateSpace", "RadiationStateSpace", "FitReport",
-    "RadiationFit", "fit_radiation", "fit_database", "relative_error", "passivity_check",
+    "RadiationFit", "fit_radiation", "fit_database", "froude_scale_fit", "relative_error",
+    "passivity_check",
     "wave_band",
 ]
 
@@ -576,14 +577,16 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
     drop_negligible : float
         Relative threshold for dropping modes [-].
     **kwargs
-        Passed to `fit_radiation`. Without ``band``, a Froude-scaled database (attribute
-        ``froude_length_ratio`` S, `bagwec.hydro.bem.froude_scale_database`) is fitted over
-        the Froude-scaled default band, periods 0.6 S^0.5 - 4 S^0.5 s.
+        Passed to `fit_radiation`.
+
+    A Froude-scaled database (attributes ``froude_length_ratio`` S and
+    ``froude_density_ratio`` r, `bagwec.hydro.bem.froude_scale_database`) is fitted in the
+    units of the model it was scaled from and the fit is scaled back (`froude_scale_fit`;
+    ``band`` is taken at full scale): the fit's least-squares and passivity steps have
+    absolute tolerances, so a direct fit of the scaled numbers differs from the model's by
+    about 1e-5 of K, and the prototype's time-domain model would not be the exact Froude
+    image of the model's.
     """
-    if kwargs.get("band") is None and "froude_length_ratio" in ds.attrs:
-        # a Froude-scaled database: the default band's periods (0.6-4 s) x S^0.5
-        root = float(ds.attrs["froude_length_ratio"]) ** 0.5
-        kwargs["band"] = wave_band(0.6 * root, 4.0 * root)
     a = ds["added_mass"].transpose("omega", "influenced_dof", "radiating_dof").values
     b = ds["radiation_damping"].transpose("omega", "influenced_dof", "radiating_dof").values
     a_inf = None
@@ -596,5 +599,54 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
         a, b = a[:, keep][:, :, keep], b[:, keep][:, :, keep]
         a_inf = None if a_inf is None else a_inf[np.ix_(keep, keep)]
         dofs = [names[i] for i in keep]
-    return fit_radiation(ds["omega"].values, a, b, a_inf, transform=transform, dofs=dofs,
-                         **kwargs)
+    omega = ds["omega"].values
+    if transform is None and "froude_length_ratio" in ds.attrs:
+        s_len = float(ds.attrs["froude_length_ratio"])
+        r_rho = float(ds.attrs.get("froude_density_ratio", 1.0))
+        mass, damp = r_rho * s_len**3, r_rho * s_len**2.5
+        if kwargs.get("band") is not None:
+            kwargs["band"] = tuple(float(w) * s_len**0.5 for w in kwargs["band"])
+        fit = fit_radiation(omega * s_len**0.5, a / mass, b / damp,
+                            None if a_inf is None else a_inf / mass, dofs=dofs, **kwargs)
+        return froude_scale_fit(fit, length_ratio=s_len, density_ratio=r_rho)
+    return fit_radiation(omega, a, b, a_inf, transform=transform, dofs=dofs, **kwargs)
+
+
+def froude_scale_fit(fit: RadiationFit, *, length_ratio: float,
+                     density_ratio: float) -> RadiationFit:
+    """The Froude image of a radiation fit: K_p(i w / S^0.5) = r S^2.5 K_m(i w).
+
+    With K(iw) = B(w) + i w (A(w) - A_inf) [kg/s] ~ rho L^2.5 g^0.5 and the sections
+    G_k(iw) = i w / (beta_k - w^2 + i alpha_k w), P_k = beta_k / (beta_k - w^2 + i alpha_k w):
+    alpha_k x S^-0.5, beta_k x S^-1 (so P_k is unchanged and G_k x S^0.5 at the scaled
+    frequency), Gamma_k x r S^2, M_k (dc) x r S^2.5, A_inf x r S^3. In the realisation
+    (x1' = x2, x2' = -beta x1 - alpha x2 + V^T q', mu = V (beta M x1 + Gamma x2)) the
+    -beta and -alpha blocks of ``a`` take those factors, ``b`` is unchanged and the x1 and
+    x2 columns of ``c`` take r S^1.5 and r S^2.
+
+    Parameters
+    ----------
+    fit : RadiationFit
+        A fit of the model-scale database (e.g. `fit_database`).
+    length_ratio, density_ratio : float
+        S and r = rho_prototype / rho_model.
+    """
+    s, r = float(length_ratio), float(density_ratio)
+    ss = fit.state_space
+    a, c = np.array(ss.a, dtype=float), np.array(ss.c, dtype=float)
+    rank = fit.report.subspace_rank
+    for k in range(ss.alpha.size):
+        i = 2 * rank * k
+        lower = slice(i + rank, i + 2 * rank)
+        a[lower, i:i + rank] /= s
+        a[lower, i + rank:i + 2 * rank] /= s**0.5
+        c[:, i:i + rank] *= r * s**1.5
+        c[:, i + rank:i + 2 * rank] *= r * s**2
+    scaled = RadiationStateSpace(a=a, b=np.array(ss.b, dtype=float), c=c,
+                                 added_mass_inf=np.asarray(ss.added_mass_inf) * r * s**3,
+                                 alpha=ss.alpha / s**0.5, beta=ss.beta / s,
+                                 gamma=ss.gamma * r * s**2, dc=ss.dc * r * s**2.5,
+                                 dofs=ss.dofs)
+    report = replace(fit.report, band=tuple(float(w) / s**0.5 for w in fit.report.band))
+    return RadiationFit(state_space=scaled, report=report, omega=fit.omega / s**0.5,
+                        added_mass=fit.added_mass * r * s**3, damping=fit.damping * r * s**2.5)
