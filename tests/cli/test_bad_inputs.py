@@ -153,6 +153,36 @@ ROWS = {
     "case name with a slash": Row(
         lambda tmp, ro: ["statics", str(write_case(tmp, replace={"name": '"a/b"'}))],
         2, ("case.name = 'a/b'", "letters, digits")),
+    # --- the [scale] section (bagwec.config.scaling), refused where the file is loaded
+    "scale factor below 1": Row(
+        lambda tmp, ro: ["statics", str(write_case(tmp, extra="[scale]\nfactor = 0.5\n"))],
+        2, ("scale.factor = 0.5", "[1, 200]")),
+    "scale factor nan": Row(
+        lambda tmp, ro: ["rao", str(write_case(tmp, extra="[scale]\nfactor = nan\n"))],
+        2, ("scale.factor = nan", "finite number in [1, 200]")),
+    "scale factor inf": Row(
+        lambda tmp, ro: ["simulate", str(write_case(tmp, extra="[scale]\nfactor = inf\n"))],
+        2, ("scale.factor = inf", "finite number in [1, 200]")),
+    "scale water unknown": Row(
+        lambda tmp, ro: ["statics", str(write_case(
+            tmp, extra='[scale]\nfactor = 20.0\nwater = "salt"\n'))],
+        2, ("scale.water = 'salt'", '"sea" (1025 kg/m3)', '"fresh" (1000 kg/m3)')),
+    "scale unknown key": Row(
+        lambda tmp, ro: ["export-fmu", str(write_case(
+            tmp, extra="[scale]\nfactor = 20.0\nlength = 2.0\n")), "--out",
+                         str(tmp / "m.fmu")],
+        2, ("[scale]: unknown key 'length'", "allowed: factor, water, air_volumes")),
+    "scale air_volumes unknown": Row(
+        lambda tmp, ro: ["statics", str(write_case(
+            tmp, extra='[scale]\nfactor = 20.0\nair_volumes = "square"\n'))],
+        2, ("scale.air_volumes = 'square'", '"eq6", "cube"')),
+    "scale without factor": Row(
+        lambda tmp, ro: ["statics", str(write_case(tmp, extra='[scale]\nwater = "sea"\n'))],
+        2, ("[scale] is missing required key 'factor'", "[1, 200]")),
+    "scale p_prototype_m negative": Row(
+        lambda tmp, ro: ["statics", str(write_case(
+            tmp, extra="[scale]\nfactor = 20.0\np_prototype_m = -3.0\n"))],
+        2, ("scale.p_prototype_m = -3.0", "> 0 [m of prototype water]")),
     # --- simulate's numbers (the strip hydrodynamics: nothing is built before the check)
     "simulate --rtol -1": Row(
         lambda tmp, ro: ["simulate", *_strip(tmp), "--rtol", "-1"], 2,
