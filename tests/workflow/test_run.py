@@ -28,6 +28,8 @@ def _has_reference(path: Path) -> bool:
     from bagwec.statics.trajectory import solve_case
 
     sc = load_scenario(path)
+    if sc.scale is not None:  # a prototype: the Froude-scaled database of its model
+        sc = sc.model
     return ("database" in sc.extras.get("run", {})
             or reference_database_for(solve_case(sc.device, sc.case)) is not None)
 
@@ -35,7 +37,8 @@ def _has_reference(path: Path) -> bool:
 @pytest.mark.integration
 @pytest.mark.parametrize("path", CASE_FILES, ids=[p.stem for p in CASE_FILES])
 def test_every_scenario_runs_shortened(path, tmp_path):
-    overrides = {"fmu": False, "window": 20.0}
+    # 20 s at tank scale; a [scale] scenario's times are Froude-scaled (dt_s too)
+    overrides = {"fmu": False, "window": 20.0 * load_scenario(path).length_scale ** 0.5}
     if not _has_reference(path):
         overrides["hydro"] = "strip"
     outcome = run(path, tmp_path / path.stem, shorten=True, overrides=overrides, max_seas=2,

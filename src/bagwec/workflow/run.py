@@ -306,7 +306,9 @@ def _settings_for(scenario, shorten: bool, overrides: dict | None):
     seas = sea_states(scenario)
     if shorten:
         ramp = max([s.ramp for s in seas if s.kind != "calm"] or [0.0])
-        settings = settings.shortened(transient=max(12.0, ramp + 4.0))
+        root = scenario.length_scale ** 0.5  # a [scale] scenario: Froude-scaled times
+        settings = settings.shortened(window=40.0 * root,
+                                      transient=max(12.0 * root, ramp + 4.0 * root))
         if settings.transient < ramp:
             settings = replace(settings, transient=ramp)
     if overrides:
