@@ -71,8 +71,8 @@ def test_linear_responses_with_cube_volumes_differ(cache, tmp_path):
     model = nondimensional(bagwec.assemble(SCENARIOS / "case_M.toml"))
     cube = nondimensional(bagwec.assemble(_prototype_file(tmp_path, "cube")))
     dev = _deviation(model, cube)
-    # measured: power 1.64, p1 1.22, top heave 0.69 of the model's peak: a stiffer air
-    # spring moves the resonances; eq. 6 exists for this
+    # measured: power 1.64, p1 1.22, top heave 0.69 of the model's peak: the air spring is
+    # 0.150 times as stiff as similarity needs and the resonances move; eq. 6 exists for this
     assert dev["power"] > 0.5 and dev["top"] > 0.3 and dev["p1"] > 0.5, dev
     peak_model = model["omega"][np.argmax(model["power"])]
     peak_cube = cube["omega"][np.argmax(cube["power"])]

@@ -2,8 +2,11 @@
 
 Solves the case's mean equilibrium, then loads its database from the cache when the content
 hash matches or computes it (progress bar over frequencies on stderr), and prints where it is
-and how long it took. ``--json`` prints ``database``, ``n_modes``, ``n_omega``, ``wall_time_s``
-and ``heave_natural_period_s`` (the deflated, rigid device only; null otherwise).
+and how long it took. A ``[scale]`` scenario's database is the Froude-scaled model database;
+with ``--out`` or ``--no-cache`` its BEM is solved directly at full scale (the model's mesh
+and frequencies, Froude-scaled: `bagwec.hydro.bem.froude_bem_options`). ``--json`` prints
+``database``, ``n_modes``, ``n_omega``, ``wall_time_s`` and ``heave_natural_period_s`` (the
+deflated, rigid device only; null otherwise).
 """
 
 from __future__ import annotations
@@ -30,8 +33,10 @@ def _run(args) -> int:
     if args.out is None and not args.no_cache:
         ds = case.database.dataset
     else:  # the database at another path, or recomputed: this command's own options
+        scale = case.scenario.scale  # a prototype: its BEM on the model's mesh, scaled
+        options = {} if scale is None else hydro.froude_bem_options(scale.factor)
         ds = hydro.load_or_compute(eq, out=args.out, use_cache=not args.no_cache,
-                                   progress=True)
+                                   progress=True, **options)
     period = hydro.rigid_device_heave_period(eq, ds)
     wall = time.perf_counter() - start
     summary = {

@@ -62,8 +62,10 @@ that V1_p = f V1_m exactly:
 The isentropic law itself is nonlinear (p_abs V^gamma constant) and p_atm does not scale,
 so only the linearised air spring is exactly similar; the nonlinear model agrees with the
 model-scale one to second order in the wave amplitude. ``air_volumes = "cube"`` scales
-every air volume by S^3 alone (the naive rule the paper's eq. 6 corrects): the air is then
-stiffer at full scale than similarity requires.
+every air volume by S^3 alone (the naive rule the paper's eq. 6 corrects): the absolute
+pressure p_atm + P grows less than r S (p_atm does not scale), so the air is then softer at
+full scale than similarity requires (by (p_atm + P_p) / (r S p_atm + P_p), 0.150 for case M
+at 1:20 in sea water) and the bag deforms more.
 """
 
 from __future__ import annotations

@@ -899,3 +899,16 @@ def scaled_database(model_ds, eq, *, length_ratio: float, density_ratio: float,
     save_database(stored, path)
     out.attrs.update(database_path=str(path), from_cache=0, database_origin="scaled")
     return out
+
+
+def froude_bem_options(length_ratio: float) -> dict:
+    """BEM options of a direct solve of a Froude-scaled device (S = ``length_ratio``).
+
+    The defaults of `load_or_compute` are the tank model's: frequencies 0.3-14 rad/s
+    (`default_omegas`) and panels of `bagwec.hydro.mesh.DEFAULT_PANEL_SIZE` = 0.04 m. The
+    prototype's equivalents are ``omegas`` = default_omegas() / S^0.5 and ``panel_size`` x S
+    (the same mesh, scaled, and the same k h), so a direct prototype BEM solves the model's
+    discrete problem at full scale.
+    """
+    s = float(length_ratio)
+    return {"omegas": default_omegas() / s**0.5, "panel_size": bmesh.DEFAULT_PANEL_SIZE * s}

@@ -1,0 +1,103 @@
+"""Print the README's eq. 6 vs S^3 comparison: the prototype of a case against its model.
+
+For each air-volume rule (paper eq. 6 and S^3 alone) the prototype's air volumes, its
+linear frequency-domain response in Froude-invariant form (heave per wave amplitude,
+p / (rho g A), power / (rho g^1.5 L^3.5 (A/L)^2)) against the model's at Froude-scaled
+periods, the period of peak power and the peak power, as a markdown table.
+
+Usage (from the repository root; about 10 s, no BEM: the scaled reference database)::
+
+    python scripts/scale_comparison.py [SCENARIO] [--factor 20] [--water sea]
+
+SCENARIO defaults to ``scenarios/case_M.toml``; its model-scale statics pressure is used in
+eq. 6 (``p_prototype_m``), so eq. 6 is exact.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+import bagwec
+from bagwec.config.scenario import load_scenario
+
+
+def _nondimensional(case) -> dict:
+    r = case.response
+    w = case.device.water
+    length = case.device.bag.tendon_length
+    return {
+        "top heave": r["top_rao"].values * np.exp(1j * r["top_phase"].values),
+        "bottom heave": r["bottom_rao"].values * np.exp(1j * r["bottom_phase"].values),
+        "p1": r["p1"].values / w.rho_g, "p2": r["p2"].values / w.rho_g,
+        "power": r["power"].values / (w.rho * w.g**1.5 * length**1.5),
+    }
+
+
+def _prototype(source: Path, folder: Path, factor: float, water: str, rule: str,
+               p_prototype_m: float) -> Path:
+    """A copy of the scenario (and its device file) with a [scale] section."""
+    text = source.read_text()
+    for line in text.splitlines():
+        if line.strip().startswith("device"):
+            device = line.split("=", 1)[1].strip().strip('"')
+            shutil.copy(source.parent / device, folder / Path(device).name)
+    path = folder / f"{source.stem}_{rule}.toml"
+    path.write_text(text + f'\n[scale]\nfactor = {factor!r}\nwater = "{water}"\n'
+                    f'air_volumes = "{rule}"\np_prototype_m = {p_prototype_m!r}\n')
+    return path
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", nargs="?", default="scenarios/case_M.toml", type=Path)
+    parser.add_argument("--factor", type=float, default=20.0)
+    parser.add_argument("--water", default="sea", choices=("sea", "fresh"))
+    args = parser.parse_args(argv)
+    if load_scenario(args.scenario).scale is not None:
+        raise SystemExit(f"{args.scenario}: give the model-scale scenario (no [scale])")
+    model = bagwec.assemble(args.scenario)
+    eq = model.equilibrium
+    p_m = eq.pressure / model.device.water.rho_g * args.factor  # metres of water x S
+    nd_model = _nondimensional(model)
+    omega_model = model.response["omega"].values
+    i_peak = int(np.argmax(nd_model["power"]))
+    s = args.factor
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for rule in ("eq6", "cube"):
+            path = _prototype(args.scenario, Path(tmp), s, args.water, rule, p_m)
+            proto = bagwec.assemble(path)
+            nd = _nondimensional(proto)
+            dev = {k: float(np.max(np.abs(nd[k] - nd_model[k])) / np.max(np.abs(nd_model[k])))
+                   for k in nd}
+            j = int(np.argmax(nd["power"]))
+            omega = proto.response["omega"].values
+            rows.append((rule, proto, dev, 2 * np.pi / omega[j],
+                         float(proto.response["power"].values[j]), nd["power"][j]))
+    c, d = model.case, model.device
+    print(f"case {model.name} ({args.scenario}) at 1:{s:g} in {args.water} water; eq. 6 with "
+          f"P_prototype = {p_m:.4f} m of water (S x the model's statics pressure)\n")
+    print(f"model: V1 = {c.v1_mean(d) * 1e3:.1f} L, V2 = {c.v2_mean(d) * 1e3:.1f} L, peak "
+          f"power at T = {2 * np.pi / omega_model[i_peak]:.3f} s "
+          f"(x sqrt(S) = {2 * np.pi / omega_model[i_peak] * s**0.5:.3f} s)\n")
+    keys = list(nd_model)
+    print("| air volumes | V1 [m3] | V2 [m3] | " + " | ".join(f"max dev. {k}" for k in keys)
+          + " | T of peak power [s] | peak power [kW/m2] | peak power / eq. 6 |")
+    print("| --- " * (len(keys) + 6) + "|")
+    base = rows[0][5]
+    for rule, proto, dev, t_peak, p_peak, nd_peak in rows:
+        pc, pd = proto.case, proto.device
+        print(f"| {'paper eq. 6' if rule == 'eq6' else 'S^3 alone'} | {pc.v1_mean(pd):.1f} | "
+              f"{pc.v2_mean(pd):.1f} | " + " | ".join(f"{100 * dev[k]:.3g} %" for k in keys)
+              + f" | {t_peak:.2f} | {p_peak / 1e3:.1f} | {nd_peak / base:.3f} |")
+    print("\nmax dev.: max over the database frequencies of |prototype - model| in "
+          "Froude-invariant form, over the entry's largest model value")
+
+
+if __name__ == "__main__":
+    main()
