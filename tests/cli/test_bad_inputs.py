@@ -183,6 +183,14 @@ ROWS = {
         lambda tmp, ro: ["statics", str(write_case(
             tmp, extra="[scale]\nfactor = 20.0\np_prototype_m = -3.0\n"))],
         2, ("scale.p_prototype_m = -3.0", "> 0 [m of prototype water]")),
+    "bagwec scale --factor nan": Row(
+        lambda tmp, ro: ["scale", str(write_case(tmp)), "--factor", "nan", "--out",
+                         str(tmp / "p.toml")],
+        2, ("scale.factor = nan", "finite number in [1, 200]")),
+    "bagwec scale of a scaled scenario": Row(
+        lambda tmp, ro: ["scale", str(write_case(tmp, extra="[scale]\nfactor = 20.0\n")),
+                         "--factor", "2", "--out", str(tmp / "p.toml")],
+        2, ("has a [scale] section", "model-scale scenario")),
     # --- simulate's numbers (the strip hydrodynamics: nothing is built before the check)
     "simulate --rtol -1": Row(
         lambda tmp, ro: ["simulate", *_strip(tmp), "--rtol", "-1"], 2,

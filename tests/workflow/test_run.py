@@ -28,7 +28,7 @@ def _has_reference(path: Path) -> bool:
     from bagwec.statics.trajectory import solve_case
 
     sc = load_scenario(path)
-    if sc.scale is not None:  # a prototype: the Froude-scaled database of its model
+    if sc.model is not None:  # a prototype: the Froude-scaled database of its model
         sc = sc.model
     return ("database" in sc.extras.get("run", {})
             or reference_database_for(solve_case(sc.device, sc.case)) is not None)

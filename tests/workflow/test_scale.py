@@ -170,3 +170,32 @@ def test_cli_json_of_the_prototype_states_its_units(cache, capsys):
     # the default periods are Froude-scaled: 0.6..3.0 s x sqrt(20)
     assert out["period_s"][0] == pytest.approx(0.6 * S**0.5)
     assert out["period_s"][-1] == pytest.approx(3.0 * S**0.5)
+
+
+def test_scale_command_writes_the_same_prototype(cache, tmp_path, capsys):
+    out = tmp_path / "written" / "proto.toml"
+    out.parent.mkdir()
+    assert main(["scale", str(SCENARIOS / "case_M.toml"), "--factor", "20", "--water", "sea",
+                 "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["case"] == "M_S20" and (out.parent / "hydro_M_S20.nc").is_file()
+    text = out.read_text()
+    assert text.startswith("# Written by `bagwec scale") and "applied = true" in text
+    written = bagwec.assemble(out)
+    inline = bagwec.assemble(SCENARIOS / "prototype_M.toml")
+    assert written.scenario.model is None and written.scenario.length_scale == 20.0
+    assert written.database.origin == "file"
+    assert summary["p_prototype_m"] == pytest.approx(24.599521792178503, rel=1e-12)
+    dev = _deviation(nondimensional(inline), nondimensional(written))
+    assert max(dev.values()) < 1e-9, dev
+    assert written.equilibrium.pressure == pytest.approx(inline.equilibrium.pressure, rel=1e-12)
+
+
+def test_scale_command_refuses_a_scaled_source(tmp_path, capsys):
+    assert main(["scale", str(SCENARIOS / "prototype_M.toml"), "--factor", "2",
+                 "--out", str(tmp_path / "p.toml")]) == 2
+    assert "has a [scale] section" in capsys.readouterr().err
+    assert main(["scale", str(SCENARIOS / "case_M.toml"), "--factor", "0.5",
+                 "--out", str(tmp_path / "p.toml")]) == 2
+    assert "scale.factor = 0.5" in capsys.readouterr().err
+    assert not (tmp_path / "p.toml").exists()

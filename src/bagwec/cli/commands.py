@@ -7,6 +7,6 @@ do not exist yet.
 """
 
 COMMANDS = ["statics", "trajectory", "hydro", "rao", "fit", "simulate", "export_fmu", "run",
-            "batch"]
+            "batch", "scale"]
 
 __all__ = ["COMMANDS"]

@@ -8,6 +8,8 @@ A scenario file may hold::
     air_volumes = "eq6"     # "eq6" (paper eq. 6, default) or "cube" (S^3 alone)
     p_prototype_m = 24.6    # optional: prototype mean gauge pressure for eq. 6 [m of
                             # prototype water]; default S x case.pressure_table_m
+    applied = false         # true: the file's values are the prototype's already (written
+                            # by `bagwec scale`): only the Froude-scaled defaults apply
 
 `bagwec.config.scenario.load_scenario` applies it where the scenario is loaded: the
 `Scenario` it returns is the prototype (its ``model`` attribute the model-scale scenario it
@@ -93,6 +95,7 @@ SCALE_KEYS = {
     "water": 'water of the prototype: one of "sea" (1025 kg/m3), "fresh" (1000 kg/m3)',
     "air_volumes": 'air-volume rule: "eq6" (paper eq. 6) or "cube" (S^3 alone)',
     "p_prototype_m": "prototype mean gauge pressure for eq. 6, > 0 [m of prototype water]",
+    "applied": "true if the file's values are already the prototype's (bagwec scale)",
 }
 
 
@@ -116,12 +119,17 @@ class ScaleSpec:
     p_prototype_m : float or None
         Prototype mean gauge pressure used by eq. 6 [m of prototype water]; None: S times the
         case's ``pressure_table_m``.
+    applied : bool
+        The file's device and case are the prototype's already (written by ``bagwec
+        scale``): nothing is scaled at loading, the section only records the scale (the
+        Froude-scaled defaults of [sea], [run] and the commands).
     """
 
     factor: float
     water: str = "sea"
     air_volumes: str = "eq6"
     p_prototype_m: float | None = None
+    applied: bool = False
 
     def __post_init__(self):
         f = self.factor
@@ -144,6 +152,8 @@ class ScaleSpec:
                              "[m of prototype water]")
         if p is not None:
             object.__setattr__(self, "p_prototype_m", float(p))
+        if not isinstance(self.applied, bool):
+            raise ScaleError(f"scale.applied = {self.applied!r}: must be true or false")
 
     @property
     def rho(self) -> float:

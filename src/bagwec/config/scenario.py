@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields, replace
 from numbers import Integral, Real
 from pathlib import Path
 
@@ -160,7 +160,8 @@ class Scenario:
         The file's ``[scale]`` section: then ``device`` and ``case`` are the Froude-scaled
         prototype (`bagwec.config.scaling.scale_device_case`).
     model : Scenario or None
-        With ``scale``: the model-scale scenario the prototype was scaled from.
+        With ``scale``: the model-scale scenario the prototype was scaled from (None for a
+        file written by ``bagwec scale``, ``applied = true``: its values are full scale).
     """
 
     name: str
@@ -447,6 +448,8 @@ def load_scenario(path: str | Path) -> Scenario:
         return scenario
     try:
         spec = parse_scale(data["scale"], str(path))
+        if spec.applied:  # written by bagwec scale: the values are the prototype's
+            return replace(scenario, scale=spec)
         proto_device, proto_case = scale_device_case(device, case, spec)
     except ScaleError as exc:
         raise ScenarioError(str(exc) if str(exc).startswith(str(path))

@@ -218,7 +218,7 @@ class CaseAssembly:
             ds.attrs["database_path"] = str(path)
             return DatabaseRecord(dataset=ds, origin="file", path=path)
         scenario = self.scenario
-        if scenario.scale is not None:  # a prototype: the Froude-scaled model database
+        if scenario.model is not None:  # a prototype: the Froude-scaled model database
             model = CaseAssembly(scenario=scenario.model, hydro="bem", progress=self.progress)
             source = model.database
             ds = bem.scaled_database(source.dataset, self.equilibrium,
