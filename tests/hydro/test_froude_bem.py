@@ -24,8 +24,8 @@ def test_direct_prototype_bem_agrees_with_the_froude_scaled_database(tmp_path, m
     options = bem.froude_bem_options(s)
     picks = [4, 20, 36]  # 1.5, 4.8 (near the float's heave peak of B), 9.5 rad/s at model scale
     omegas = options["omegas"][picks]
-    direct = bem.to_paper_convention(bem.compute_database(
-        proto.equilibrium, omegas=omegas, panel_size=options["panel_size"], progress=False))
+    direct = bem.haskind_excitation(bem.to_paper_convention(bem.compute_database(
+        proto.equilibrium, omegas=omegas, panel_size=options["panel_size"], progress=False)))
     ref = scaled.sel(omega=omegas, method="nearest")
     np.testing.assert_allclose(ref["omega"].values, omegas, rtol=1e-12)
     worst = {}

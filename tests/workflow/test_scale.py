@@ -103,7 +103,8 @@ def test_scaled_database_is_cached_and_used(cache):
     ds = again.dataset
     np.testing.assert_allclose(ds["omega"].values, model["omega"].values / S**0.5, rtol=1e-15)
     for name, factor in (("added_mass", R * S**3), ("radiation_damping", R * S**2.5),
-                         ("excitation_force", R * S**2), ("added_mass_inf", R * S**3)):
+                         ("excitation_force", R * S**2), ("excitation_force_bem", R * S**2),
+                         ("added_mass_inf", R * S**3)):
         assert ds[name].attrs["units"] == model[name].attrs["units"]
         scale = float(np.max(np.abs(model[name].values)))
         np.testing.assert_allclose(ds[name].values / factor, model[name].values, rtol=0,

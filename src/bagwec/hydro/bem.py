@@ -78,15 +78,19 @@ VARIABLE_ATTRS = {
     "wave_direction": ("incident wave direction", "rad"),
     "added_mass": ("added mass in the basis modes", "kg"),
     "radiation_damping": ("radiation damping in the basis modes", "kg/s"),
-    "excitation_force": ("wave excitation force (Froude-Krylov + diffraction) per unit "
-                         "incident amplitude", "N/m"),
+    "excitation_force": ("wave excitation force per unit incident amplitude (as computed by "
+                         "the BEM in a stored file; from the damping by Haskind once loaded: "
+                         "see the attribute excitation_method)", "N/m"),
+    "excitation_force_bem": ("wave excitation force (Froude-Krylov + diffraction) of the BEM, "
+                             "per unit incident amplitude", "N/m"),
     "Froude_Krylov_force": ("Froude-Krylov force per unit incident amplitude", "N/m"),
     "diffraction_force": ("diffraction force per unit incident amplitude", "N/m"),
     "added_mass_inf": ("added mass at infinite frequency (deep water)", "kg"),
     "bag_node_r": ("radius of the bag nodes at the mean equilibrium", "m"),
     "bag_node_z": ("elevation of the bag nodes at the mean equilibrium", "m"),
 }
-COMPLEX_VARIABLES = ("excitation_force", "Froude_Krylov_force", "diffraction_force")
+COMPLEX_VARIABLES = ("excitation_force", "Froude_Krylov_force", "diffraction_force",
+                     "excitation_force_bem")
 #: ``excitation_method`` of a database whose excitation is `haskind_excitation`'s.
 EXCITATION_METHOD = ("Haskind: |X| from the principal mode of the BEM damping, phase of the BEM "
                      "excitation (bagwec.hydro.bem.haskind_excitation)")
@@ -921,6 +925,7 @@ def froude_scale_database(ds, eq, *, length_ratio: float, density_ratio: float):
     s, r = float(length_ratio), float(density_ratio)
     factors = {"added_mass": r * s**3, "added_mass_inf": r * s**3,
                "radiation_damping": r * s**2.5, "excitation_force": r * s**2,
+               "excitation_force_bem": r * s**2,
                "Froude_Krylov_force": r * s**2, "diffraction_force": r * s**2,
                "bag_node_r": s, "bag_node_z": s}
     out = ds.copy(deep=True)
