@@ -415,8 +415,8 @@ def haskind_excitation(ds):
     gap into a capture width of 1.024 lambda/2pi. Mesh refinement (``scripts/
     haskind_convergence.py``) shows which side is wrong: at 7 and 10 rad/s the float-heave
     B moves by 0.2-0.4 % from the default mesh to one with 9 times the panels, c |X|^2 by
-    2-3.5 %, towards B; the bag modes alike. So the damping is kept and the excitation is
-    taken from it:
+    2.0-3.5 %, towards B; for the bag modes (median over the modes) B by 0.5-1.7 %, c |X|^2
+    by 1.6-2.3 %. So the damping is kept and the excitation is taken from it:
 
         B = sum_n lambda_n v_n v_n^T (symmetric part, lambda_1 the largest),
         X = sqrt(lambda_1 / c) v_1 e^{i theta},  theta = arg(v_1^T X_BEM),
