@@ -52,8 +52,7 @@ __all__ = [
     "fourier_integral_linear", "impulse_response", "damping_from_impulse_response",
     "added_mass_from_impulse_response", "StateSpace", "RadiationStateSpace", "FitReport",
     "RadiationFit", "fit_radiation", "fit_database", "froude_scale_fit", "relative_error",
-    "passivity_check",
-    "wave_band",
+    "passivity_check", "wave_band", "tail_coefficients",
 ]
 
 
@@ -121,7 +120,7 @@ def fourier_integral_linear(x, f, t, kind: str = "cos") -> np.ndarray:
     return out.reshape((t.size,) + f.shape[1:])
 
 
-def _tail_coefficients(omega: np.ndarray, damping: np.ndarray, fraction: float = 0.15):
+def tail_coefficients(omega: np.ndarray, damping: np.ndarray, fraction: float = 0.15):
     """c2, c4 of B(w) ~ c2 / w^2 + c4 / w^4, least squares on the last `fraction` of points."""
     m = max(3, int(np.ceil(fraction * omega.size)))
     w = omega[-m:]
@@ -186,7 +185,7 @@ def impulse_response(omega, damping, t, *, tail: str = "asymptotic"):
     k = fourier_integral_linear(w, b, t, "cos")
     share = 0.0
     if tail == "asymptotic":
-        c2, c4 = _tail_coefficients(omega, damping)
+        c2, c4 = tail_coefficients(omega, damping)
         tail_k = (np.multiply.outer(_tail_integral(omega[-1], 2.0, t), c2)
                   + np.multiply.outer(_tail_integral(omega[-1], 4.0, t), c4))
         share = float(np.linalg.norm(tail_k[0]) / max(np.linalg.norm(k[0] + tail_k[0]), 1e-300))
