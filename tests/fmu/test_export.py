@@ -64,48 +64,93 @@ def _parameters(model, excitation, mode, *, amplitude=0.0, period=1.5, ramp=0.0,
                             wave_omega=omega, wave_amplitude=amplitude if mode == 0 else 0.0)
 
 
-#: the embedded error test of the C step (bagwec_step.c: BW_ETD_TOL, BW_ETD_LEVELS)
-ETD_TOL, ETD_LEVELS = 4e-3, 5
+#: the error tests of the C step (bagwec_step.c: BW_ETD_TOL, BW_ETD_LEVELS, BW_ETD_RTOL,
+#: BW_ENV_TAU, BW_ENV_FLOOR; bagwec.fmu.export.STEP_CONTROLLED_OUTPUTS and their targets)
+ETD_TOL, ETD_LEVELS, ETD_RTOL, ENV_TAU, ENV_FLOOR = 4e-3, 5, 0.015, 10.0, 1e-6
 
 
 def _etd2_reference(model, p, u_of_t, stop, comm, step, *, x0=None, t_start=0.0,
-                    return_state=False):
+                    return_state=False, carry=None):
     """The C Co-Simulation step in Python: ETD2RK on L = df/dx at the equilibrium (zero
-    input, t = 0), its phi functions from scipy's expm of the augmented matrix, each step
-    halved (down to 1/8) while max |x+ - a| (the embedded ETD1 estimate) exceeds ETD_TOL;
-    outputs at the communication points t_start + k comm (and the final state)."""
+    input, t = 0), its phi functions from scipy's expm of the augmented matrix. Each full
+    sub-step: the output error estimate C h (phi_3 - phi_2 / 2)(hL) D2 (D2 the second
+    difference of N = f - L x over the previous, this and the next point) relative to
+    ETD_RTOL times each controlled output's target times its amplitude envelope sets 2^k
+    sub-steps; every (sub-)step is halved (down to 1/32) while max |x+ - a| (the embedded
+    ETD1 estimate) exceeds ETD_TOL; outputs at the communication points t_start + k comm
+    (and the final state and the envelope, to carry into a next call: a new call has no
+    history, as the C step after a change of the conductance)."""
     import casadi as ca
     import scipy.linalg as sl
 
+    from bagwec.fmu.export import STEP_CONTROLLED_OUTPUTS, STEP_OUTPUT_TARGETS
+    from bagwec.timedomain.model import OUTPUT_NAMES
+
     n = model.n_x
     x_sym = ca.SX.sym("x", n)
+    x_eq = model.initial_state()
+    u0 = model.zero_input()
     jac = np.array(ca.Function("j", [x_sym], [ca.jacobian(
-        model.ode(0.0, x_sym, model.zero_input(), p), x_sym)])(model.initial_state()))
-    x = model.initial_state() if x0 is None else np.array(x0, dtype=float)
+        model.ode(0.0, x_sym, u0, p), x_sym)])(x_eq))
+    rows = [OUTPUT_NAMES.index(k) for k in STEP_CONTROLLED_OUTPUTS]
+    c_out = np.array(ca.Function("c", [x_sym], [ca.jacobian(
+        model.outputs(0.0, x_sym, u0, p), x_sym)])(x_eq))[rows]
+    floor = ENV_FLOOR * np.max(np.abs(c_out), axis=1)
+    target = np.array(STEP_OUTPUT_TARGETS)
+    x = x_eq.copy() if x0 is None else np.array(x0, dtype=float)
     n_sub = max(1, math.ceil(comm / step - 1e-9))
     phis = {}
+    state = {"env": np.zeros(len(rows)) if carry is None else np.array(carry), "hist": None}
 
     def phi(h):
         if h not in phis:
-            aug = np.zeros((3 * n, 3 * n))
+            aug = np.zeros((4 * n, 4 * n))
             aug[:n, :n] = h * jac
             aug[:n, n:2 * n] = np.eye(n)
-            aug[n:2 * n, 2 * n:] = np.eye(n)
-            big = sl.expm(aug)  # [[e^{hL}, phi_1(hL), phi_2(hL)], ...]
-            phis[h] = big[:n, n:2 * n], big[:n, 2 * n:]
+            aug[n:2 * n, 2 * n:3 * n] = np.eye(n)
+            aug[2 * n:3 * n, 3 * n:] = np.eye(n)
+            big = sl.expm(aug)  # [[e^{hL}, phi_1(hL), phi_2(hL), phi_3(hL)], ...]
+            phis[h] = big[:n, n:2 * n], big[:n, 2 * n:3 * n], big[:n, 3 * n:]
         return phis[h]
 
     def f(t, xx):
         return np.array(model.ode(t, xx, u_of_t(t), p)).ravel()
 
-    def advance(t, x, h, level):
-        phi1, phi2 = phi(h)
+    def trial(t, x, h):
+        phi1, phi2, phi3 = phi(h)
         f0 = f(t, x)
         a = x + h * phi1 @ f0
-        xn = a + h * phi2 @ (f(t + h, a) - jac @ a - f0 + jac @ x)
-        if np.max(np.abs(xn - a)) > ETD_TOL and level < ETD_LEVELS:
+        f1 = f(t + h, a)
+        xn = a + h * phi2 @ (f1 - jac @ a - f0 + jac @ x)
+        return xn, a, f0, f1, np.max(np.abs(xn - a))
+
+    def advance(t, x, h, level):
+        xn, _a, _f0, _f1, err = trial(t, x, h)
+        if err > ETD_TOL and level < ETD_LEVELS:
             return advance(t + h / 2, advance(t, x, h / 2, level + 1), h / 2, level + 1)
         return xn
+
+    def full(t, x, h):
+        xn, a, f0, f1, err = trial(t, x, h)
+        _, phi2, phi3 = phi(h)
+        y = c_out @ (x - x_eq)
+        state["env"] = np.maximum(np.abs(y), state["env"] * math.exp(-h / ENV_TAU))
+        levels, hist = 0, state["hist"]
+        if hist is not None and abs(hist[0] + h - t) <= 1e-9 * (1 + abs(t)):
+            d2 = (f1 - 2 * f0 + hist[2]) - jac @ (a - 2 * x + hist[1])
+            e = c_out @ (h * (phi3 - 0.5 * phi2)) @ d2
+            ratio = np.max(np.abs(e) / (ETD_RTOL * target * np.maximum(state["env"], floor)))
+            while levels < ETD_LEVELS and 4.0 ** levels < ratio:
+                levels += 1
+        state["hist"] = (t, x.copy(), f0)
+        if levels == 0 and err > ETD_TOL:
+            levels = 1
+        if levels == 0:
+            return xn
+        hs = h / 2 ** levels
+        for j in range(2 ** levels):
+            x = advance(t + j * hs, x, hs, levels)
+        return x
 
     h = comm / n_sub
     n_comm = int(round(stop / comm))
@@ -113,10 +158,12 @@ def _etd2_reference(model, p, u_of_t, stop, comm, step, *, x0=None, t_start=0.0,
     for k in range(n_comm):
         t0 = t_start + k * comm
         for i in range(n_sub):
-            x = advance(t0 + i * h, x, h, 0)
+            x = full(t0 + i * h, x, h)
         tc = t0 + comm
         ys.append(np.array(model.outputs(tc, x, u_of_t(tc), p)).ravel())
-    return (np.array(ys), x) if return_state else np.array(ys)
+    if return_state:
+        return np.array(ys), x, state["env"]
+    return np.array(ys)
 
 
 def _compare(fmu_res, y_ref, model, rel):
@@ -286,8 +333,10 @@ def test_pto_control_step_relinearises(built):
     p2 = _parameters(model, exc, 0, amplitude=a, period=period, ramp=ramp,
                      pto_conductance=factor * g0)
     u0 = model.zero_input()
-    y1, x = _etd2_reference(model, p1, lambda t: u0, 2.0, 0.05, 0.025, return_state=True)
-    y2 = _etd2_reference(model, p2, lambda t: u0, 5.0, 0.05, 0.025, x0=x, t_start=2.0)
+    y1, x, env = _etd2_reference(model, p1, lambda t: u0, 2.0, 0.05, 0.025,
+                                 return_state=True)
+    y2 = _etd2_reference(model, p2, lambda t: u0, 5.0, 0.05, 0.025, x0=x, t_start=2.0,
+                         carry=env)
     mean_p = model.equilibrium.pressure
     ref = np.vstack([y1[1:], y2[1:]])
     got = np.vstack([first, second])

@@ -219,6 +219,13 @@ def _omega_range(model) -> tuple[float, float]:
     return float(omega.min()), float(omega.max())
 
 
+#: the outputs whose local error the Co-Simulation step controls, relative to their own
+#: amplitude (bagwec_step.c), and the accuracy target of each (error / amplitude, issue 12;
+#: fmu/c/README.md): the step's tolerance is a fixed fraction of it
+STEP_CONTROLLED_OUTPUTS = ("z_float", "z_bottom", "p1", "p2", "tension")
+STEP_OUTPUT_TARGETS = (0.01, 0.01, 0.02, 0.02, 0.02)
+
+
 def generate_sources(model: BagModel, folder, *, guid: str = "{GUID}",
                      fmi_version: int = 2) -> dict:
     """Write the C sources of the FMU into ``folder``.
@@ -300,6 +307,10 @@ def generate_sources(model: BagModel, folder, *, guid: str = "{GUID}",
         _c_array("bw_x_re", x_model.real), _c_array("bw_x_im", x_model.imag),
         _c_array("bw_basis_map", basis_map),
         _c_array("bw_out_index", out_index, "int"), _c_array("bw_out_offset", out_offset),
+        f"#define BW_N_ERR_OUT {len(STEP_CONTROLLED_OUTPUTS)}",
+        _c_array("bw_err_out_index", [OUTPUT_NAMES.index(n) for n in STEP_CONTROLLED_OUTPUTS],
+                 "int"),
+        _c_array("bw_err_out_target", STEP_OUTPUT_TARGETS),
         "static const char *const bw_limit_names[BW_NLIM] = {"
         + ", ".join(f'"{n}"' for n in LIMIT_NAMES) + "};",
         "static const char *const bw_basis_names[BW_NBASIS] = {"

@@ -147,6 +147,26 @@ int bw_model_jacobian(bw_model *m, double g, double *jac) {
     return bw_all_finite(jac, (size_t)BW_NX * BW_NX) ? 0 : -1;
 }
 
+int bw_model_output_jacobian(bw_model *m, double g, double *cols) {
+    static const double zero_u[BW_NU] = {0}, zero_p[BW_NP] = {0};
+    double dx[BW_NX], dy[BW_NY], t = 0.0, g_now = m->p[BW_IP_PTO];
+    int j, k;
+    m->p[BW_IP_PTO] = g;
+    memset(dx, 0, sizeof(dx));
+    memset(cols, 0, sizeof(double) * BW_NX * BW_NEP);
+    for (j = 0; j < BW_NX; j++) {
+        dx[j] = 1.0;
+        m->arg[0] = &t; m->arg[1] = bw_x0; m->arg[2] = zero_u; m->arg[3] = m->p;
+        m->arg[4] = dx; m->arg[5] = zero_u; m->arg[6] = zero_p;
+        m->res[0] = dy;
+        bag_out_fwd(m->arg, m->res, m->iw, m->w, 0);
+        for (k = 0; k < BW_N_ERR_OUT; k++) cols[j * BW_NEP + k] = dy[bw_err_out_index[k]];
+        dx[j] = 0.0;
+    }
+    m->p[BW_IP_PTO] = g_now;
+    return bw_all_finite(cols, (size_t)BW_NX * BW_NEP) ? 0 : -1;
+}
+
 double bw_model_pto_conductance(const bw_model *m) { return m->p[BW_IP_PTO]; }
 double bw_model_nominal_pto_conductance(const bw_model *m) {
     return m->par[BW_P_PTO_CONDUCTANCE];
@@ -378,6 +398,7 @@ bw_status bw_model_set_real(bw_model *m, const unsigned int vr[], size_t n,
         } else if (r >= BW_VR_X0 && r < BW_VR_X0 + BW_NX) {
             if (!(fabs(v) <= DBL_MAX)) return bw_model_error(m, "%s: non-finite state", fn);
             m->s.x[r - BW_VR_X0] = v;
+            m->s.hist_ok = 0;  /* the step's history belongs to the former state */
         } else return bw_model_error(m, "%s: value reference %u is not settable", fn, r);
     }
     return BW_OK;
@@ -425,6 +446,7 @@ bw_status bw_model_set_states(bw_model *m, const double x[], size_t n, const cha
     if (check_n_states(m, n, fn) != BW_OK) return BW_ERROR;
     if (!bw_all_finite(x, BW_NX)) return bw_model_error(m, "%s: non-finite state", fn);
     memcpy(m->s.x, x, sizeof(m->s.x));
+    m->s.hist_ok = 0;
     return BW_OK;
 }
 
@@ -555,7 +577,7 @@ void bw_model_free_fmu_state(bw_model *m, void **state) {
  * the bw_fmu_state and an FNV-1a checksum of all that. Another FMU's state (GUID, sizes)
  * or a damaged buffer is refused with a message. */
 #define BW_SER_MAGIC 0x42575331u /* "BWS1" */
-#define BW_SER_VERSION 2u
+#define BW_SER_VERSION 3u
 #define BW_SER_GUID 64
 typedef struct {
     unsigned magic, version, tag;

@@ -48,6 +48,12 @@ typedef struct {
     double exc_in[BW_NBASIS];
     double pto_control;
     double g_lin;        /* PTO conductance of the linearisation L in use (< 0: none yet) */
+    /* the step's history (bagwec_step.c): state and right-hand side at the start of the last
+     * full sub-step (time hist_t, size hist_h, conductance hist_g; hist_ok 0: none), and the
+     * amplitude envelope of the controlled outputs */
+    double hist_x[BW_NX], hist_f[BW_NX], hist_t, hist_h, hist_g;
+    double env[BW_N_ERR_OUT];
+    int hist_ok;
     int terminated;
     int phase;
 } bw_snapshot;
@@ -64,12 +70,19 @@ typedef struct {
  * padded to BW_NXP rows: the products are axpy loops of fixed length that the compiler
  * vectorises. */
 #define BW_NXP (((BW_NX) + 3) / 4 * 4)
+/* the controlled outputs of the step's error test, padded to an even count: the products
+ * with the error rows are vectorised over the outputs (bagwec_step.c full_step) */
+#define BW_NEP (((BW_N_ERR_OUT) + 1) / 2 * 2)
 #define BW_N_ETD_SLOTS 16
 typedef struct {
     double h;            /* <= 0: empty */
     double g;            /* PTO conductance of the linearisation L the matrices are for */
     unsigned long used;  /* last use (the least recently used slot is replaced) */
     double a1[BW_NX * BW_NXP], a2[BW_NX * BW_NXP], b0[BW_NX * BW_NXP];
+    /* GE = C h (phi_3 - phi_2 / 2)(hL) and GL = GE L, C the Jacobian of the controlled
+     * outputs, stored by columns (column j at j BW_NEP): the error estimate of the step */
+    double ge[BW_NX * BW_NEP], gl[BW_NX * BW_NEP];
+    double decay;        /* exp(-h / BW_ENV_TAU): the envelope's decay over one step */
 } bw_etd_slot;
 
 /* Workspace of the Co-Simulation step, used only by bagwec_step.c. */
@@ -79,7 +92,10 @@ typedef struct {
     bw_etd_slot slot[BW_N_ETD_SLOTS];
     unsigned long slot_clock;
     double hl[BW_NX * BW_NX], phi_work[BAGWEC_PHI_WORK(BW_NX)], phi_e[BW_NX * BW_NX],
-        phi_1[BW_NX * BW_NX], phi_2[BW_NX * BW_NX];
+        phi_1[BW_NX * BW_NX], phi_2[BW_NX * BW_NX], phi_3[BW_NX * BW_NX];
+    /* C: Jacobian of the controlled outputs at the equilibrium (by columns, as ge) for the
+     * conductance jac_g, C x0, and the floor of each output's amplitude scale */
+    double cy[BW_NX * BW_NEP], cy_x0[BW_NEP], env_floor[BW_N_ERR_OUT];
     double f0[BW_NX], f1[BW_NX], xa[BW_NXP], dx[BW_NXP];
 } bw_step_work;
 
@@ -172,6 +188,9 @@ void bw_model_rhs(bw_model *m, double t, const double *x, double *xdot);
 /* L = d f / d x at the static equilibrium (t = 0, zero input) with PTO conductance g
  * (row-major BW_NX x BW_NX); 0, or -1 if not finite. */
 int bw_model_jacobian(bw_model *m, double g, double *jac);
+/* d y_k / d x at the static equilibrium with PTO conductance g, y_k the controlled outputs
+ * (bw_err_out_index), by columns: cols[j BW_NEP + k]; 0, or -1 if not finite. */
+int bw_model_output_jacobian(bw_model *m, double g, double *cols);
 /* The effective PTO conductance now and the nominal one (the parameter). */
 double bw_model_pto_conductance(const bw_model *m);
 double bw_model_nominal_pto_conductance(const bw_model *m);

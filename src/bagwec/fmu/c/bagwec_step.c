@@ -7,6 +7,15 @@
 
 #include "bagwec_solver.h"
 
+/* the output error test of full_step: tolerance relative to each controlled output's
+ * amplitude envelope (time constant BW_ENV_TAU s, floor: the output's change for a change
+ * of BW_ENV_FLOOR in the scaled states) */
+#ifndef BW_ETD_RTOL
+#define BW_ETD_RTOL 0.015
+#endif
+#define BW_ENV_TAU 10.0
+#define BW_ENV_FLOOR 1e-6
+
 /* the parameters changed since the matrices were made: forget L and the step matrices */
 static void follow_epoch(bw_model *m) {
     bw_step_work *w = &m->step;
@@ -20,7 +29,19 @@ static void follow_epoch(bw_model *m) {
 /* L for the conductance g in w->jac; 0 ok */
 static int linearise(bw_model *m, double g) {
     bw_step_work *w = &m->step;
-    int rc = bw_model_jacobian(m, g, w->jac);
+    int rc = bw_model_jacobian(m, g, w->jac), k, j;
+    if (rc == 0) rc = bw_model_output_jacobian(m, g, w->cy);
+    for (k = 0; rc == 0 && k < BW_NEP; k++) {
+        /* the amplitude scale of output k has a floor: its change for a change of
+         * BW_ENV_FLOOR in every (order-one, scaled) state */
+        double row = 0.0;
+        w->cy_x0[k] = 0.0;
+        for (j = 0; j < BW_NX; j++) {
+            row = fmax(row, fabs(w->cy[j * BW_NEP + k]));
+            w->cy_x0[k] += w->cy[j * BW_NEP + k] * bw_x0[j];
+        }
+        if (k < BW_N_ERR_OUT) w->env_floor[k] = BW_ENV_FLOOR * row;
+    }
     w->jac_g = rc == 0 ? g : -1.0;
     return rc;
 }
@@ -56,7 +77,8 @@ static const bw_etd_slot *etd_matrices(bw_model *m, double h, double g) {
     }
     if (w->jac_g != g && linearise(m, g) != 0) return NULL;
     for (q = 0; q < BW_NX * BW_NX; q++) w->hl[q] = h * w->jac[q];
-    if (bagwec_phi_functions(w->hl, BW_NX, w->phi_e, w->phi_1, w->phi_2, w->phi_work) != 0)
+    if (bagwec_phi_functions(w->hl, BW_NX, w->phi_e, w->phi_1, w->phi_2, w->phi_3,
+                             w->phi_work) != 0)
         return NULL;
     memset(sl->a1, 0, sizeof(sl->a1));
     memset(sl->a2, 0, sizeof(sl->a2));
@@ -70,6 +92,19 @@ static const bw_etd_slot *etd_matrices(bw_model *m, double h, double g) {
             sl->a2[j * BW_NXP + i] = h * w->phi_2[i * BW_NX + j];
             sl->b0[j * BW_NXP + i] = b0;
         }
+    /* error rows: GE = C h (phi_3 - phi_2 / 2)(hL), GL = GE L */
+    memset(sl->ge, 0, sizeof(sl->ge));
+    memset(sl->gl, 0, sizeof(sl->gl));
+    for (q = 0; q < BW_N_ERR_OUT; q++) {
+        for (n = 0; n < BW_NX; n++)
+            for (j = 0; j < BW_NX; j++)
+                sl->ge[j * BW_NEP + q] += w->cy[n * BW_NEP + q] * h
+                    * (w->phi_3[n * BW_NX + j] - 0.5 * w->phi_2[n * BW_NX + j]);
+        for (n = 0; n < BW_NX; n++)
+            for (j = 0; j < BW_NX; j++)
+                sl->gl[j * BW_NEP + q] += sl->ge[n * BW_NEP + q] * w->jac[n * BW_NX + j];
+    }
+    sl->decay = exp(-h / BW_ENV_TAU);
     sl->h = h;
     sl->g = g;
     sl->used = ++w->slot_clock;
@@ -131,6 +166,70 @@ static int adaptive_step(bw_model *m, double t, double *x, double h, double g, i
     return 0;
 }
 
+/* One full sub-step of size h from (t, x) in place. Two error tests on the ETD2RK trial:
+ * (1) the embedded ETD1 estimate max |x+ - a| > BW_ETD_TOL (absolute, scaled states): the
+ * nonlinearity is strong, the step is halved (adaptive_step); (2) ETD2RK's own local error
+ * in the controlled outputs y = C x (z_float, z_bottom, p1, p2, tension), relative to each
+ * output's amplitude: the quadratic through N at t - h (the history of the previous full
+ * sub-step), t and t + h instead of ETD2RK's straight line adds
+ *   e = h (phi_3 - phi_2 / 2)(hL) D2,  D2 = N(t+h, a) - 2 N(t, x) + N(t-h, x-),
+ * so e_y = C e = GE (f1 - 2 f0 + f-) - GL (a - 2 x + x-) (N = f - L x). With
+ * r = max_k |e_y,k| / (BW_ETD_RTOL max(env_k, floor_k)) > 1 the step is done as 2^k
+ * sub-steps, 4^k >= r (the global error of ETD2RK falls as h^2), each again under test (1).
+ * env_k: the amplitude envelope of |C_k (x - x0)| (decaying with BW_ENV_TAU), updated at
+ * the start of every full sub-step. Cost: 3 BW_NX x BW_NEP products (vectorised over the
+ * outputs), ~1/6 of the step's three matrix-vector products. */
+static int full_step(bw_model *m, double t, double *x, double h, double g) {
+    bw_step_work *w = &m->step;
+    bw_snapshot *s = &m->s;
+    double xn[BW_NX], err, ratio = 0.0, e[BW_NEP], y[BW_NEP];
+    const bw_etd_slot *mat = etd_matrices(m, h, g);
+    int k, i, levels = 0, rc, hist;
+    if (!mat) return -3;
+    err = etd2_trial(m, mat, t, x, h, xn);
+    hist = s->hist_ok && fabs(s->hist_h - h) <= 1e-9 * h && s->hist_g == g
+           && fabs(s->hist_t + h - t) <= 1e-9 * (1.0 + fabs(t)) && err <= DBL_MAX;
+    memset(e, 0, sizeof(e));
+    memcpy(y, w->cy_x0, sizeof(y));
+    for (k = 0; k < BW_NEP; k++) y[k] = -y[k];
+    for (i = 0; i < BW_NX; i++) {
+        const double *restrict ge = mat->ge + i * BW_NEP, *restrict gl = mat->gl + i * BW_NEP,
+                               *restrict cy = w->cy + i * BW_NEP;
+        double d2f = w->f1[i] - 2.0 * w->f0[i] + s->hist_f[i];
+        double d2x = w->xa[i] - 2.0 * x[i] + s->hist_x[i], xi = x[i];
+        for (k = 0; k < BW_NEP; k++) {
+            e[k] += ge[k] * d2f - gl[k] * d2x;
+            y[k] += cy[k] * xi;
+        }
+    }
+    for (k = 0; k < BW_N_ERR_OUT; k++) {
+        s->env[k] = fmax(fabs(y[k]), s->env[k] * mat->decay);
+        if (hist)
+            ratio = fmax(ratio, fabs(e[k]) / (BW_ETD_RTOL * bw_err_out_target[k]
+                                              * fmax(s->env[k], w->env_floor[k])));
+    }
+    while (levels < BW_ETD_LEVELS && ldexp(1.0, 2 * levels) < ratio) levels++;
+    memcpy(s->hist_x, x, sizeof(s->hist_x));
+    memcpy(s->hist_f, w->f0, sizeof(s->hist_f));
+    s->hist_t = t;
+    s->hist_h = h;
+    s->hist_g = g;
+    s->hist_ok = 1;
+    if (levels == 0 && err > BW_ETD_TOL) levels = 1;
+    if (levels == 0) {
+        if (!(err <= DBL_MAX)) return -2;
+        memcpy(x, xn, sizeof(xn));
+        return 0;
+    }
+    {
+        double hs = ldexp(h, -levels);
+        long n = 1L << levels, j;
+        for (j = 0; j < n; j++)
+            if ((rc = adaptive_step(m, t + (double)j * hs, x, hs, g, levels)) != 0) return rc;
+    }
+    return 0;
+}
+
 bw_status bw_step_prepare(bw_model *m) {
     int k;
     follow_epoch(m);
@@ -172,7 +271,12 @@ bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
     if (bw_step_needs_relinearisation(g, m->s.g_lin, g_nominal)) m->s.g_lin = g;
     n = (long)n_real;
     if (n < 1) n = 1;
-    h = H / (double)n;
+    /* the sub-step is rounded to a multiple of 2^-32 step_size: communication steps computed
+     * by an importer as differences of times (t_{k+1} - t_k) vary in their last bits, and
+     * every distinct h would otherwise make new step matrices (~15 ms in the step) once the
+     * cache of BW_N_ETD_SLOTS is full. The sub-steps then sum to H within n 2^-33 step_size
+     * (the time after the step is t + H). */
+    h = ldexp(nearbyint(ldexp(H / (double)n / h_max, 32)), -32) * h_max;
     /* the validity limits are checked after every internal step, not only at the end of
      * the communication step: a limit left and re-entered inside a long communication step
      * must still stop the run. A failed communication step is undone whole (the state and
@@ -180,7 +284,7 @@ bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
      * locates the last valid internal step itself, see bagwec_fmi3.c locate_limit). */
     for (i = 0; i < n; i++) {
         double t_i = t + (double)i * h, t_next = (i + 1 == n) ? t + H : t_i + h;
-        int rc = adaptive_step(m, t_i, m->s.x, h, m->s.g_lin, 0);
+        int rc = full_step(m, t_i, m->s.x, h, m->s.g_lin);
         if (rc == -3) {
             memcpy(m->s.x, x_save, sizeof(x_save));
             return bw_model_error(m, "%s: Jacobian at the equilibrium or matrix exponential "
