@@ -259,7 +259,8 @@ def histories(period: float, t_switch: float, stop: float, dt: float):
 def controls(args, cases, amax, dt) -> int:
     print("\n`pto_control` histories (switch from t = 8 T, aligned to the communication "
           "points), T 1.4 s, A = 1 cm, 50 % and 90 % of A_max at T 1.4 s (A_max: the "
-          "largest valid amplitude of the nominal control); power: absorbed energy over the last four periods; "
+          "largest valid amplitude of the nominal control); power: absorbed energy over "
+          "the last four periods; "
           "sampling: ME's trapezoidal energy on the communication points against a 1 ms "
           "sampling\n")
     print("| case | history | A [cm] | power | z_float | z_bottom | p1 | p2 | tension | "

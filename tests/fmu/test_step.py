@@ -255,3 +255,102 @@ def test_accuracy_at_amplitude_against_model_exchange(built):  # noqa: F811
         ref, got = me[name][late], cs[name][late]
         err = np.max(np.abs(got - ref)) / (0.5 * np.ptp(ref))
         assert err < tol, (name, err)
+
+
+# ------------------------------------------------------------ accuracy (issue 12, Build 1)
+# Co-Simulation at the default step against Model Exchange (CVode rtol 1e-9) with the
+# metric of benchmarks/fmu_accuracy.py (loaded from there: one definition of the errors):
+# mean power as the absorbed energy and heave amplitudes within 1 %, p1, p2 and tension
+# within 2 % of the amplitude, over the last four periods, communication step 0.025 s.
+
+#: largest regular-wave amplitude [m] at which Model Exchange runs valid to the end
+#: (benchmarks/fmu_accuracy.py, bisection to 2 mm: valid at it, invalid 1.25 mm above)
+A_MAX = {("U", 1.0): 0.1175, ("U", 1.4): 0.0975, ("U", 2.0): 0.1175,
+         ("M", 1.0): 0.11125, ("M", 1.4): 0.08625, ("M", 2.0): 0.1225,
+         ("L", 1.0): 0.09125, ("L", 1.4): 0.04375, ("L", 2.0): 0.07375}
+
+
+def _accuracy_module():
+    import importlib.util
+
+    from tests.conftest import REPO
+
+    spec = importlib.util.spec_from_file_location(
+        "fmu_accuracy", REPO / "benchmarks" / "fmu_accuracy.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="session")
+def case_fmus(built, tmp_path_factory):  # noqa: F811
+    """{case: FMU path}: U and L exported like M (BEM database, radiation fit)."""
+    from bagwec.fmu.export import export_fmu
+    from bagwec.workflow.case import assemble
+    from tests.conftest import reference_path, scenario_path
+
+    paths = {"M": built["path"]}
+    folder = tmp_path_factory.mktemp("case_fmus")
+    for case in ("U", "L"):
+        model = assemble(scenario_path(case), hydro="bem",
+                         database=reference_path(case)).nonlinear
+        paths[case] = str(folder / f"case_{case}.fmu")
+        export_fmu(model, paths[case], model_identifier=f"bagwec_{case}")
+    return paths
+
+
+def _assert_accurate(acc, path, amplitude, period, control=None):
+    stop, dt = acc.duration(period), 0.025
+    start = {"wave_amplitude": amplitude, "wave_period": period, "ramp_time": acc.RAMP}
+    me = acc.model_exchange(path, start, stop, dt, control=control)
+    assert me is not None, "Model Exchange left the valid range"
+    cs = acc.co_simulation(path, start, stop, dt, control=control)
+    err = acc.compare(cs, me, stop - 4 * period, stop, dt)
+    assert not acc.misses(err), {k: f"{v:+.2%}" for k, v in err.items()}
+
+
+_KNOWN_MISS = pytest.mark.xfail(strict=True, reason=(
+    "not met (fmu/c/README.md, Accuracy at amplitude): ETD2RK converges to Model Exchange "
+    "only below the default step here and the step's local error tests do not see it"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case,period", [
+    ("U", 1.0), ("U", 1.4), ("U", 2.0), ("M", 1.0), pytest.param("M", 1.4, marks=_KNOWN_MISS),
+    ("M", 2.0), ("L", 1.0), ("L", 1.4), ("L", 2.0)])
+def test_accuracy_at_90_percent_of_the_largest_valid_amplitude(case_fmus, case, period):
+    """Regular waves at 90 % of the largest amplitude at which Model Exchange runs valid
+    (checked: invalid 2 mm above it). These passed before the output error test as well
+    (689f398, except M T 1.4 s); the misses reported then (M 11 cm T 1.0 s, M 12 cm T 2.0 s,
+    L 7 cm T 2.0 s) lie above 90 % of the largest valid amplitude (10.0, 11.0, 6.6 cm)."""
+    acc = _accuracy_module()
+    a_max = A_MAX[case, period]
+    stop = acc.duration(period)
+    above = {"wave_amplitude": a_max + 0.002, "wave_period": period, "ramp_time": acc.RAMP}
+    assert acc.model_exchange(case_fmus[case], above, stop, 0.05) is None
+    _assert_accurate(acc, case_fmus[case], acc._down(0.9 * a_max), period)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("period", [1.0, pytest.param(1.4, marks=_KNOWN_MISS), 2.0])
+def test_accuracy_small_wave_case_u(case_fmus, period):
+    """Case U, 1 cm: on main p1 3.3 % and tension 2.9 % off at T 1.0 s (the absolute test
+    on the scaled states missed the error of the small p1; the output test sees it)."""
+    _assert_accurate(_accuracy_module(), case_fmus["U"], 0.01, period)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("history", ["step up 1 -> 3", "step down 1 -> 0.3",
+                                     "latching 0/1 every T/2"])
+@pytest.mark.parametrize("amplitude", [0.01, 0.043])
+def test_accuracy_under_pto_control_histories(case_fmus, history, amplitude):
+    """Case M, T 1.4 s, 1 cm and half the largest valid amplitude: pto_control stepping up,
+    down, and switching 0/1 every half period from t = 8 T. The mean power is compared as
+    the absorbed energy (the power jumps at a switch; the switching times are
+    communication points in both runs: a switch a rounding error before one made Model
+    Exchange record that point after the switch, the former 0.5-56 % "power error")."""
+    acc = _accuracy_module()
+    period, dt = 1.4, 0.025
+    stop = acc.duration(period)
+    control = acc.histories(period, round(8 * period / dt) * dt, stop, dt)[history]
+    _assert_accurate(acc, case_fmus["M"], amplitude, period, control)
