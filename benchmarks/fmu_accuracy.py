@@ -29,6 +29,8 @@ run only repeats the comparisons.
 """
 
 import argparse
+import contextlib
+import io
 import json
 import sys
 from pathlib import Path
@@ -75,9 +77,11 @@ def model_exchange(path, start, stop, dt, control=None, events=True):
         rows.append((stop, rows[-1][1]))
         kw["input"] = np.array(rows, dtype=[("time", float), ("pto_control", float)])
     try:
-        res = simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=stop,
-                           output_interval=dt, start_values=start, output=NAMES,
-                           relative_tolerance=1e-9, record_events=events, **kw)
+        # fmpy prints a warning for each input without a signal (the excitation inputs)
+        with contextlib.redirect_stdout(io.StringIO()):
+            res = simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=stop,
+                               output_interval=dt, start_values=start, output=NAMES,
+                               relative_tolerance=1e-9, record_events=events, **kw)
     except Exception:  # noqa: BLE001  (CVode failing: the amplitude is beyond the model)
         return None
     if res["time"][-1] < stop - 1e-9:

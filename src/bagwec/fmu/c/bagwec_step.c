@@ -122,6 +122,21 @@ static void col_matvec_add(const double *restrict mat, const double *restrict x,
     }
 }
 
+/* y1 += M1 x and y2 += M2 x in one pass over x (two column-stored padded matrices) */
+static void col_matvec_add2(const double *restrict m1, const double *restrict m2,
+                            const double *restrict x, double *restrict y1,
+                            double *restrict y2) {
+    int i, j;
+    for (j = 0; j < BW_NX; j++) {
+        const double *restrict c1 = m1 + j * BW_NXP, *restrict c2 = m2 + j * BW_NXP;
+        double xj = x[j];
+        for (i = 0; i < BW_NXP; i++) {
+            y1[i] += c1[i] * xj;
+            y2[i] += c2[i] * xj;
+        }
+    }
+}
+
 /* One ETD2RK step of size h from (t, x) into xn; returns max_i |xn_i - a_i|, a the
  * exponential Euler (ETD1) stage: the embedded estimate of the local error (of ETD1, so an
  * upper bound of ETD2RK's), free (no further products). Infinite if xn is not finite. */
@@ -133,10 +148,9 @@ static double etd2_trial(bw_model *m, const bw_etd_slot *mat, double t, const do
     bw_model_rhs(m, t, x, w->f0);
     memset(w->xa, 0, sizeof(w->xa));
     memcpy(w->xa, x, sizeof(double) * BW_NX);
-    col_matvec_add(mat->a1, w->f0, w->xa);
-    bw_model_rhs(m, t + h, w->xa, w->f1);
     memset(w->dx, 0, sizeof(w->dx));
-    col_matvec_add(mat->b0, w->f0, w->dx);
+    col_matvec_add2(mat->a1, mat->b0, w->f0, w->xa, w->dx);
+    bw_model_rhs(m, t + h, w->xa, w->f1);
     col_matvec_add(mat->a2, w->f1, w->dx);
     for (i = 0; i < BW_NX; i++) {
         double e;
