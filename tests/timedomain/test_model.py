@@ -128,12 +128,52 @@ def test_linearisation_reproduces_frequency_model(model):
     assert err < 1e-6
 
 
+def _undamped_modes(model):
+    """Natural frequencies [rad/s] and shapes (in q) of the linearised undamped model with the
+    PTO closed, from the constrained pencil [[K, -G^T], [G S, 0]] = w^2 [[M S, 0], [0, 0]]
+    on the exact Jacobians of `linearise.linear_matrices` (a second derivation: the model
+    builds C_f from its own tangent stiffness restricted to the null space of G)."""
+    from scipy.linalg import eig
+
+    from bagwec.timedomain.linearise import linear_matrices
+
+    lin = linear_matrices(model, model.parameters(fabric_damping=0.0))
+    s, n_q, t0 = lin["scale"], model.n_q, model.basis_jacobian
+    mass = lin["mass_mech"] + t0.T @ model.hydro.added_mass_inf @ t0  # [kg], on qd
+    a, b = np.zeros((n_q + 1, n_q + 1)), np.zeros((n_q + 1, n_q + 1))
+    a[:n_q, :n_q] = -lin["df_dxq"] - lin["lam0"] * lin["dg_dxq"]
+    a[:n_q, n_q], a[n_q, :n_q] = -lin["g"], lin["g"] * s
+    b[:n_q, :n_q] = mass * s[None, :]
+    w2, v = eig(a, b)
+    keep = np.isfinite(w2) & (np.abs(w2) < 1e12)  # the constraint's eigenvalues are infinite
+    assert np.all(np.abs(w2[keep].imag) < 1e-9 * np.abs(w2[keep].real))
+    shapes = s[:, None] * np.real(v[:n_q, keep])
+    order = np.argsort(w2[keep].real)
+    return np.sqrt(w2[keep].real[order]), shapes[:, order], mass
+
+
 def test_fabric_damping_spares_the_wave_frequency_modes(model):
-    """C_f phi = 0 for every mode below the cut-off; the fast modes sit far above the waves."""
+    """C_f phi = 0 for every mode below the cut-off; the fast modes sit far above the waves.
+
+    For each undamped mode phi_i (an independent eigen-solve, `_undamped_modes`) the damping
+    force per unit zeta and unit modal velocity, |C_f phi_i|, is normalised by what a mode at
+    the cut-off would get, 2 w_cut |M phi_i|. C_f = M Phi_f diag(2 w) Phi_f^T M gives 0 for
+    the slow modes and w_i / w_cut for the fast ones. Measured (U, M, L, strip hydro): slow
+    modes (4.1-58 rad/s, the three below 60) at most 2.8e-11, so the bound 1e-9; fast modes
+    w_i / w_cut to 1e-6. Would catch: a C_f without the mass (Phi Phi^T), a cut-off not
+    applied (every mode damped: ratio w_i / w_cut 0.08-0.97 on the slow modes), C_f = 0.
+    """
+    cutoff = 60.0  # build_model's default cutoff_omega [rad/s]
+    omegas, shapes, mass = _undamped_modes(model)
     c_f = model.fabric_damping_matrix
-    omegas = model.mode_omegas
+    assert omegas == pytest.approx(model.mode_omegas, rel=1e-6)
+    ratio = (np.linalg.norm(c_f @ shapes, axis=0)
+             / (2 * cutoff * np.linalg.norm(mass @ shapes, axis=0)))
+    slow = omegas < cutoff
+    assert np.sum(slow) >= 2 and omegas.max() > cutoff  # heave and breathing among the slow
+    assert np.all(ratio[slow] < 1e-9), ratio[slow]
+    assert ratio[~slow] == pytest.approx(omegas[~slow] / cutoff, rel=1e-6)
     assert np.all(np.linalg.eigvalsh(0.5 * (c_f + c_f.T)) > -1e-9 * np.abs(c_f).max())
-    assert omegas.max() > 60.0 and np.sum(omegas < 60.0) >= 2  # heave and breathing slow
 
 
 @pytest.mark.parametrize("name", CASES)
