@@ -55,16 +55,56 @@ def test_database_layout(case):
                        atol=1e-9 * float(np.abs(x).max()))
 
 
+def entry_asymmetry(m, floor=0.0):
+    """|M_ij - M_ji| / max(sqrt(|M_ii M_jj|), floor max_k |M_kk|) per entry, (..., n, n).
+
+    Each entry is judged by its own size: for a symmetric positive semi-definite matrix
+    |M_ij| <= sqrt(M_ii M_jj), so the geometric mean of the two diagonals is the natural
+    scale of the pair; ``floor`` (a fraction of the largest diagonal) keeps entries whose
+    two modes are both negligible from dividing noise by noise.
+    """
+    d = np.abs(np.diagonal(m, axis1=-2, axis2=-1))
+    geo = np.sqrt(d[..., :, None] * d[..., None, :])
+    scale = np.maximum(geo, floor * d.max(axis=-1)[..., None, None])
+    asym = np.abs(m - np.swapaxes(m, -1, -2))
+    return np.divide(asym, scale, out=np.zeros_like(asym), where=scale > 0)
+
+
 @pytest.mark.parametrize("case", REFERENCE_CASES)
 def test_added_mass_and_damping_symmetric(case):
+    """A(w), A_inf and B(w) symmetric, each entry to its own size (`entry_asymmetry`).
+
+    Measured on the committed databases (2026-12-15; the BEM's constant panels make the
+    pair (i, j) and (j, i) differ): A(w) and A_inf at most 1.8e-2 (M) to 3.8e-2 (L,
+    cylinder-bag_z_16 at 2.7 rad/s) of sqrt(A_ii A_jj), every entry included (no floor:
+    every added mass is resolved); bound 0.1. B(w) with the floor 1e-2 of the largest
+    diagonal (float heave): at most 0.105 (U, float-cylinder at 0.3 rad/s); bound 0.3.
+    Below that floor the damping of the cylinder and of the deep bag modes (1e-7 to 1e-5
+    of the float's) is BEM noise: the pair differs by up to 3.7 times its geometric mean,
+    so it is not checked (and it radiates < 1e-5 of the power). The former check against
+    the largest entry of the matrix (asymmetry < 1 % of max |M|) let a 100 % error on any
+    bag or cylinder entry through.
+    """
     ds = reference_database(case)
-    for name in ("added_mass", "radiation_damping"):
-        m = _matrices(ds, name)
-        asym = np.abs(m - m.transpose(0, 2, 1)).max(axis=(1, 2))
-        scale = np.abs(m).max(axis=(1, 2))
-        assert np.all(asym < 0.01 * scale), (name, float((asym / scale).max()))
+    a = _matrices(ds, "added_mass")
+    assert entry_asymmetry(a).max() < 0.1
     a_inf = ds["added_mass_inf"].transpose("influenced_dof", "radiating_dof").values
-    assert np.abs(a_inf - a_inf.T).max() < 0.01 * np.abs(a_inf).max()
+    assert entry_asymmetry(a_inf).max() < 0.1
+    b = _matrices(ds, "radiation_damping")
+    assert entry_asymmetry(b, floor=1e-2).max() < 0.3
+
+
+def test_entry_asymmetry_sees_a_small_entry():
+    """A 20 % error on one bag coupling (< 2e-3 of the largest entry) fails the check; the
+    former check (1 % of max |A|) passed it."""
+    a = _matrices(reference_database("M"), "added_mass")
+    names = list(reference_database("M")["radiating_dof"].values)
+    i, j = names.index("bag_r_10"), names.index("bag_z_10")
+    bad = a.copy()
+    bad[:, i, j] *= 1.2
+    assert entry_asymmetry(a).max() < 0.1 <= entry_asymmetry(bad).max()
+    old = np.abs(bad - bad.transpose(0, 2, 1)).max(axis=(1, 2)) / np.abs(bad).max(axis=(1, 2))
+    assert np.all(old < 0.01)  # invisible to the former check
 
 
 @pytest.mark.parametrize("case", REFERENCE_CASES)
@@ -98,17 +138,30 @@ def test_energy_relation_float_heave(case):
 
 @pytest.mark.parametrize("case", REFERENCE_CASES)
 def test_infinite_frequency_limit_of_deep_modes(case):
-    """Deep-water A_inf equals the finite-depth A(w_max) for the deep cylinder and bag z modes.
+    """Deep-water A_inf equals the finite-depth A(w_max) for the cylinder and the bag modes.
 
-    At w = 14 rad/s, exp(-2 k |z|) < 1e-8 at the cylinder: its added mass has reached the
-    rigid-free-surface limit, whatever the depth.
+    At w = 14 rad/s (k = 20 /m) every bag node and the cylinder are deeper than 0.9 m, so
+    exp(-2 k |z|) < 3e-16: their added mass has reached the rigid-free-surface limit,
+    whatever the depth. Every entry of the block of cylinder_heave, bag_r_* and bag_z_*
+    (31 x 31), each by its own size sqrt(A_inf_ii A_inf_jj): measured at most 1.7e-3 (L,
+    deflated) to 2.7e-3 (U, bag_z_12) on the committed databases, bound 1e-2 (the finite
+    and the infinite depth Green functions on the same panels). Modes with A_inf_ii = 0 (the
+    collapsed fabric of the deflated bag: bag_z_*) must have no added mass at w_max either.
     """
     ds = reference_database(case)
-    a_max = ds["added_mass"].isel(omega=-1)
-    for mode in ("cylinder_heave",):
-        a = float(a_max.sel(radiating_dof=mode, influenced_dof=mode))
-        a_inf = float(ds["added_mass_inf"].sel(radiating_dof=mode, influenced_dof=mode))
-        assert a == pytest.approx(a_inf, rel=0.01), mode
+    names = [n for n in ds["radiating_dof"].values
+             if n == "cylinder_heave" or n.startswith(("bag_r_", "bag_z_"))]
+    assert len(names) == ds.sizes["radiating_dof"] - 1  # all but float heave
+    sel = dict(radiating_dof=names, influenced_dof=names)
+    a_max = ds["added_mass"].isel(omega=-1).sel(**sel).values
+    a_inf = ds["added_mass_inf"].sel(**sel).values
+    d = np.abs(np.diag(a_inf))
+    geo = np.sqrt(np.outer(d, d))
+    resolved = geo > 0
+    assert resolved[0, 0] and resolved.sum() >= 16**2  # the cylinder and the bag_r modes
+    rel = np.abs(a_max - a_inf)[resolved] / geo[resolved]
+    assert rel.max() < 1e-2, float(rel.max())
+    assert np.all(np.abs(a_max[~resolved]) < 1e-9 * np.abs(a_inf).max())
 
 
 def test_to_paper_convention_conjugates_once():
@@ -233,9 +286,23 @@ def test_hemisphere_energy_relation_deep_water():
     assert np.allclose(sel["radiation_damping"].values, b_energy, rtol=0.02)
 
 
+def entry_change(coarse, fine):
+    """|M1_ij - M0_ij| / sqrt(|M1_ii M1_jj|) per entry (each pair of modes by its own size)."""
+    d = np.abs(np.diagonal(fine, axis1=-2, axis2=-1))
+    return np.abs(fine - coarse) / np.sqrt(d[..., :, None] * d[..., None, :])
+
+
 @pytest.mark.slow
 def test_mesh_convergence_case_m():
-    """A, B of four representative modes at 4-10 rad/s change < 2 % when the panels double."""
+    """A, B of four representative modes at 4-10 rad/s, panels doubled: each entry moves by
+    little against its own size (`entry_change`).
+
+    Measured (2026-12-15, 3360 -> 6868 panels, 26 s of BEM): A at most 9.4e-3 (bag_z_08,
+    diagonal), bound 0.03; B at most 5.4e-2 (cylinder-bag couplings; the cylinder's own
+    damping 4.0e-2), bound 0.15, although the cylinder's B is only 2e-7 to 4e-6 of the
+    float's and the bag modes' 8e-7 to 1e-4. The former check of B against the largest
+    entry (2 % of max |B|, measured 0.1-0.2 %) could not see any of these entries.
+    """
     import capytaine as cpt
 
     from bagwec.hydro import modes
@@ -255,16 +322,14 @@ def test_mesh_convergence_case_m():
             with_inf=False)))
     (n0, coarse), (n1, fine) = out
     assert 1.8 < n1 / n0 < 2.3
-    for mode in keep:  # every added mass is significant: each to 2 % of itself
-        a0 = coarse["added_mass"].sel(radiating_dof=mode, influenced_dof=mode).values
-        a1 = fine["added_mass"].sel(radiating_dof=mode, influenced_dof=mode).values
-        assert np.abs(a1 - a0).max() < 0.02 * np.abs(a1).max(), mode
-    # damping of the deep modes is 1e-5 of the float's (no waves reach them at 4-10 rad/s):
-    # the 4 x 4 damping matrix to 2 % of its norm at each frequency
-    b0 = _matrices(coarse, "radiation_damping")
-    b1 = _matrices(fine, "radiation_damping")
-    change = np.abs(b1 - b0).max(axis=(1, 2)) / np.abs(b1).max(axis=(1, 2))
-    assert np.all(change < 0.02), change
+    a0, a1 = _matrices(coarse, "added_mass"), _matrices(fine, "added_mass")
+    b0, b1 = _matrices(coarse, "radiation_damping"), _matrices(fine, "radiation_damping")
+    assert entry_change(a0, a1).max() < 0.03, entry_change(a0, a1).max(axis=0)
+    assert entry_change(b0, b1).max() < 0.15, entry_change(b0, b1).max(axis=0)
+    # the check sees the smallest entry: 20 % more cylinder damping fails it
+    b_bad = b1.copy()
+    b_bad[:, 1, 1] *= 1.2
+    assert entry_change(b0, b_bad).max() >= 0.15
 
 
 def test_hash_ignores_air_and_pto():
