@@ -21,7 +21,7 @@ import pytest
 from bagwec.hydro.bem import reference_dir
 
 REPO = Path(__file__).resolve().parents[1]
-DATA = REPO / "tests" / "data"  # test-only data: float_alone.nc, frequency_regression.json
+DATA = REPO / "tests" / "data"  # test-only data: float_alone.nc
 SCENARIOS = REPO / "scenarios"
 REFERENCE_DIR = reference_dir()  # the committed BEM databases hydro_<case>.nc (package data)
 CASE_FILES = sorted(p for p in SCENARIOS.glob("*.toml") if p.name != "device.toml")

@@ -5,7 +5,8 @@ independent finite difference of the CasADi residual); physics identities that h
 database (energy balance, optimal PTO, the rigid-body limit against capytaine's own RAO)
 checked on a small synthetic database that obeys the finite-depth Haskind relation; then
 the committed BEM databases (src/bagwec/hydro/data/hydro_<case>.nc) when they exist: the deflated
-natural period and the regression values of U, M, L.
+natural period, and the RAOs of U, M, L against the exact linearisation of the nonlinear
+model (a second derivation) on the same data.
 """
 
 from __future__ import annotations
@@ -22,15 +23,12 @@ from bagwec.hydro import dispersion
 from bagwec.hydro.bem import rigid_heave_resonance
 from bagwec.statics import chain as statics
 from tests.conftest import (
-    DATA,
-    REFERENCE_DIR,
     load_case,
     reference_database,
+    reference_path,
     scenario_path,
     solve_equilibrium,
 )
-
-REGRESSION = DATA / "frequency_regression.json"
 
 
 def synthetic_database(model, omegas=None, seed=0):
@@ -370,67 +368,56 @@ def test_cli_json_keys(tmp_path, capsys):
     assert status == 2
 
 
-# --- regression on the committed BEM databases ---------------------------------------------
+# --- the committed BEM databases against a second derivation -------------------------------
+# (replaces tests/data/frequency_regression.json: values written by this same code, with no
+# independent origin, that could only catch a change, never an error)
 
-REGRESSION_PERIODS = np.linspace(0.7, 2.6, 12)  # [s]
-
-
-def regression_values(scenario, database) -> dict:
-    """Values stored in frequency_regression.json for one case (case PTO and optimal PTO)."""
-    w = 2 * math.pi / REGRESSION_PERIODS
-    ds = response.scenario_response(scenario, database, w)
-    opt = response.scenario_response(scenario, database, w, optimal_pto=True)
-    return {
-        "database_content_hash": str(database.attrs.get("content_hash", "")),
-        "period_s": REGRESSION_PERIODS.tolist(),
-        "top_rao": ds["top_rao"].values.tolist(),
-        "bottom_rao": ds["bottom_rao"].values.tolist(),
-        "p1_rao": ds["p1_rao"].values.tolist(),
-        "p2_rao": ds["p2_rao"].values.tolist(),
-        "pressure_phase_difference": ds["pressure_phase_difference"].values.tolist(),
-        "capture_width": ds["capture_width"].values.tolist(),
-        "capture_width_optimal_pto": opt["capture_width"].values.tolist(),
-    }
+CHECK_PERIODS = np.linspace(0.7, 2.6, 12)  # [s]
 
 
 @pytest.mark.parametrize("name", ["U", "M", "L"])
-def test_regression(name):
-    if not REGRESSION.exists():
-        pytest.fail("frequency_regression.json not generated yet")
-    stored = json.loads(REGRESSION.read_text())
-    if name not in stored:
-        pytest.fail(f"no regression values for case {name}")
-    got = regression_values(load_case(name), reference_database(name))
-    ref = dict(stored[name])
-    if got.pop("database_content_hash") != ref.pop("database_content_hash"):
-        pytest.fail(f"bagwec/hydro/data/hydro_{name}.nc changed since the regression values were "
-                    "stored: check the change, then run "
-                    "`.venv/bin/python -m tests.frequency.test_linear --regenerate`")
-    for key, value in ref.items():
-        value = np.asarray(value)
-        assert np.allclose(got[key], value, rtol=1e-6, atol=1e-9 * np.max(np.abs(value))), key
+def test_bem_responses_equal_the_linearised_nonlinear_model(name):
+    """On the committed BEM database, the RAOs of `bagwec.frequency.linear` (node coordinates,
+    hand-derived loads) equal those of the exact CasADi linearisation of the nonlinear model
+    (`bagwec.timedomain.linearise`: chain angles, a multiplier, AD Jacobians) with the same
+    A(w), B(w), X(w), at 12 periods in 0.7-2.6 s: top and bottom heave, p1, p2, power, each
+    output to 1e-10 of its own largest value (measured: at most 6e-13; round-off of systems
+    with condition numbers up to 1e9), at the case's PTO and at
+    the optimal PTO of `optimal_pto_conductance`, which must be a maximum of the second
+    derivation's power (10 % more or less conductance absorbs less at every period).
+    """
+    from bagwec.timedomain.linearise import linearised_response
+    from bagwec.workflow.case import assemble
 
+    scenario = load_case(name)
+    ds_db = reference_database(name)
+    model = assemble(scenario, database=reference_path(name)).nonlinear
+    lin = frequency.linear_model(model.equilibrium, scenario.case)
+    coeffs = frequency.hydro_coefficients(ds_db, lin.mode_names, model.equilibrium)
+    w = np.sort(2 * math.pi / CHECK_PERIODS)
+    a, b, x = coeffs.at(w)
 
-def _regenerate() -> None:
-    """Write tests/data/frequency_regression.json from the committed databases."""
-    from bagwec.hydro.bem import load_database
+    def second(omegas, a_, b_, x_, **values):
+        return linearised_response(model, omegas, a_, b_, x_,
+                                   model.parameters(fabric_damping=0.0, **values))
 
-    out = {}
-    for name in ("U", "M", "L"):
-        path = REFERENCE_DIR / f"hydro_{name}.nc"
-        if path.exists():
-            out[name] = regression_values(load_case(name), load_database(path))
-            print(f"case {name}: {path.name}")
-        else:
-            print(f"case {name}: {path.name} missing, skipped")
-    REGRESSION.write_text(json.dumps(out, indent=1) + "\n")
-    print(f"wrote {REGRESSION}")
+    def agree(ref, mine):
+        for key in ("xi", "p1", "p2", "power"):
+            got, want = mine[key], ref[key]
+            if key == "xi":
+                got, want = got[:, :2], want[:, :2]  # float (top) and cylinder (bottom)
+            err = np.max(np.abs(got - want), axis=0) / np.max(np.abs(want), axis=0)
+            assert np.all(err < 1e-10), (key, err)
 
-
-if __name__ == "__main__":
-    # from the repository root: .venv/bin/python -m tests.frequency.test_linear --regenerate
-    import sys
-
-    if sys.argv[1:] != ["--regenerate"]:
-        raise SystemExit("usage: python -m tests.frequency.test_linear --regenerate")
-    _regenerate()
+    agree(frequency.solve(lin, coeffs, w), second(w, a, b, x))
+    g_opt = frequency.optimal_pto_conductance(lin, coeffs, w)
+    best = frequency.solve(lin, coeffs, w, conductance=g_opt)
+    powers = []
+    for k in range(w.size):
+        one = (w[k:k + 1], a[k:k + 1], b[k:k + 1], x[k:k + 1])
+        mine = second(*one, pto_conductance=g_opt[k])
+        agree({key: best[key][k:k + 1] for key in ("xi", "p1", "p2", "power")}, mine)
+        powers.append([float(second(*one, pto_conductance=f * g_opt[k])["power"][0])
+                       for f in (1 / 1.1, 1.0, 1.1)])
+    powers = np.array(powers)
+    assert np.all(powers[:, 1] > powers[:, 0]) and np.all(powers[:, 1] > powers[:, 2])
