@@ -50,9 +50,16 @@ def test_every_scenario_runs_shortened(path, tmp_path):
         assert ds.sizes["time"] == int(round(outcome.settings.duration / outcome.settings.dt)) + 1
     for s in outcome.seas:
         assert s.status == "ok", f"{s.sea.label}: {s.limit} at {s.limit_time}"
-        # graded rows pass: small seas are linear to the tolerances of the report
-        for row in s.analysis.get("rows", []):
-            assert row.passed_nonlinear in (True, None), (s.sea.label, row)
+        # a graded sea state passes every row (small seas are linear to the tolerances of
+        # the report); None is no pass: only a sea above linear_check_max_amplitude_m (or a
+        # run without linear model) has ungraded rows, and then all of them are ungraded
+        rows = s.analysis.get("rows", [])
+        if s.analysis.get("graded", False) and outcome.linear is not None:
+            assert rows, s.sea.label
+            for row in rows:
+                assert row.passed_nonlinear is True, (s.sea.label, row)
+        else:
+            assert all(row.passed_nonlinear is None for row in rows), s.sea.label
     if path.stem == "default":
         for name in ("shape", "raos", "fit", "timeseries_plot", "spectra"):
             assert outcome.files[name].stat().st_size > 10_000
@@ -60,15 +67,28 @@ def test_every_scenario_runs_shortened(path, tmp_path):
 
 @pytest.mark.integration
 def test_default_irregular_power_matches_spectral_prediction(tmp_path):
-    """Case M, Hs 2 cm: time-domain mean power = sum_k a_k^2 P(w_k) within 5 %, spectra too."""
+    """Case M, Hs 2 cm, 60 s window: time-domain mean power = sum_k a_k^2 P(w_k), the
+    response variances, amplitudes and phases at the peak against the linear model.
+
+    Measured (2026-12-15, this shortened run with seeds 1, 2, 3 of sweep_M_seeds.toml):
+    mean power -0.015 %, -0.19 %, -0.041 %; variances of top and bottom heave 0.24-0.48 %;
+    amplitudes at most 0.28 %, phases at most 0.0084 rad (the radiation fit and the model's
+    nonlinearity). Bounds a few times that: 0.6 %, 1.5 %, 1 %, 0.025 rad (the report's own
+    tolerances, 5 % and 0.05 rad, are for every case and sea; the former test used them).
+    """
     outcome = run(SCENARIOS / "default.toml", tmp_path, shorten=True,
                   overrides={"fmu": False, "window": 60.0}, stream=None, plots=False)
     a = outcome.seas[0].analysis
     mp = a["mean_power"]
-    assert abs(mp["nonlinear"] / mp["linear"] - 1) < 0.05
+    assert abs(mp["nonlinear"] / mp["linear"] - 1) < 0.006
     rows = {r.quantity: r for r in a["rows"]}
     for name in ("top heave (float)", "bottom heave (cylinder)"):
-        assert rows[f"{name}: variance m0 over the wave band"].error_nonlinear < 0.05
+        assert rows[f"{name}: variance m0 over the wave band"].error_nonlinear < 0.015
+    for quantity, row in rows.items():
+        if "|H| at the peak" in quantity:
+            assert row.error_nonlinear < 0.01, quantity
+        elif "phase at the peak" in quantity:
+            assert row.error_nonlinear < 0.025, quantity
 
 
 @pytest.mark.integration
