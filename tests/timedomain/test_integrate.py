@@ -45,9 +45,35 @@ def _frequency_reference(model, scenario, database, omegas):
             "p1": ref["p1"][back], "p2": ref["p2"][back], "power": ref["power"][back]}
 
 
+def _fitted_reference(model, omega):
+    """The model's own linear response: exact linearisation with the A(w), B(w) of the fitted
+    radiation state space and X(w) of its excitation table (what the time domain integrates),
+    fabric damping included (its default)."""
+    from bagwec.timedomain.linearise import linearised_response
+
+    a, b = model.hydro.frequency_coefficients([omega])
+    lin = linearised_response(model, [omega], a, b, model.hydro.excitation.at([omega]))
+    return {"z_top": lin["xi"][0, 0], "z_bottom": lin["xi"][0, 1], "p1": lin["p1"][0],
+            "p2": lin["p2"][0], "power": lin["power"][0], "q": lin["q"][0]}
+
+
 def _check_regular(model, ref, k, period):
-    """A 1 mm regular wave: harmonics and mean power within 2 % / 0.05 rad of the linear
-    model, and the energy balance (excitation - radiation - fabric damping = PTO) to 1 %."""
+    """A 1 mm regular wave against the linear model, in two steps (2026-12-15 measurements
+    over U, M, L at the 6 periods of the slow sweep, compiled right-hand side):
+
+    1. against the model's own linearisation with the fitted memory (`_fitted_reference`),
+       which leaves only the time integration, the harmonic estimate and the nonlinearity
+       at 1 mm: measured amplitudes <= 4.8e-4, phases <= 1.0e-3 rad, power <= 1.1e-3 (all
+       three U at 1.48 s, where they double at 2 mm: nonlinearity); bounds 2e-3, 4e-3 rad,
+       4e-3;
+    2. against the frequency model on the BEM data, which adds the radiation fit's error:
+       measured amplitudes <= 9.0e-3, phases <= 0.012 rad, power <= 1.8e-2 (U at 1.14 s);
+       bounds 2 %, 0.05 rad, and for the power twice the amplitude bound, 4 % (P ~ |x|^2;
+       the former 2 % was set after the 1.8 % was measured). The fit's error itself is
+       bounded in tests/timedomain/test_model.py (2 x its max_rel_error).
+
+    And the energy balance (excitation - radiation - fabric damping = PTO) to 1 %.
+    """
     omega = 2 * math.pi / period
     wave = RegularWave(amplitude=AMPLITUDE, period=period, ramp_duration=5 * period)
     # at least 45 s: the slowest free transients (lightly damped bag modes) must have died out
@@ -56,16 +82,30 @@ def _check_regular(model, ref, k, period):
                    atol=1e-10)
     assert res.status == "ok"
     harm, sel = _harmonic(res.dataset, omega)
+    ds = res.dataset
+    power = ds["pto_power"].values[sel].mean()
+    own = _fitted_reference(model, omega)
+    for name, z in harm.items():
+        fd = own[name] * AMPLITUDE
+        assert abs(abs(z) / abs(fd) - 1) < 2e-3, (name, period)
+        assert abs(np.angle(z / fd)) < 4e-3, (name, period)
+    assert power == pytest.approx(own["power"] * AMPLITUDE**2, rel=4e-3)
     for name, z in harm.items():
         fd = ref[name][k] * AMPLITUDE
         assert abs(abs(z) / abs(fd) - 1) < 0.02, (name, period)
         assert abs(np.angle(z / fd)) < 0.05, (name, period)
-    ds = res.dataset
-    power = ds["pto_power"].values[sel].mean()
-    assert power == pytest.approx(ref["power"][k] * AMPLITUDE**2, rel=0.02)
+    assert power == pytest.approx(ref["power"][k] * AMPLITUDE**2, rel=0.04)
     absorbed = (ds["excitation_power"].values[sel].mean() - ds["radiation_power"].values[sel].mean()
                 - ds["damping_power"].values[sel].mean())
     assert absorbed == pytest.approx(power, rel=0.01)
+    # the fabric damping's share of the energy, E_fabric / E_PTO, against linear theory:
+    # w^2 / 2 q^H zeta C_f q / P (measured case M, T = 1, 1.4, 2 s: within 1.1e-3 at 1 mm,
+    # 3e-3 to 2.9e-2 at 5 mm: nonlinear); bound 5e-3
+    q = own["q"]
+    c_f = model.defaults["fabric_damping"] * model.fabric_damping_matrix
+    p_f = 0.5 * omega**2 * float(np.real(q.conj() @ c_f @ q))
+    share = ds["damping_power"].values[sel].mean() / power
+    assert share == pytest.approx(p_f / own["power"], rel=5e-3)
 
 
 def test_calm_water_stays_at_rest(case_m):

@@ -89,6 +89,60 @@ def test_default_irregular_power_matches_spectral_prediction(tmp_path):
             assert row.error_nonlinear < 0.01, quantity
         elif "phase at the peak" in quantity:
             assert row.error_nonlinear < 0.025, quantity
+    _check_fabric_energy(outcome, tmp_path)
+
+
+def _check_fabric_energy(outcome, folder):
+    """The fabric damping's energy in summary.json and report.md, against linear theory.
+
+    Linear prediction of the share: E_fabric / E_PTO = sum_k a_k^2 P_f(w_k) / sum_k a_k^2
+    P(w_k), P_f = w^2 / 2 q^H zeta C_f q with q the linearised model's response (fitted
+    memory). Measured (2026-12-15, 60 s window, seeds 1): Hs 1, 2, 4 cm give 1.019, 1.078,
+    1.368 times the prediction 2.87e-4: the excess grows like Hs^2, the nonlinear pumping of
+    the fast modes that the damping is there to absorb. Bound at Hs 2 cm: 1 to 1.25 times.
+    """
+    import json
+
+    from bagwec.timedomain.linearise import linearised_response
+
+    s, model = outcome.seas[0], outcome.model
+    energy = s.analysis["energy"]
+    item = json.loads((folder / "summary.json").read_text())["seas"][0]
+    for key in ("energy_window_s", "pto_energy_J", "fabric_damping_energy_J",
+                "fabric_damping_share"):
+        assert item[key] == pytest.approx(energy[key.replace("energy_window_s", "window_s")],
+                                          rel=1e-12), key
+    window = outcome.settings.window
+    assert energy["window_s"] == pytest.approx(window)
+    assert energy["pto_energy_J"] == pytest.approx(s.analysis["mean_power"]["nonlinear"] * window,
+                                                   rel=1e-12)
+    assert energy["fabric_damping_share"] == pytest.approx(
+        energy["fabric_damping_energy_J"] / energy["pto_energy_J"], rel=1e-12)
+    assert (f"E_fabric / E_PTO = {energy['fabric_damping_share']:.3g}"
+            in (folder / "report.md").read_text())
+    w, amp = s.components.omega, s.components.amplitude
+    a, b = model.hydro.frequency_coefficients(w)
+    lin = linearised_response(model, w, a, b, model.hydro.excitation.at(w))
+    c_f = model.defaults["fabric_damping"] * model.fabric_damping_matrix
+    p_f = 0.5 * w**2 * np.real(np.einsum("wi,ij,wj->w", lin["q"].conj(), c_f, lin["q"]))
+    predicted = np.sum(amp**2 * p_f) / np.sum(amp**2 * lin["power"])
+    assert 1.0 < energy["fabric_damping_share"] / predicted < 1.25
+
+
+def test_energy_budget_of_a_periodic_window():
+    """E = int P dt over the last window, exact for a periodic signal (rectangle rule)."""
+    from bagwec.validation.analysis import energy_budget
+
+    dt, window, w = 0.05, 20.0, 2 * math.pi / 4.0
+    t = dt * np.arange(int(round(30.0 / dt)) + 1)
+    pto = 2.0 + np.sin(w * t)
+    fabric = 1e-3 * (1.0 + np.cos(3 * w * t))
+    e = energy_budget(t, pto, fabric, window)
+    assert e["window_s"] == pytest.approx(window)
+    assert e["pto_energy_J"] == pytest.approx(2.0 * window, rel=1e-12)
+    assert e["fabric_damping_energy_J"] == pytest.approx(1e-3 * window, rel=1e-12)
+    assert e["fabric_damping_share"] == pytest.approx(5e-4, rel=1e-12)
+    assert energy_budget(t, 0 * pto, fabric, window)["fabric_damping_share"] is None
 
 
 @pytest.mark.integration

@@ -36,7 +36,7 @@ import numpy as np
 
 __all__ = ["LinearTransfer", "linear_transfer", "Comparison", "component_amplitudes",
            "harmonic_fit", "analyse_irregular", "analyse_regular", "analyse_calm",
-           "compare", "wrap_phase", "RESPONSE_NAMES"]
+           "compare", "wrap_phase", "energy_budget", "RESPONSE_NAMES"]
 
 #: Outputs compared by amplitude and phase: name -> (label, unit of the RAO).
 RESPONSE_NAMES = {"z_top": ("top heave (float)", "m/m"),
@@ -105,6 +105,36 @@ def window_indices(time: np.ndarray, window: float) -> slice:
         raise ValueError(f"window = {window!r} s: longer than the run "
                          f"({time[-1] - time[0]:.4g} s)")
     return slice(time.size - 1 - n, time.size - 1)
+
+
+def energy_budget(time: np.ndarray, pto_power: np.ndarray, damping_power: np.ndarray,
+                  window: float) -> dict:
+    """Energy absorbed by the PTO and dissipated by the fabric damping over the last window.
+
+    The fabric damping of the nonlinear model (`bagwec.timedomain.model`, eq (4): the force
+    zeta C_f qd on the bag's fast shape modes) dissipates the power zeta qd^T C_f qd >= 0
+    (the output ``damping_power``). Over the window W (the samples of `window_indices`, the
+    same as the mean powers; exact for a W-periodic response)
+
+        E_PTO = int_W (p1 - p2) Q dt,   E_fabric = int_W zeta qd^T C_f qd dt   [J],
+
+    and the share E_fabric / E_PTO [-] says how much of the result the fabric damping (a
+    numerical regularisation, not a measured loss) decides.
+
+    Returns
+    -------
+    dict
+        ``window_s`` [s], ``pto_energy_J``, ``fabric_damping_energy_J`` [J],
+        ``fabric_damping_share`` [-] (None when the PTO absorbed no energy, e.g. calm water).
+    """
+    time = np.asarray(time, dtype=float)
+    sl = window_indices(time, window)
+    dt = float(time[1] - time[0])
+    e_pto = float(np.sum(np.asarray(pto_power)[sl]) * dt)
+    e_fabric = float(np.sum(np.asarray(damping_power)[sl]) * dt)
+    share = e_fabric / e_pto if e_pto > 0 else None
+    return {"window_s": (sl.stop - sl.start) * dt, "pto_energy_J": e_pto,
+            "fabric_damping_energy_J": e_fabric, "fabric_damping_share": share}
 
 
 def component_amplitudes(time: np.ndarray, values: np.ndarray, omega: np.ndarray) -> np.ndarray:

@@ -105,6 +105,14 @@ def _sea_section(outcome, i, s) -> list[str]:
                      f"{ex['max_abs_z_bottom_m'] * 1e3:.2f} mm, bag volume "
                      f"{ex['bag_volume_min_m3'] * 1e3:.3f}-{ex['bag_volume_max_m3'] * 1e3:.3f} L")
     a = s.analysis
+    if a.get("energy") is not None:
+        e = a["energy"]
+        share = e["fabric_damping_share"]
+        lines.append(f"- energy over the last {e['window_s']:g} s: PTO absorbed "
+                     f"{format_value(e['pto_energy_J'])} J, fabric damping of the fast bag "
+                     f"modes dissipated {format_value(e['fabric_damping_energy_J'])} J, "
+                     + ("(no PTO energy: no share)" if share is None else
+                        f"E_fabric / E_PTO = {share:.3g}"))
     if not a.get("rows"):
         lines += ["", "No validation table (no linear model, or the run stopped early).", ""]
         return lines

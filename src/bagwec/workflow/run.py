@@ -72,7 +72,8 @@ class SeaResult:
     wall_time_s, fmu_wall_time_s : float
         Wall times of the two runs [s].
     analysis : dict
-        Validation rows and mean powers (`bagwec.validation.analysis`).
+        Validation rows and mean powers (`bagwec.validation.analysis`); ``energy``: the
+        `energy_budget` of the nonlinear run (PTO and fabric damping energy [J], share).
     components : WaveComponents or None
         The realisation of an irregular sea.
     """
@@ -212,6 +213,11 @@ class RunOutcome:
                     "mean_power_fmu_W": s.analysis.get("mean_power", {}).get("fmu")}
             if s.nonlinear is not None and s.nonlinear.sizes["time"]:
                 item.update(s.excursion())
+            energy = s.analysis.get("energy") or {}
+            item.update({"energy_window_s": energy.get("window_s"),
+                         "pto_energy_J": energy.get("pto_energy_J"),
+                         "fabric_damping_energy_J": energy.get("fabric_damping_energy_J"),
+                         "fabric_damping_share": energy.get("fabric_damping_share")})
             item.update(_worst_errors(s.analysis.get("rows", [])))
             seas.append(item)
         return {"scenario": str(self.scenario.path), "case": self.scenario.name,
@@ -497,7 +503,9 @@ def _stage_validation(outcome: RunOutcome) -> None:
 
     settings = outcome.settings
     for result in outcome.seas:
+        energy = _energy(result, settings)
         if result.status != "ok":
+            result.analysis = {"energy": energy} if energy is not None else {}
             continue
         runs = {"nonlinear": result.nonlinear, "fmu": result.fmu}
         sea = result.sea
@@ -517,6 +525,22 @@ def _stage_validation(outcome: RunOutcome) -> None:
             result.analysis = analyse_regular(sea, transfer, runs, settings.window, settings,
                                               graded)
         result.analysis["graded"] = graded
+        result.analysis["energy"] = energy
+
+
+def _energy(result: SeaResult, settings: RunSettings) -> dict | None:
+    """`energy_budget` of the nonlinear run over the analysis window (a run stopped at a
+    validity limit: over what it reached past the transient; None if nothing)."""
+    from bagwec.validation.analysis import energy_budget
+
+    ds = result.nonlinear
+    if ds is None or ds.sizes["time"] < 2:
+        return None
+    t = ds["time"].values
+    window = settings.window if result.status == "ok" else float(t[-1]) - settings.transient
+    if window < 2 * float(t[1] - t[0]):
+        return None
+    return energy_budget(t, ds["pto_power"].values, ds["damping_power"].values, window)
 
 
 def _write_outputs(outcome: RunOutcome, plots: bool) -> None:
