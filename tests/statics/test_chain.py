@@ -67,7 +67,13 @@ def test_equilibrium_residuals_and_body_balances(device):
 
 
 def test_convergence_in_n_at_fixed_air(device):
-    """Bag volume at the case's amount of air changes < 0.5% from N to 2N (default N)."""
+    """Bag volume at the case's amount of air changes < 0.3 % from N to 2N (default N).
+
+    Measured (2026-12-15, N = 16 -> 32): case M dV/V = 9.6e-4 and, at fixed volume,
+    dp/p = -5.7e-4; bounds 3e-3 and 1.5e-3 (were 5e-3 and 1e-3 "much less than 0.1 %").
+    For the other cases dV/V is 1.1e-3 (U) and 6.5e-3 (L: the default N converges slowest on
+    the lower branch), dp/p -2.3e-3 (U) and -5.1e-4 (L): not asserted here.
+    """
     sc = load_case("M")
     case = sc.case
     water = device.water
@@ -89,9 +95,9 @@ def test_convergence_in_n_at_fixed_air(device):
         return e.pressure - gas_pressure(v)
 
     v_fine = optimize.brentq(mismatch, 0.9 * case.bag_volume, 1.1 * case.bag_volume)
-    assert abs(v_fine - case.bag_volume) / case.bag_volume < 0.005
-    # at fixed volume, the pressure changes by much less than 0.1%
-    assert abs(y0.pressure - eq.pressure) / eq.pressure < 1e-3
+    assert abs(v_fine - case.bag_volume) / case.bag_volume < 3e-3
+    # at fixed volume, the pressure changes by 0.057 %
+    assert abs(y0.pressure - eq.pressure) / eq.pressure < 1.5e-3
 
 
 def test_chain_converges_to_paper_shooting(device):

@@ -259,6 +259,9 @@ def test_cummins_regular_waves_reproduce_the_rao(float_fit):
         t = np.linspace(t_end - 10 * wave.period, t_end, 2001)
         z_sim = _harmonic(t, sol.sol(t)[0], w)
         rao = x[i] / (-w**2 * (mass + a[i, 0, 0]) + 1j * w * b[i, 0, 0] + c33)
+        # measured (2026-12-15): 0.20, 0.52, 0.60, 0.34, 0.09 % at the five periods, all of
+        # it the fit's (its max_rel_error 8.0e-3; DOP853 at rtol 1e-9 adds < 1e-6): the
+        # bound 1 % is that fit error rounded up, 1.7x the largest measured
         assert abs(z_sim - amplitude * rao) <= 0.01 * abs(amplitude * rao), period
 
 
@@ -313,6 +316,8 @@ def test_state_space_matches_direct_convolution_in_irregular_sea(float_fit):
     z_ss = sol.y[0]
     sel = t > 20.0
     err = np.linalg.norm(z_ss[sel] - z_conv[sel]) / np.linalg.norm(z_conv[sel])
+    # measured 0.46 % (README, Radiation): the fit's error (max_rel_error 8.0e-3), as in the
+    # regular-wave test; bound 1 %
     assert err < 0.01
 
 
