@@ -130,6 +130,25 @@ def test_linear_vs_nonlinear_quick(tmp_path):
     assert_png(plot)
 
 
+# --- scripts/fabric_damping_sweep.py -------------------------------------------------------
+
+def test_fabric_damping_sweep_quick(tmp_path):
+    """zeta 0.05 at 60 rad/s, 5 and 10 mm: one table row, power near the linear peak, and
+    the fabric damping's share of the energy near its linear value (2.9e-4 at 1.4 s,
+    tests/timedomain/test_integrate.py; up to +14 % at 10 mm: the fast modes' pumping)."""
+    out = run_script(REPO / "scripts" / "fabric_damping_sweep.py", "--quick", cwd=tmp_path)
+    period, p_lin = re.search(r"T = ([0-9.]+) s \(peak of the linear PTO power, ([0-9.]+) "
+                              r"W/m2\)", out).groups()
+    assert 1.3 < float(period) < 1.45
+    rows = [line for line in out.splitlines() if line.startswith("| 0.05 |")]
+    assert len(rows) == 1
+    cells = [c.strip() for c in rows[0].strip("|").split("|")]
+    assert cells[:4] == ["0.05", "60", ">= 10", "none reached"]
+    powers, shares = [float(c) for c in cells[4:6]], [float(c) for c in cells[6:8]]
+    assert all(abs(p / float(p_lin) - 1) < 0.03 for p in powers), powers
+    assert all(2.5e-4 < share < 4e-4 for share in shares), shares
+
+
 # --- scripts/calibrate.py ------------------------------------------------------------------
 
 def test_calibrate_quick(tmp_path):
