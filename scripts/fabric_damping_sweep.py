@@ -120,7 +120,7 @@ def main(argv=None):
     if args.quick:
         combos, amplitudes = [(0.05, 60.0)], (0.005, 0.01)
     else:
-        combos = ([(0.0, args.cutoff[0])] if 0.0 in args.zeta else []) + [
+        combos = ([(0.0, CUTOFFS[1])] if 0.0 in args.zeta else []) + [
             (z, c) for z in args.zeta if z > 0 for c in args.cutoff]
         amplitudes = AMPLITUDES
     print(f"case M, regular waves T = {period:.3f} s (peak of the linear PTO power, "
@@ -141,26 +141,36 @@ def main(argv=None):
                 "rad/s)")
         print(f"zeta {zeta:g}, w_cut {cutoff:g} rad/s: {what}; "
               f"{time.perf_counter() - start:.0f} s so far", flush=True)
-    amps = amplitudes
+        print("  " + table_row(results[-1], amplitudes), flush=True)
+    print()
+    print(table_head(amplitudes))
+    for result in results:
+        print(table_row(result, amplitudes))
+    print(f"\nwall time {time.perf_counter() - start:.0f} s")
+
+
+def table_head(amps) -> str:
+    """The markdown head of the table (two lines)."""
     head = ["zeta", "w_cut [rad/s]", "largest valid A [mm]", "limit above it"]
     head += [f"P/A^2 at {a * 1e3:g} mm [W/m2]" for a in amps]
     head += [f"E_fabric/E_PTO at {a * 1e3:g} mm" for a in amps]
-    print()
-    print("| " + " | ".join(head) + " |")
-    print("|" + " --- |" * len(head))
-    for zeta, cutoff, n_damped, rows, largest, stop in results:
-        if stop is None:
-            valid, limit = f">= {amps[-1] * 1e3:g}", "none reached"
-        else:
-            amp, out = stop
-            valid = f"{largest * 1e3:.1f}"
-            limit = f"{out['limit']} at {amp * 1e3:.1f} mm, t = {out['time']:.1f} s"
-        cutoff_text = "-" if zeta == 0 else f"{cutoff:g}"
-        cells = [f"{zeta:g}", cutoff_text, valid, limit]
-        cells += [f"{rows[a]['power']:.3f}" if a in rows else "-" for a in amps]
-        cells += [f"{rows[a]['share']:.1e}" if a in rows else "-" for a in amps]
-        print("| " + " | ".join(cells) + " |")
-    print(f"\nwall time {time.perf_counter() - start:.0f} s")
+    return "| " + " | ".join(head) + " |\n|" + " --- |" * len(head)
+
+
+def table_row(result, amps) -> str:
+    """One markdown row: zeta, w_cut, largest valid amplitude, limit, powers, shares."""
+    zeta, cutoff, _n_damped, rows, largest, stop = result
+    if stop is None:
+        valid, limit = f">= {amps[-1] * 1e3:g}", "none reached"
+    else:
+        amp, out = stop
+        valid = f"{largest * 1e3:.1f}"
+        limit = f"{out['limit']} at {amp * 1e3:.1f} mm, t = {out['time']:.1f} s"
+    cutoff_text = "-" if zeta == 0 else f"{cutoff:g}"
+    cells = [f"{zeta:g}", cutoff_text, valid, limit]
+    cells += [f"{rows[a]['power']:.3f}" if a in rows else "-" for a in amps]
+    cells += [f"{rows[a]['share']:.1e}" if a in rows else "-" for a in amps]
+    return "| " + " | ".join(cells) + " |"
 
 
 if __name__ == "__main__":
