@@ -49,9 +49,12 @@ Phi_f^T M with the M-normalised fast modes Phi_f (constraint G dq = 0 built in).
 M-orthogonality C_f phi = 0 for every slow mode, so the heave and breathing modes are
 untouched; the forced response at w picks up a relative damping force of order
 2 zeta w / w_i < 0.5 % in the fast-mode components only. zeta = 0 recovers the undamped
-model (the linearisation check runs both). At rest with p1 = P and lambda = H
-the right-hand side is exactly the stationarity of the static Lagrangian (statics eq (d)),
-so the static equilibrium is a fixed point to round-off.
+model (the linearisation check runs both). Neither zeta nor w_cut is a measured fabric
+property: what they decide (largest valid amplitude, power at amplitude, the share of the
+energy they dissipate, also in every run report) is measured by
+``scripts/fabric_damping_sweep.py`` (README, Nonlinear time-domain model). At rest with
+p1 = P and lambda = H the right-hand side is exactly the stationarity of the static
+Lagrangian (statics eq (d)), so the static equilibrium is a fixed point to round-off.
 
 The linear system (4), (2) is solved in closed form: M0 = M_f e_d e_d^T + T0^T A_inf T0 is
 constant and SPD, so its numeric Cholesky factor enters the expressions as constants
