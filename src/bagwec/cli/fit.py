@@ -23,10 +23,34 @@ JSON_KEYS = ("order", "n_states", "max_rel_error", "mean_rel_error", "passivity_
              "stable")
 
 
-def fit_summary(fit) -> dict:
-    """The JSON of ``bagwec fit``: the report's keys plus the fitted modes."""
+#: An entry of K fitted worse than this fraction of its own size is reported as such.
+ENTRY_TOLERANCE = 0.05
+
+
+def fit_summary(fit, linear=None) -> dict:
+    """The JSON of ``bagwec fit``: the report's keys, the fitted modes, the fit judged entry
+    by entry (`RadiationFit.entry_errors`) and the modes it dropped with the reason; with
+    ``linear`` (the case's `LinearCase`) also the frequency model's outputs with the fitted A
+    and B against the BEM's (`bagwec.validation.analysis.fit_response_errors`, 200 periods
+    over the band)."""
     out = fit.report.as_dict()
-    out["dofs"] = list(fit.state_space.dofs)
+    dofs = list(fit.state_space.dofs)
+    out["dofs"] = dofs
+    judged = fit.entry_errors()
+    size, error = judged["size"], judged["error"]
+    entries = [{"influenced_dof": dofs[i], "radiating_dof": dofs[j],
+                "size_kg_s": float(size[i, j]), "max_rel_error": float(error[i, j])}
+               for i in range(len(dofs)) for j in range(i, len(dofs))]
+    entries.sort(key=lambda e: -e["max_rel_error"])
+    out["entry_tolerance"] = ENTRY_TOLERANCE
+    out["entries_over_tolerance"] = sum(e["max_rel_error"] > ENTRY_TOLERANCE for e in entries)
+    out["entry_errors"] = entries
+    out["dropped_modes"] = [{"mode": name, "reason": reason} for name, reason in fit.dropped]
+    if linear is not None:
+        from bagwec.validation.analysis import fit_response_errors
+
+        lo, hi = fit.report.band
+        out["response_errors"] = fit_response_errors(linear, fit, np.linspace(lo, hi, 200))
     return out
 
 
@@ -45,16 +69,20 @@ def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error:
     max_rel_error : float
         Error target over periods 0.6-4 s [-].
     """
-    from bagwec.workflow.case import assemble
-
-    case = assemble(scenario_path, hydro="bem", database=database,
-                    max_rel_error=max_rel_error)
+    case = _fit_case(scenario_path, database=database, max_rel_error=max_rel_error)
     if transform is None:
         return case.radiation_fit
     from bagwec.timedomain.radiation import fit_database
 
     return fit_database(case.database.dataset, transform=transform,
                         max_rel_error=max_rel_error)
+
+
+def _fit_case(scenario_path, *, database=None, max_rel_error: float = 0.02):
+    from bagwec.workflow.case import assemble
+
+    return assemble(scenario_path, hydro="bem", database=database,
+                    max_rel_error=max_rel_error)
 
 
 def _run(args) -> int:
@@ -66,14 +94,21 @@ def _run(args) -> int:
     plot = None if args.plot is None else plot_path(args.plot)
     if plot is not None:
         writable_file(plot, "--plot")  # before a BEM the database may need
-    fit = fit_scenario(args.scenario, database=args.database, transform=transform,
-                       max_rel_error=args.max_rel_error)
+    case = _fit_case(args.scenario, database=args.database, max_rel_error=args.max_rel_error)
+    if transform is None:
+        fit, linear = case.radiation_fit, case.linear
+    else:
+        from bagwec.timedomain.radiation import fit_database
+
+        fit = fit_database(case.database.dataset, transform=transform,
+                           max_rel_error=args.max_rel_error)
+        linear = None  # the frequency model is on the basis modes, not on T's coordinates
     written = None
     if plot is not None:
         from bagwec.plotting.radiation import plot_fit
 
         written = plot_fit(fit, plot)
-    summary = fit_summary(fit)
+    summary = fit_summary(fit, linear)
     if args.json:
         print_json(summary)
         return 0
@@ -82,6 +117,18 @@ def _run(args) -> int:
           f"(subspace rank {r.subspace_rank}), max rel error {r.max_rel_error:.4f}, mean "
           f"{r.mean_rel_error:.4f} over {r.band[0]:.3f}-{r.band[1]:.3f} rad/s, passivity margin "
           f"{r.passivity_margin:.3g}, stable {r.stable}")
+    for d in summary["dropped_modes"]:
+        print(f"dropped {d['mode']}: {d['reason']}")
+    n_entries = len(summary["entry_errors"])
+    print(f"entries of K fitted worse than {ENTRY_TOLERANCE:.0%} of their own size: "
+          f"{summary['entries_over_tolerance']} of {n_entries}; worst:")
+    for e in summary["entry_errors"][:5]:
+        print(f"  {e['influenced_dof']} / {e['radiating_dof']}: {e['max_rel_error']:.1%} of "
+              f"max |K| = {e['size_kg_s']:.3g} kg/s")
+    if "response_errors" in summary:
+        errs = ", ".join(f"{k} {v:.2%}" for k, v in summary["response_errors"].items())
+        print(f"frequency model with the fitted A and B against the BEM's, relative to each "
+              f"output's peak over the band: {errs}")
     if written is not None:
         print(f"figure: {written}")
     return 0

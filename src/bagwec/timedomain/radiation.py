@@ -369,6 +369,36 @@ class RadiationFit:
     omega: np.ndarray
     added_mass: np.ndarray
     damping: np.ndarray
+    #: Modes of the database left out of the fit, each (name, reason).
+    dropped: tuple = ()
+
+    def fitted_coefficients(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        """A_fit(w) = A_inf,fit - Im K_fit(iw) / w... precisely: from K(iw) = B(w) + i w (A(w)
+        - A_inf), B_fit = Re K_fit(iw) and A_fit = A_inf,fit + Im K_fit(iw) / w on the fitted
+        modes, shape (n_w, n, n) each: the added mass and damping the time-domain models
+        realise."""
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        k = self.state_space.transfer(w)
+        a_inf = np.asarray(self.state_space.added_mass_inf, dtype=float)
+        return a_inf[None] + np.imag(k) / w[:, None, None], np.real(k)
+
+    def entry_errors(self, band=None) -> dict:
+        """The fit judged entry by entry over the band (default `report.band`).
+
+        For every mode pair (i, j): size_ij = max_w |K_ij(iw)| of the data (with the fit's
+        A_inf) and error_ij = max_w |K_fit,ij - K_ij| / size_ij, each entry by its own size,
+        not the matrix's. Returns ``size`` and ``error`` (n, n) arrays and ``dofs``.
+        """
+        lo, hi = self.report.band if band is None else band
+        sel = (self.omega >= lo * (1 - 1e-9)) & (self.omega <= hi * (1 + 1e-9))
+        w = self.omega[sel]
+        a_inf = np.asarray(self.state_space.added_mass_inf, dtype=float)
+        k_ref = self.damping[sel] + 1j * w[:, None, None] * (self.added_mass[sel] - a_inf)
+        k_fit = self.state_space.transfer(w)
+        size = np.max(np.abs(k_ref), axis=0)
+        diff = np.max(np.abs(k_fit - k_ref), axis=0)
+        error = np.divide(diff, size, out=np.zeros_like(diff), where=size > 0)
+        return {"size": size, "error": error, "dofs": tuple(self.state_space.dofs)}
 
 
 def relative_error(k_fit: np.ndarray, k_ref: np.ndarray) -> np.ndarray:
@@ -592,9 +622,16 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
     if "added_mass_inf" in ds:
         a_inf = ds["added_mass_inf"].transpose("influenced_dof", "radiating_dof").values
     names = [str(v) for v in ds["radiating_dof"].values]
+    dropped = ()
     if transform is None:
         diag = np.max(np.abs(np.diagonal(a, axis1=1, axis2=2)), axis=0)
         keep = np.nonzero(diag >= drop_negligible * diag.max())[0]
+        kept = set(keep.tolist())
+        dropped = tuple(
+            (names[i], f"added-mass diagonal max_w |A_ii| = {diag[i]:.3g} is below "
+                       f"{drop_negligible:g} of the largest ({diag.max():.3g}): it carries no "
+                       "radiation")
+            for i in range(len(names)) if i not in kept)
         a, b = a[:, keep][:, :, keep], b[:, keep][:, :, keep]
         a_inf = None if a_inf is None else a_inf[np.ix_(keep, keep)]
         dofs = [names[i] for i in keep]
@@ -607,8 +644,10 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
             kwargs["band"] = tuple(float(w) * s_len**0.5 for w in kwargs["band"])
         fit = fit_radiation(omega * s_len**0.5, a / mass, b / damp,
                             None if a_inf is None else a_inf / mass, dofs=dofs, **kwargs)
-        return froude_scale_fit(fit, length_ratio=s_len, density_ratio=r_rho)
-    return fit_radiation(omega, a, b, a_inf, transform=transform, dofs=dofs, **kwargs)
+        fit = froude_scale_fit(fit, length_ratio=s_len, density_ratio=r_rho)
+    else:
+        fit = fit_radiation(omega, a, b, a_inf, transform=transform, dofs=dofs, **kwargs)
+    return replace(fit, dropped=dropped) if dropped else fit
 
 
 def froude_scale_fit(fit: RadiationFit, *, length_ratio: float,

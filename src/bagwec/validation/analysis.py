@@ -92,6 +92,51 @@ def linear_transfer(linear, omegas) -> LinearTransfer:
                           power=np.asarray(sol["power"], dtype=float), excitation=excitation)
 
 
+def fit_response_errors(linear, fit, omegas) -> dict:
+    """The radiation fit judged where it matters: the frequency model with the fitted A, B.
+
+    Solves the linear model Y x = F (`bagwec.frequency.linear.solve`) twice at ``omegas``
+    [rad/s]: with the BEM's A(w), B(w) and with the fit's (`RadiationFit.fitted_coefficients`:
+    B_fit = Re K_fit, A_fit = A_inf,fit + Im K_fit / w, which is what the time-domain models
+    realise; entries of modes the fit dropped keep the BEM's), the same X. For every output
+    the largest difference over ``omegas`` relative to that output's own peak: ``z_top``,
+    ``z_bottom`` [m/m], ``p1``, ``p2`` [Pa/m], ``tension`` (the worst element, each element
+    by its own peak), and ``power`` [W/m2].
+
+    Returns
+    -------
+    dict
+        output name -> relative error [-].
+    """
+    from dataclasses import replace
+
+    from bagwec.frequency.linear import solve
+
+    w = np.atleast_1d(np.asarray(omegas, dtype=float))
+    coefficients = linear.coefficients
+    added_mass, damping, excitation = coefficients.at(w)
+    names = list(coefficients.mode_names)
+    index = [names.index(d) for d in fit.state_space.dofs]
+    a_fit, b_fit = fit.fitted_coefficients(w)
+    a_mixed, b_mixed = added_mass.copy(), damping.copy()
+    a_mixed[np.ix_(range(w.size), index, index)] = a_fit
+    b_mixed[np.ix_(range(w.size), index, index)] = b_fit
+    bem = solve(linear.model, replace(coefficients, omega=w, added_mass=added_mass,
+                                      damping=damping, excitation=excitation), w)
+    fitted = solve(linear.model, replace(coefficients, omega=w, added_mass=a_mixed,
+                                         damping=b_mixed, excitation=excitation), w)
+
+    def rel(key, column=None):
+        ref, got = np.asarray(bem[key]), np.asarray(fitted[key])
+        if column is not None:
+            ref, got = ref[:, column], got[:, column]
+        peak = np.max(np.abs(ref), axis=0)
+        return float(np.max(np.max(np.abs(got - ref), axis=0) / peak))
+
+    return {"z_top": rel("xi", 0), "z_bottom": rel("xi", 1), "p1": rel("p1"),
+            "p2": rel("p2"), "tension": rel("tension"), "power": rel("power")}
+
+
 def wrap_phase(angle):
     """Angle wrapped to (-pi, pi] [rad]."""
     return np.angle(np.exp(1j * np.asarray(angle)))
