@@ -5,7 +5,8 @@ independent finite difference of the CasADi residual); physics identities that h
 database (energy balance, optimal PTO, the rigid-body limit against capytaine's own RAO)
 checked on a small synthetic database that obeys the finite-depth Haskind relation; then
 the committed BEM databases (src/bagwec/hydro/data/hydro_<case>.nc) when they exist: the deflated
-natural period and the regression values of U, M, L.
+natural period, and the RAOs of U, M, L against the exact linearisation of the nonlinear
+model (a second derivation) on the same data.
 """
 
 from __future__ import annotations
@@ -22,15 +23,12 @@ from bagwec.hydro import dispersion
 from bagwec.hydro.bem import rigid_heave_resonance
 from bagwec.statics import chain as statics
 from tests.conftest import (
-    DATA,
-    REFERENCE_DIR,
     load_case,
     reference_database,
+    reference_path,
     scenario_path,
     solve_equilibrium,
 )
-
-REGRESSION = DATA / "frequency_regression.json"
 
 
 def synthetic_database(model, omegas=None, seed=0):
@@ -64,7 +62,25 @@ def synthetic_database(model, omegas=None, seed=0):
         coords={"omega": w, "radiating_dof": names, "influenced_dof": names,
                 "wave_direction": [0.0]})
     ds.attrs["time_convention"] = "exp(+i omega t) (paper)"
+    ds.attrs.update(device_water_rho=water.rho, device_water_g=water.g,
+                    device_water_depth=water.depth)
     return ds
+
+
+def test_haskind_excitation_recovers_a_consistent_database():
+    """On a database built rank-one from X by the Haskind relation (independent of
+    `haskind_excitation`), the excitation recovered from B alone is X to round-off."""
+    from bagwec.hydro.bem import haskind_excitation
+
+    ds = synthetic_database(frequency.linear_model(solve_equilibrium("M")))
+    out = haskind_excitation(ds)
+    x, x0 = out["excitation_force"].values, ds["excitation_force"].values
+    assert np.max(np.abs(x - x0) / np.abs(x0).max(axis=-1, keepdims=True)) < 1e-9
+    assert np.array_equal(out["excitation_force_bem"].values, x0)
+    bad = ds.copy()
+    bad.attrs = {"time_convention": ds.attrs["time_convention"]}
+    with pytest.raises(ValueError, match="water 'rho'"):
+        haskind_excitation(bad)
 
 
 # --- the hand-derived model against the statics -------------------------------------------
@@ -284,29 +300,34 @@ def test_deflated_undamped_resonance_is_the_natural_period():
     assert period == pytest.approx(1.17, abs=0.03)
 
 
-@pytest.mark.parametrize("name", ["U", "M", "L"])
-def test_bem_database_energy_balance_and_bound(name):
-    """On the committed BEM database: energy balance to 1e-8 and capture width (case PTO and
-    optimal PTO) below lambda/2pi within the database's own Haskind error."""
+#: Every configuration the README shows or the CLI offers with ``--optimal-pto``: the cases U,
+#: M, L with the tanks 1+3, 1+6 and 6+3, M1-M3 with their own, and U with 1+9.
+BOUND_CONFIGURATIONS = ([(c, t) for c in ("U", "M", "L") for t in ("1+3", "1+6", "6+3")]
+                        + [("M1", None), ("M2", None), ("M3", None), ("U", "1+9")])
+
+
+@pytest.mark.parametrize("name, tanks", BOUND_CONFIGURATIONS)
+def test_bem_database_energy_balance_and_bound(name, tanks):
+    """On the committed BEM database (Haskind excitation): energy balance to 1e-8, and the
+    capture width of the case's PTO and of the optimal PTO at most 1.001 lambda/2pi at 241
+    periods over 0.6-3 s.
+
+    Before the excitation was made consistent with the damping (`haskind_excitation`), case
+    M with tanks 1+6 and the optimal PTO reached 1.024 lambda/2pi at 0.91 s, M 1+3 1.016,
+    M3 1.023, L 1+6 1.006 and L 6+3 1.008; now every configuration stays below 0.99999.
+    """
     ds_db = reference_database(name)
     scenario = load_case(name)
-    water = scenario.device.water
-    w = 2 * math.pi / np.linspace(0.6, 3.0, 60)
+    w = 2 * math.pi / np.linspace(0.6, 3.0, 241)
     for optimal in (False, True):
-        ds = response.scenario_response(scenario, ds_db, w, optimal_pto=optimal)
+        ds = response.scenario_response(scenario, ds_db, w, tanks=tanks, optimal_pto=optimal)
         absorbed = ds["power"].values
         balance = ds["excitation_power"].values - ds["radiated_power"].values
         assert np.max(np.abs(balance - absorbed) / absorbed) < 1e-8
-        # Haskind (finite depth, axisymmetric): B = k |X|^2 / (4 rho g v_g) for the rigid heave
-        model = frequency.linear_model(solve_equilibrium(name))
-        coeffs = frequency.hydro_coefficients(ds_db, model.mode_names)
-        rigid = response.rigid_reference(model, coeffs, w)
-        haskind = (ds["wavenumber"].values * np.abs(rigid["excitation"]) ** 2
-                   / (4 * water.rho * water.g * ds["group_velocity"].values))
-        error = np.max(np.abs(rigid["damping"] / haskind - 1))
-        assert error < 0.1  # the database itself is sound
-        assert np.all(ds["capture_width"].values
-                      <= ds["bound_lambda_2pi"].values * (1 + error))
+        ratio = ds["capture_width"].values / ds["bound_lambda_2pi"].values
+        worst = int(np.argmax(ratio))
+        assert ratio[worst] <= 1.001, (optimal, float(ratio[worst]),
+                                       float(ds["period"].values[worst]))
 
 
 # --- bounds ---------------------------------------------------------------------------------
@@ -370,67 +391,56 @@ def test_cli_json_keys(tmp_path, capsys):
     assert status == 2
 
 
-# --- regression on the committed BEM databases ---------------------------------------------
+# --- the committed BEM databases against a second derivation -------------------------------
+# (replaces tests/data/frequency_regression.json: values written by this same code, with no
+# independent origin, that could only catch a change, never an error)
 
-REGRESSION_PERIODS = np.linspace(0.7, 2.6, 12)  # [s]
-
-
-def regression_values(scenario, database) -> dict:
-    """Values stored in frequency_regression.json for one case (case PTO and optimal PTO)."""
-    w = 2 * math.pi / REGRESSION_PERIODS
-    ds = response.scenario_response(scenario, database, w)
-    opt = response.scenario_response(scenario, database, w, optimal_pto=True)
-    return {
-        "database_content_hash": str(database.attrs.get("content_hash", "")),
-        "period_s": REGRESSION_PERIODS.tolist(),
-        "top_rao": ds["top_rao"].values.tolist(),
-        "bottom_rao": ds["bottom_rao"].values.tolist(),
-        "p1_rao": ds["p1_rao"].values.tolist(),
-        "p2_rao": ds["p2_rao"].values.tolist(),
-        "pressure_phase_difference": ds["pressure_phase_difference"].values.tolist(),
-        "capture_width": ds["capture_width"].values.tolist(),
-        "capture_width_optimal_pto": opt["capture_width"].values.tolist(),
-    }
+CHECK_PERIODS = np.linspace(0.7, 2.6, 12)  # [s]
 
 
 @pytest.mark.parametrize("name", ["U", "M", "L"])
-def test_regression(name):
-    if not REGRESSION.exists():
-        pytest.fail("frequency_regression.json not generated yet")
-    stored = json.loads(REGRESSION.read_text())
-    if name not in stored:
-        pytest.fail(f"no regression values for case {name}")
-    got = regression_values(load_case(name), reference_database(name))
-    ref = dict(stored[name])
-    if got.pop("database_content_hash") != ref.pop("database_content_hash"):
-        pytest.fail(f"bagwec/hydro/data/hydro_{name}.nc changed since the regression values were "
-                    "stored: check the change, then run "
-                    "`.venv/bin/python -m tests.frequency.test_linear --regenerate`")
-    for key, value in ref.items():
-        value = np.asarray(value)
-        assert np.allclose(got[key], value, rtol=1e-6, atol=1e-9 * np.max(np.abs(value))), key
+def test_bem_responses_equal_the_linearised_nonlinear_model(name):
+    """On the committed BEM database, the RAOs of `bagwec.frequency.linear` (node coordinates,
+    hand-derived loads) equal those of the exact CasADi linearisation of the nonlinear model
+    (`bagwec.timedomain.linearise`: chain angles, a multiplier, AD Jacobians) with the same
+    A(w), B(w), X(w), at 12 periods in 0.7-2.6 s: top and bottom heave, p1, p2, power, each
+    output to 1e-10 of its own largest value (measured: at most 6e-13; round-off of systems
+    with condition numbers up to 1e9), at the case's PTO and at
+    the optimal PTO of `optimal_pto_conductance`, which must be a maximum of the second
+    derivation's power (10 % more or less conductance absorbs less at every period).
+    """
+    from bagwec.timedomain.linearise import linearised_response
+    from bagwec.workflow.case import assemble
 
+    scenario = load_case(name)
+    ds_db = reference_database(name)
+    model = assemble(scenario, database=reference_path(name)).nonlinear
+    lin = frequency.linear_model(model.equilibrium, scenario.case)
+    coeffs = frequency.hydro_coefficients(ds_db, lin.mode_names, model.equilibrium)
+    w = np.sort(2 * math.pi / CHECK_PERIODS)
+    a, b, x = coeffs.at(w)
 
-def _regenerate() -> None:
-    """Write tests/data/frequency_regression.json from the committed databases."""
-    from bagwec.hydro.bem import load_database
+    def second(omegas, a_, b_, x_, **values):
+        return linearised_response(model, omegas, a_, b_, x_,
+                                   model.parameters(fabric_damping=0.0, **values))
 
-    out = {}
-    for name in ("U", "M", "L"):
-        path = REFERENCE_DIR / f"hydro_{name}.nc"
-        if path.exists():
-            out[name] = regression_values(load_case(name), load_database(path))
-            print(f"case {name}: {path.name}")
-        else:
-            print(f"case {name}: {path.name} missing, skipped")
-    REGRESSION.write_text(json.dumps(out, indent=1) + "\n")
-    print(f"wrote {REGRESSION}")
+    def agree(ref, mine):
+        for key in ("xi", "p1", "p2", "power"):
+            got, want = mine[key], ref[key]
+            if key == "xi":
+                got, want = got[:, :2], want[:, :2]  # float (top) and cylinder (bottom)
+            err = np.max(np.abs(got - want), axis=0) / np.max(np.abs(want), axis=0)
+            assert np.all(err < 1e-10), (key, err)
 
-
-if __name__ == "__main__":
-    # from the repository root: .venv/bin/python -m tests.frequency.test_linear --regenerate
-    import sys
-
-    if sys.argv[1:] != ["--regenerate"]:
-        raise SystemExit("usage: python -m tests.frequency.test_linear --regenerate")
-    _regenerate()
+    agree(frequency.solve(lin, coeffs, w), second(w, a, b, x))
+    g_opt = frequency.optimal_pto_conductance(lin, coeffs, w)
+    best = frequency.solve(lin, coeffs, w, conductance=g_opt)
+    powers = []
+    for k in range(w.size):
+        one = (w[k:k + 1], a[k:k + 1], b[k:k + 1], x[k:k + 1])
+        mine = second(*one, pto_conductance=g_opt[k])
+        agree({key: best[key][k:k + 1] for key in ("xi", "p1", "p2", "power")}, mine)
+        powers.append([float(second(*one, pto_conductance=f * g_opt[k])["power"][0])
+                       for f in (1 / 1.1, 1.0, 1.1)])
+    powers = np.array(powers)
+    assert np.all(powers[:, 1] > powers[:, 0]) and np.all(powers[:, 1] > powers[:, 2])

@@ -79,6 +79,7 @@ from bagwec.fmu.description import (
     model_identifier_for,
 )
 from bagwec.fmu.parameters import EXCITATION_INPUT, c_header
+from bagwec.statics.chain import length_ratio
 from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, PARAMETER_NAMES, BagModel
 
 __all__ = ["ExportResult", "fmu_source_dir", "fmi_header_dir", "fmu_sea", "hydro_provenance",
@@ -219,6 +220,13 @@ def _omega_range(model) -> tuple[float, float]:
     return float(omega.min()), float(omega.max())
 
 
+#: the outputs whose local error the Co-Simulation step controls, relative to their own
+#: amplitude (bagwec_step.c), and the accuracy target of each (error / amplitude, issue 12;
+#: fmu/c/README.md): the step's tolerance is a fixed fraction of it
+STEP_CONTROLLED_OUTPUTS = ("z_float", "z_bottom", "p1", "p2", "tension")
+STEP_OUTPUT_TARGETS = (0.01, 0.01, 0.02, 0.02, 0.02)
+
+
 def generate_sources(model: BagModel, folder, *, guid: str = "{GUID}",
                      fmi_version: int = 2) -> dict:
     """Write the C sources of the FMU into ``folder``.
@@ -300,6 +308,10 @@ def generate_sources(model: BagModel, folder, *, guid: str = "{GUID}",
         _c_array("bw_x_re", x_model.real), _c_array("bw_x_im", x_model.imag),
         _c_array("bw_basis_map", basis_map),
         _c_array("bw_out_index", out_index, "int"), _c_array("bw_out_offset", out_offset),
+        f"#define BW_N_ERR_OUT {len(STEP_CONTROLLED_OUTPUTS)}",
+        _c_array("bw_err_out_index", [OUTPUT_NAMES.index(n) for n in STEP_CONTROLLED_OUTPUTS],
+                 "int"),
+        _c_array("bw_err_out_target", STEP_OUTPUT_TARGETS),
         "static const char *const bw_limit_names[BW_NLIM] = {"
         + ", ".join(f'"{n}"' for n in LIMIT_NAMES) + "};",
         "static const char *const bw_basis_names[BW_NBASIS] = {"
@@ -307,7 +319,9 @@ def generate_sources(model: BagModel, folder, *, guid: str = "{GUID}",
         "#endif", ""]
     (folder / "model_data.h").write_text("\n".join(lines))
     (folder / "bagwec_parameters.h").write_text(c_header(model.defaults["pto_conductance"],
-                                                            _omega_range(model)))
+                                                            _omega_range(model),
+                                                            length_scale=length_ratio(
+                                                                model.device)))
     files = ["bag_model.c", "bag_model.h", "model_data.h", "bagwec_parameters.h", *wrapper]
     return {"files": files, "generated_c_bytes": c_bytes}
 
@@ -406,7 +420,8 @@ def export_fmu(model: BagModel, path, *, fmi_version: int = 2,
     path = Path(path)
     basis = basis_mode_names(model.equilibrium.n_elements)
     variables = fmu_variables(basis, model.n_x, model.defaults["pto_conductance"],
-                              _state_descriptions(model), omega_range=_omega_range(model))
+                              _state_descriptions(model), omega_range=_omega_range(model),
+                              length_scale=length_ratio(model.device))
     desc = description or (f"bagwec air-bag WEC, case {model.case.name}: {model.n_x} states "
                            f"({model.n_r} radiation), hydrodynamics: "
                            f"{hydro_provenance(model.hydro.source)}")

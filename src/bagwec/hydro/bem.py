@@ -36,6 +36,11 @@ Time convention: capytaine computes with e^{-i w t}; the stored netCDF files kee
 (attribute ``time_convention``). ``to_paper_convention`` is the one function that converts to
 the paper's x(t) = Re(X e^{+i w t}) by conjugating the complex variables; ``load_database`` and
 ``load_or_compute`` return the paper convention.
+
+Excitation: ``load_database`` and ``load_or_compute`` return the excitation made consistent
+with the BEM damping by the Haskind relation (``haskind_excitation``: the damping is the
+better converged of the two on these meshes); the BEM's own is ``excitation_force_bem``.
+Stored files keep the BEM's values, so the conversion is redone on every load.
 """
 
 from __future__ import annotations
@@ -53,6 +58,7 @@ from pathlib import Path
 import numpy as np
 
 from bagwec.config import paths
+from bagwec.hydro import dispersion as bdispersion
 from bagwec.hydro import mesh as bmesh
 from bagwec.hydro import modes as bmodes
 
@@ -72,15 +78,22 @@ VARIABLE_ATTRS = {
     "wave_direction": ("incident wave direction", "rad"),
     "added_mass": ("added mass in the basis modes", "kg"),
     "radiation_damping": ("radiation damping in the basis modes", "kg/s"),
-    "excitation_force": ("wave excitation force (Froude-Krylov + diffraction) per unit "
-                         "incident amplitude", "N/m"),
+    "excitation_force": ("wave excitation force per unit incident amplitude (as computed by "
+                         "the BEM in a stored file; from the damping by Haskind once loaded: "
+                         "see the attribute excitation_method)", "N/m"),
+    "excitation_force_bem": ("wave excitation force (Froude-Krylov + diffraction) of the BEM, "
+                             "per unit incident amplitude", "N/m"),
     "Froude_Krylov_force": ("Froude-Krylov force per unit incident amplitude", "N/m"),
     "diffraction_force": ("diffraction force per unit incident amplitude", "N/m"),
     "added_mass_inf": ("added mass at infinite frequency (deep water)", "kg"),
     "bag_node_r": ("radius of the bag nodes at the mean equilibrium", "m"),
     "bag_node_z": ("elevation of the bag nodes at the mean equilibrium", "m"),
 }
-COMPLEX_VARIABLES = ("excitation_force", "Froude_Krylov_force", "diffraction_force")
+COMPLEX_VARIABLES = ("excitation_force", "Froude_Krylov_force", "diffraction_force",
+                     "excitation_force_bem")
+#: ``excitation_method`` of a database whose excitation is `haskind_excitation`'s.
+EXCITATION_METHOD = ("Haskind: |X| from the principal mode of the BEM damping, phase of the BEM "
+                     "excitation (bagwec.hydro.bem.haskind_excitation)")
 #: The coefficients every database must hold, finite: A(w), B(w), X(w), A_inf.
 COEFFICIENT_VARIABLES = ("added_mass", "radiation_damping", "excitation_force",
                          "added_mass_inf")
@@ -386,6 +399,100 @@ def to_paper_convention(ds):
     return out
 
 
+def haskind_excitation(ds):
+    """The excitation made energy-consistent with the BEM damping (Haskind), paper convention.
+
+    For modes that all radiate axisymmetric (m = 0) waves, as every basis mode here does, the
+    far field of each radiation problem is one outgoing ring wave; energy conservation and
+    the Haskind relation (Newman 1976) then tie the damping to the excitation:
+
+        B_ij(w) = k / (4 rho g v_g) Re(X_i conj(X_j)),   v_g = (w / 2k)(1 + 2kh / sinh 2kh),
+
+    so B is of rank one and the X_i share one phase (mod pi), and the power any motion of
+    the modes can absorb is at most 1/8 X^H B^+ X = J / k (the lambda/2pi bound). The BEM
+    solves of the same mesh do not meet it exactly: c |X|^2 exceeds B by up to 4 % at
+    7-10 rad/s (case M, float heave; c = k / (4 rho g v_g)), and an optimal PTO turned that
+    gap into a capture width of 1.024 lambda/2pi. Mesh refinement (``scripts/
+    haskind_convergence.py``) shows which side is wrong: at 7 and 10 rad/s the float-heave
+    B moves by 0.2-0.4 % from the default mesh to one with 9 times the panels, c |X|^2 by
+    2.0-3.5 %, towards B; for the bag modes (median over the modes) B by 0.5-1.7 %, c |X|^2
+    by 1.6-2.3 %. So the damping is kept and the excitation is taken from it:
+
+        B = sum_n lambda_n v_n v_n^T (symmetric part, lambda_1 the largest),
+        X = sqrt(lambda_1 / c) v_1 e^{i theta},  theta = arg(v_1^T X_BEM),
+
+    the BEM's phase (the common phase of its X_i, to 1.5 deg) and the BEM's principal
+    damping mode (lambda_2 / lambda_1 < 1e-4 at every frequency of the reference databases).
+    Then X^H B^+ X / 8 = 1 / (8 c) = J / k exactly, whatever the PTO.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Paper-convention database (``excitation_force`` over omega, influenced_dof and
+        wave_direction; ``radiation_damping``; the water's density, gravity and depth as
+        the attributes ``device_water_rho``, ``device_water_g``, ``device_water_depth``
+        that `compute_database` writes, or capytaine's scalar coordinates ``rho``, ``g``,
+        ``water_depth``).
+
+    Returns
+    -------
+    xarray.Dataset
+        A copy whose ``excitation_force`` is the Haskind excitation; the BEM's is kept as
+        ``excitation_force_bem`` and the attribute ``excitation_method`` says so. A
+        database already converted is returned as it is.
+    """
+    if ds.attrs.get("excitation_method") == EXCITATION_METHOD:
+        return ds
+    if "+i" not in str(ds.attrs.get("time_convention", "")):
+        raise ValueError(f"haskind_excitation: time_convention = "
+                         f"{ds.attrs.get('time_convention')!r}: must be the paper's")
+    water = {}
+    for attr, coord in (("device_water_rho", "rho"), ("device_water_g", "g"),
+                        ("device_water_depth", "water_depth")):
+        if attr in ds.attrs:
+            water[coord] = float(ds.attrs[attr])
+        elif coord in ds.coords and ds[coord].size == 1:
+            water[coord] = float(ds[coord].values)
+        else:
+            raise CorruptDatabaseError(
+                f"database lacks the water {coord!r} (attribute {attr!r} or capytaine's "
+                f"coordinate {coord!r}) that the Haskind relation of its excitation needs")
+    rho, g, depth = water["rho"], water["g"], water["water_depth"]
+    w = ds["omega"].values.astype(float)
+    k = bdispersion.wave_number(w, depth, g)
+    c = k / (4.0 * rho * g * bdispersion.group_velocity(w, depth, g))
+    out = ds.copy()
+    fex = ds["excitation_force"]
+    dofs = [str(d) for d in ds["radiating_dof"].values]
+    b = ds["radiation_damping"].sel(influenced_dof=dofs, radiating_dof=dofs).transpose(
+        "omega", "influenced_dof", "radiating_dof").values
+    lam, vec = np.linalg.eigh(0.5 * (b + np.swapaxes(b, 1, 2)))
+    lam1, v1 = np.maximum(lam[:, -1], 0.0), vec[:, :, -1]  # (n_w,), (n_w, n_dof)
+    x_bem = fex.sel(influenced_dof=dofs)
+    if "wave_direction" in x_bem.dims:
+        x_bem = x_bem.transpose("omega", "wave_direction", "influenced_dof")
+    else:
+        x_bem = x_bem.transpose("omega", "influenced_dof").expand_dims("wave_direction", 1)
+    xb = x_bem.values  # (n_w, n_dir, n_dof)
+    projection = np.einsum("wd,wkd->wk", v1, xb)
+    phase = np.exp(1j * np.angle(projection))  # the sign of v1 is absorbed here
+    xh = np.sqrt(lam1 / c)[:, None, None] * v1[:, None, :] * phase[:, :, None]
+    new = x_bem.copy(data=xh)
+    if "wave_direction" not in fex.dims:
+        new = new.isel(wave_direction=0, drop=True)
+    out["excitation_force_bem"] = fex
+    out["excitation_force"] = new.transpose(*fex.dims)
+    out["excitation_force"].attrs.update(
+        long_name="wave excitation force per unit incident amplitude, from the BEM damping "
+                  "by the Haskind relation (bagwec.hydro.bem.haskind_excitation)",
+        units="N/m")
+    out["excitation_force_bem"].attrs.update(
+        long_name="wave excitation force (Froude-Krylov + diffraction) of the BEM, per unit "
+                  "incident amplitude", units="N/m")
+    out.attrs["excitation_method"] = EXCITATION_METHOD
+    return out
+
+
 def save_database(ds, path) -> Path:
     """Write a capytaine-convention database to netCDF (complex split by capytaine)."""
     cpt = bmesh.import_capytaine()
@@ -474,7 +581,7 @@ def load_database(path, *, convention: str = "paper", check: bool = True):
     if check:
         check_database(ds, path)
     ds = _set_variable_attrs(ds)
-    return to_paper_convention(ds) if convention == "paper" else ds
+    return haskind_excitation(to_paper_convention(ds)) if convention == "paper" else ds
 
 
 def cache_path(eq, *, cache_dir=None, omegas=None, n_sectors: int = bmesh.DEFAULT_N_SECTORS,
@@ -601,7 +708,7 @@ def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: boo
         paths.writable_file(path, "database file")
     ds = compute_database(eq, omegas=omegas, progress=progress, **res)
     save_database(ds, path)
-    ds = to_paper_convention(ds)
+    ds = haskind_excitation(to_paper_convention(ds))
     ds.attrs.update(database_path=str(path), from_cache=0, database_origin="computed")
     return ds
 
@@ -767,3 +874,149 @@ def rigid_device_heave_period(eq, ds) -> float | None:
     mass = device.float_body.mass + device.cylinder.mass
     c33 = device.water.rho_g * np.pi * (device.float_body.tan_alpha * eq.draught) ** 2
     return rigid_heave_natural_period(ds, mass, c33)
+
+
+# --- Froude-scaled databases ------------------------------------------------------------
+
+#: Version of the Froude scaling of a database (enters the scaled database's content hash).
+SCALING_CODE_VERSION = "bagwec-froude-1"
+
+
+def froude_scale_database(ds, eq, *, length_ratio: float, density_ratio: float):
+    """The Froude-scaled copy of a model-scale database (paper convention in and out).
+
+    With S the length ratio, r the density ratio (prototype / model) and g unchanged, in
+    dimensionless form A / (rho L^3), B / (rho L^3 omega) and X / (rho g L^2) are the same at
+    both scales at the same omega sqrt(L / g) (every basis mode is a unit displacement, m):
+
+    ==========================  ==========  ===============================================
+    variable                    unit        prototype / model
+    ==========================  ==========  ===============================================
+    omega                       rad/s       S^-0.5               (time ~ (L/g)^0.5)
+    period, wavelength, k       s, m, 1/m   S^0.5, S, S^-1       (k h kept: same k L)
+    added_mass, added_mass_inf  kg          r S^3                (rho L^3)
+    radiation_damping           kg/s        r S^2.5              (rho L^3 / T = rho g^0.5 L^2.5)
+    excitation, FK, diffraction N/m         r S^2                (rho g L^3 / L = rho g L^2)
+    bag_node_r, bag_node_z      m           S
+    rho, water_depth, g         -           r rho, S h, g
+    ==========================  ==========  ===============================================
+
+    Phases are unchanged (the same k x at the scaled points and frequencies).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The model-scale database (paper convention).
+    eq : bagwec.statics.chain.Equilibrium
+        The prototype's mean equilibrium (its device and case fill the attributes).
+    length_ratio, density_ratio : float
+        S and r.
+
+    Returns
+    -------
+    xarray.Dataset
+        The prototype database, paper convention; attrs ``scaled_from`` (the model's
+        content hash), ``froude_length_ratio``, ``froude_density_ratio``, a new
+        ``content_hash`` (`scaled_content_hash`).
+    """
+    if ds.attrs.get("time_convention") != PAPER_CONVENTION:
+        raise ValueError("froude_scale_database: expects the paper's convention "
+                         f"(time_convention = {ds.attrs.get('time_convention')!r})")
+    s, r = float(length_ratio), float(density_ratio)
+    factors = {"added_mass": r * s**3, "added_mass_inf": r * s**3,
+               "radiation_damping": r * s**2.5, "excitation_force": r * s**2,
+               "excitation_force_bem": r * s**2,
+               "Froude_Krylov_force": r * s**2, "diffraction_force": r * s**2,
+               "bag_node_r": s, "bag_node_z": s}
+    out = ds.copy(deep=True)
+    for name, factor in factors.items():
+        if name in out:
+            out[name] = out[name] * factor
+            out[name].attrs.update(ds[name].attrs)
+    coords = {"omega": s**-0.5, "freq": s**-0.5, "period": s**0.5, "wavenumber": 1 / s,
+              "wavelength": s, "water_depth": s, "rho": r}
+    out = out.assign_coords({name: out[name] * factor for name, factor in coords.items()
+                             if name in out.coords})
+    for name in coords:
+        if name in out.coords:
+            out[name].attrs.update(ds[name].attrs)
+    for key in [k for k in out.attrs if k.startswith(("device_", "case_", "equilibrium_"))]:
+        del out.attrs[key]
+    out.attrs.update(_equilibrium_inputs(eq))
+    model_key = str(ds.attrs.get("content_hash", ""))
+    out.attrs.update(
+        scaled_from=model_key,
+        scaled_from_path=str(ds.attrs.get("database_path", "")),
+        froude_length_ratio=s, froude_density_ratio=r,
+        scaling_code_version=SCALING_CODE_VERSION,
+        content_hash=scaled_content_hash(model_key, s, r),
+    )
+    if "mesh_panel_size" in out.attrs:
+        out.attrs["mesh_panel_size"] = float(out.attrs["mesh_panel_size"]) * s
+    return out
+
+
+def scaled_content_hash(model_key: str, length_ratio: float, density_ratio: float) -> str:
+    """SHA-256 of a scaled database: the model's content hash, S, r, the scaling version."""
+    payload = {"scaled_from": model_key, "length_ratio": float(length_ratio).hex(),
+               "density_ratio": float(density_ratio).hex(), "code": SCALING_CODE_VERSION}
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
+
+
+def scaled_database(model_ds, eq, *, length_ratio: float, density_ratio: float,
+                    cache_dir=None):
+    """The Froude-scaled database of a prototype, from the cache or scaled now and cached.
+
+    The file is ``<cache_dir>/hydro_<case>_scaled_<hash12>.nc`` (``cache_dir`` default
+    ``bagwec.config.paths.cache_dir("hydro")``), reused when its content hash
+    (`scaled_content_hash`) matches; a corrupt one is moved aside and rewritten.
+
+    Returns
+    -------
+    xarray.Dataset
+        Paper convention; ``attrs['database_origin']`` "scaled", ``attrs['database_path']``
+        the cached file, ``attrs['scaled_from_path']`` the model's database.
+    """
+    key = scaled_content_hash(str(model_ds.attrs.get("content_hash", "")), length_ratio,
+                              density_ratio)
+    name = getattr(getattr(eq, "case", None), "name", "device")
+    folder = paths.cache_dir("hydro") if cache_dir is None else Path(cache_dir)
+    path = folder / f"hydro_{name}_scaled_{key[:12]}.nc"
+    if path.exists():
+        try:
+            cached = load_database(path)
+            check_database(cached, path, require=COEFFICIENT_VARIABLES)
+        except CorruptDatabaseError as exc:
+            cached = None
+            _move_aside(path, exc)
+        if cached is not None and cached.attrs.get("content_hash") == key:
+            cached.attrs.update(database_path=str(path), from_cache=1,
+                                database_origin="scaled")
+            return cached
+    out = froude_scale_database(model_ds, eq, length_ratio=length_ratio,
+                                density_ratio=density_ratio)
+    paths.writable_cache_dir(folder)
+    stored = out.copy()
+    for var in COMPLEX_VARIABLES:
+        if var in stored:
+            stored[var] = np.conj(stored[var])
+            stored[var].attrs.update(out[var].attrs)
+    stored.attrs["time_convention"] = CAPYTAINE_CONVENTION
+    for k in ("database_path", "from_cache", "database_origin"):
+        stored.attrs.pop(k, None)
+    save_database(stored, path)
+    out.attrs.update(database_path=str(path), from_cache=0, database_origin="scaled")
+    return out
+
+
+def froude_bem_options(length_ratio: float) -> dict:
+    """BEM options of a direct solve of a Froude-scaled device (S = ``length_ratio``).
+
+    The defaults of `load_or_compute` are the tank model's: frequencies 0.3-14 rad/s
+    (`default_omegas`) and panels of `bagwec.hydro.mesh.DEFAULT_PANEL_SIZE` = 0.04 m. The
+    prototype's equivalents are ``omegas`` = default_omegas() / S^0.5 and ``panel_size`` x S
+    (the same mesh, scaled, and the same k h), so a direct prototype BEM solves the model's
+    discrete problem at full scale.
+    """
+    s = float(length_ratio)
+    return {"omegas": default_omegas() / s**0.5, "panel_size": bmesh.DEFAULT_PANEL_SIZE * s}

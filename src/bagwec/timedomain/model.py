@@ -49,9 +49,12 @@ Phi_f^T M with the M-normalised fast modes Phi_f (constraint G dq = 0 built in).
 M-orthogonality C_f phi = 0 for every slow mode, so the heave and breathing modes are
 untouched; the forced response at w picks up a relative damping force of order
 2 zeta w / w_i < 0.5 % in the fast-mode components only. zeta = 0 recovers the undamped
-model (the linearisation check runs both). At rest with p1 = P and lambda = H
-the right-hand side is exactly the stationarity of the static Lagrangian (statics eq (d)),
-so the static equilibrium is a fixed point to round-off.
+model (the linearisation check runs both). Neither zeta nor w_cut is a measured fabric
+property: what they decide (largest valid amplitude, power at amplitude, the share of the
+energy they dissipate, also in every run report) is measured by
+``scripts/fabric_damping_sweep.py`` (README, Nonlinear time-domain model). At rest with
+p1 = P and lambda = H the right-hand side is exactly the stationarity of the static
+Lagrangian (statics eq (d)), so the static equilibrium is a fixed point to round-off.
 
 The linear system (4), (2) is solved in closed form: M0 = M_f e_d e_d^T + T0^T A_inf T0 is
 constant and SPD, so its numeric Cholesky factor enters the expressions as constants
@@ -306,8 +309,8 @@ def _fabric_damping_matrix(ca, x, n_q, scale, f_mech, g_c, lam0, p, p_value, m0,
 
 def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, *,
                 equilibrium: Equilibrium | None = None, pto_law: str | None = None,
-                pto_quadratic: float = 0.0, constraint_rate: float = 20.0,
-                fabric_damping: float = 0.05, cutoff_omega: float = 60.0,
+                pto_quadratic: float = 0.0, constraint_rate: float | None = None,
+                fabric_damping: float = 0.05, cutoff_omega: float | None = None,
                 stretch_tolerance: float = 1e-3) -> BagModel:
     """Build the nonlinear model of one case (equations (1)-(5) of the module docstring).
 
@@ -322,21 +325,29 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
     pto_law : {"linear", "quadratic"}, optional
         Default ``device.pto.law``. "quadratic" uses ``pto_quadratic`` K [Pa s2/m6]
         (R Q + K Q|Q| = dp); it is a parameter, so it can also be set per run.
-    constraint_rate : float
-        Baumgarte rate w_c of eq (2) [rad/s] (default parameter value).
+    constraint_rate : float, optional
+        Baumgarte rate w_c of eq (2) [rad/s] (default parameter value): default 20 rad/s for
+        the tank model, Froude-scaled, 20 / sqrt(`bagwec.statics.chain.length_ratio`).
     fabric_damping : float
         Modal damping ratio zeta of the bag's fast shape modes (default parameter value) [-].
-    cutoff_omega : float
-        Modes of the linearised undamped model above this get the fabric damping [rad/s].
+    cutoff_omega : float, optional
+        Modes of the linearised undamped model above this get the fabric damping [rad/s];
+        default 60 rad/s for the tank model, Froude-scaled like ``constraint_rate``.
     stretch_tolerance : float
         The tendon counts as fully stretched when its chord exceeds (1 - tol) L [-].
     """
     import casadi as ca
 
+    from bagwec.statics.chain import length_ratio
     from bagwec.statics.trajectory import solve_case
 
     if not case.inflated:
         raise ValueError(f"case {case.name}: bag_volume = 0: the model needs an inflated bag")
+    froude_rate = length_ratio(device) ** -0.5  # 1 for the tank model
+    if constraint_rate is None:
+        constraint_rate = 20.0 * froude_rate
+    if cutoff_omega is None:
+        cutoff_omega = 60.0 * froude_rate
     law = device.pto.law if pto_law is None else pto_law
     if law not in ("linear", "quadratic"):
         raise ValueError(f"pto_law = {law!r}: must be 'linear' or 'quadratic'")
@@ -444,7 +455,7 @@ def build_model(device: Device, case: Case, hydro: Hydrodynamics | None = None, 
         pto_conductance=0.0 if math.isinf(case.pto_resistance(device))
         else 1.0 / case.pto_resistance(device),
         pto_quadratic=float(pto_quadratic) if law == "quadratic" else 0.0,
-        v1_extra=air.pipe_air_volume + case.tanks_v1 * air.tank_volume,
+        v1_extra=air.pipe_air_volume + case.tanks_v1 * air.v1_tank,
         v2=case.v2_mean(device), wave_amplitude=0.0, wave_omega=2 * math.pi, wave_phase=0.0,
         ramp_duration=0.0, t_offset=0.0, fabric_damping=fabric_damping,
         constraint_rate=constraint_rate)

@@ -42,7 +42,7 @@ use that one in the mass matrix.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -51,8 +51,8 @@ from bagwec.timedomain import vectorfit as vf
 __all__ = [
     "fourier_integral_linear", "impulse_response", "damping_from_impulse_response",
     "added_mass_from_impulse_response", "StateSpace", "RadiationStateSpace", "FitReport",
-    "RadiationFit", "fit_radiation", "fit_database", "relative_error", "passivity_check",
-    "wave_band",
+    "RadiationFit", "fit_radiation", "fit_database", "froude_scale_fit", "relative_error",
+    "passivity_check", "wave_band", "tail_coefficients",
 ]
 
 
@@ -120,7 +120,7 @@ def fourier_integral_linear(x, f, t, kind: str = "cos") -> np.ndarray:
     return out.reshape((t.size,) + f.shape[1:])
 
 
-def _tail_coefficients(omega: np.ndarray, damping: np.ndarray, fraction: float = 0.15):
+def tail_coefficients(omega: np.ndarray, damping: np.ndarray, fraction: float = 0.15):
     """c2, c4 of B(w) ~ c2 / w^2 + c4 / w^4, least squares on the last `fraction` of points."""
     m = max(3, int(np.ceil(fraction * omega.size)))
     w = omega[-m:]
@@ -185,7 +185,7 @@ def impulse_response(omega, damping, t, *, tail: str = "asymptotic"):
     k = fourier_integral_linear(w, b, t, "cos")
     share = 0.0
     if tail == "asymptotic":
-        c2, c4 = _tail_coefficients(omega, damping)
+        c2, c4 = tail_coefficients(omega, damping)
         tail_k = (np.multiply.outer(_tail_integral(omega[-1], 2.0, t), c2)
                   + np.multiply.outer(_tail_integral(omega[-1], 4.0, t), c4))
         share = float(np.linalg.norm(tail_k[0]) / max(np.linalg.norm(k[0] + tail_k[0]), 1e-300))
@@ -369,6 +369,36 @@ class RadiationFit:
     omega: np.ndarray
     added_mass: np.ndarray
     damping: np.ndarray
+    #: Modes of the database left out of the fit, each (name, reason).
+    dropped: tuple = ()
+
+    def fitted_coefficients(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        """A_fit(w) = A_inf,fit - Im K_fit(iw) / w... precisely: from K(iw) = B(w) + i w (A(w)
+        - A_inf), B_fit = Re K_fit(iw) and A_fit = A_inf,fit + Im K_fit(iw) / w on the fitted
+        modes, shape (n_w, n, n) each: the added mass and damping the time-domain models
+        realise."""
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        k = self.state_space.transfer(w)
+        a_inf = np.asarray(self.state_space.added_mass_inf, dtype=float)
+        return a_inf[None] + np.imag(k) / w[:, None, None], np.real(k)
+
+    def entry_errors(self, band=None) -> dict:
+        """The fit judged entry by entry over the band (default `report.band`).
+
+        For every mode pair (i, j): size_ij = max_w |K_ij(iw)| of the data (with the fit's
+        A_inf) and error_ij = max_w |K_fit,ij - K_ij| / size_ij, each entry by its own size,
+        not the matrix's. Returns ``size`` and ``error`` (n, n) arrays and ``dofs``.
+        """
+        lo, hi = self.report.band if band is None else band
+        sel = (self.omega >= lo * (1 - 1e-9)) & (self.omega <= hi * (1 + 1e-9))
+        w = self.omega[sel]
+        a_inf = np.asarray(self.state_space.added_mass_inf, dtype=float)
+        k_ref = self.damping[sel] + 1j * w[:, None, None] * (self.added_mass[sel] - a_inf)
+        k_fit = self.state_space.transfer(w)
+        size = np.max(np.abs(k_ref), axis=0)
+        diff = np.max(np.abs(k_fit - k_ref), axis=0)
+        error = np.divide(diff, size, out=np.zeros_like(diff), where=size > 0)
+        return {"size": size, "error": error, "dofs": tuple(self.state_space.dofs)}
 
 
 def relative_error(k_fit: np.ndarray, k_ref: np.ndarray) -> np.ndarray:
@@ -577,6 +607,14 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
         Relative threshold for dropping modes [-].
     **kwargs
         Passed to `fit_radiation`.
+
+    A Froude-scaled database (attributes ``froude_length_ratio`` S and
+    ``froude_density_ratio`` r, `bagwec.hydro.bem.froude_scale_database`) is fitted in the
+    units of the model it was scaled from and the fit is scaled back (`froude_scale_fit`;
+    ``band`` is taken at full scale): the fit's least-squares and passivity steps have
+    absolute tolerances, so a direct fit of the scaled numbers differs from the model's by
+    about 1e-5 of K, and the prototype's time-domain model would not be the exact Froude
+    image of the model's.
     """
     a = ds["added_mass"].transpose("omega", "influenced_dof", "radiating_dof").values
     b = ds["radiation_damping"].transpose("omega", "influenced_dof", "radiating_dof").values
@@ -584,11 +622,69 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
     if "added_mass_inf" in ds:
         a_inf = ds["added_mass_inf"].transpose("influenced_dof", "radiating_dof").values
     names = [str(v) for v in ds["radiating_dof"].values]
+    dropped = ()
     if transform is None:
         diag = np.max(np.abs(np.diagonal(a, axis1=1, axis2=2)), axis=0)
         keep = np.nonzero(diag >= drop_negligible * diag.max())[0]
+        kept = set(keep.tolist())
+        dropped = tuple(
+            (names[i], f"added-mass diagonal max_w |A_ii| = {diag[i]:.3g} is below "
+                       f"{drop_negligible:g} of the largest ({diag.max():.3g}): it carries no "
+                       "radiation")
+            for i in range(len(names)) if i not in kept)
         a, b = a[:, keep][:, :, keep], b[:, keep][:, :, keep]
         a_inf = None if a_inf is None else a_inf[np.ix_(keep, keep)]
         dofs = [names[i] for i in keep]
-    return fit_radiation(ds["omega"].values, a, b, a_inf, transform=transform, dofs=dofs,
-                         **kwargs)
+    omega = ds["omega"].values
+    if transform is None and "froude_length_ratio" in ds.attrs:
+        s_len = float(ds.attrs["froude_length_ratio"])
+        r_rho = float(ds.attrs.get("froude_density_ratio", 1.0))
+        mass, damp = r_rho * s_len**3, r_rho * s_len**2.5
+        if kwargs.get("band") is not None:
+            kwargs["band"] = tuple(float(w) * s_len**0.5 for w in kwargs["band"])
+        fit = fit_radiation(omega * s_len**0.5, a / mass, b / damp,
+                            None if a_inf is None else a_inf / mass, dofs=dofs, **kwargs)
+        fit = froude_scale_fit(fit, length_ratio=s_len, density_ratio=r_rho)
+    else:
+        fit = fit_radiation(omega, a, b, a_inf, transform=transform, dofs=dofs, **kwargs)
+    return replace(fit, dropped=dropped) if dropped else fit
+
+
+def froude_scale_fit(fit: RadiationFit, *, length_ratio: float,
+                     density_ratio: float) -> RadiationFit:
+    """The Froude image of a radiation fit: K_p(i w / S^0.5) = r S^2.5 K_m(i w).
+
+    With K(iw) = B(w) + i w (A(w) - A_inf) [kg/s] ~ rho L^2.5 g^0.5 and the sections
+    G_k(iw) = i w / (beta_k - w^2 + i alpha_k w), P_k = beta_k / (beta_k - w^2 + i alpha_k w):
+    alpha_k x S^-0.5, beta_k x S^-1 (so P_k is unchanged and G_k x S^0.5 at the scaled
+    frequency), Gamma_k x r S^2, M_k (dc) x r S^2.5, A_inf x r S^3. In the realisation
+    (x1' = x2, x2' = -beta x1 - alpha x2 + V^T q', mu = V (beta M x1 + Gamma x2)) the
+    -beta and -alpha blocks of ``a`` take those factors, ``b`` is unchanged and the x1 and
+    x2 columns of ``c`` take r S^1.5 and r S^2.
+
+    Parameters
+    ----------
+    fit : RadiationFit
+        A fit of the model-scale database (e.g. `fit_database`).
+    length_ratio, density_ratio : float
+        S and r = rho_prototype / rho_model.
+    """
+    s, r = float(length_ratio), float(density_ratio)
+    ss = fit.state_space
+    a, c = np.array(ss.a, dtype=float), np.array(ss.c, dtype=float)
+    rank = fit.report.subspace_rank
+    for k in range(ss.alpha.size):
+        i = 2 * rank * k
+        lower = slice(i + rank, i + 2 * rank)
+        a[lower, i:i + rank] /= s
+        a[lower, i + rank:i + 2 * rank] /= s**0.5
+        c[:, i:i + rank] *= r * s**1.5
+        c[:, i + rank:i + 2 * rank] *= r * s**2
+    scaled = RadiationStateSpace(a=a, b=np.array(ss.b, dtype=float), c=c,
+                                 added_mass_inf=np.asarray(ss.added_mass_inf) * r * s**3,
+                                 alpha=ss.alpha / s**0.5, beta=ss.beta / s,
+                                 gamma=ss.gamma * r * s**2, dc=ss.dc * r * s**2.5,
+                                 dofs=ss.dofs)
+    report = replace(fit.report, band=tuple(float(w) / s**0.5 for w in fit.report.band))
+    return RadiationFit(state_space=scaled, report=report, omega=fit.omega / s**0.5,
+                        added_mass=fit.added_mass * r * s**3, damping=fit.damping * r * s**2.5)

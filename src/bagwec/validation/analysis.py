@@ -36,7 +36,7 @@ import numpy as np
 
 __all__ = ["LinearTransfer", "linear_transfer", "Comparison", "component_amplitudes",
            "harmonic_fit", "analyse_irregular", "analyse_regular", "analyse_calm",
-           "compare", "wrap_phase", "RESPONSE_NAMES"]
+           "compare", "wrap_phase", "energy_budget", "RESPONSE_NAMES"]
 
 #: Outputs compared by amplitude and phase: name -> (label, unit of the RAO).
 RESPONSE_NAMES = {"z_top": ("top heave (float)", "m/m"),
@@ -92,6 +92,51 @@ def linear_transfer(linear, omegas) -> LinearTransfer:
                           power=np.asarray(sol["power"], dtype=float), excitation=excitation)
 
 
+def fit_response_errors(linear, fit, omegas) -> dict:
+    """The radiation fit judged where it matters: the frequency model with the fitted A, B.
+
+    Solves the linear model Y x = F (`bagwec.frequency.linear.solve`) twice at ``omegas``
+    [rad/s]: with the BEM's A(w), B(w) and with the fit's (`RadiationFit.fitted_coefficients`:
+    B_fit = Re K_fit, A_fit = A_inf,fit + Im K_fit / w, which is what the time-domain models
+    realise; entries of modes the fit dropped keep the BEM's), the same X. For every output
+    the largest difference over ``omegas`` relative to that output's own peak: ``z_top``,
+    ``z_bottom`` [m/m], ``p1``, ``p2`` [Pa/m], ``tension`` (the worst element, each element
+    by its own peak), and ``power`` [W/m2].
+
+    Returns
+    -------
+    dict
+        output name -> relative error [-].
+    """
+    from dataclasses import replace
+
+    from bagwec.frequency.linear import solve
+
+    w = np.atleast_1d(np.asarray(omegas, dtype=float))
+    coefficients = linear.coefficients
+    added_mass, damping, excitation = coefficients.at(w)
+    names = list(coefficients.mode_names)
+    index = [names.index(d) for d in fit.state_space.dofs]
+    a_fit, b_fit = fit.fitted_coefficients(w)
+    a_mixed, b_mixed = added_mass.copy(), damping.copy()
+    a_mixed[np.ix_(range(w.size), index, index)] = a_fit
+    b_mixed[np.ix_(range(w.size), index, index)] = b_fit
+    bem = solve(linear.model, replace(coefficients, omega=w, added_mass=added_mass,
+                                      damping=damping, excitation=excitation), w)
+    fitted = solve(linear.model, replace(coefficients, omega=w, added_mass=a_mixed,
+                                         damping=b_mixed, excitation=excitation), w)
+
+    def rel(key, column=None):
+        ref, got = np.asarray(bem[key]), np.asarray(fitted[key])
+        if column is not None:
+            ref, got = ref[:, column], got[:, column]
+        peak = np.max(np.abs(ref), axis=0)
+        return float(np.max(np.max(np.abs(got - ref), axis=0) / peak))
+
+    return {"z_top": rel("xi", 0), "z_bottom": rel("xi", 1), "p1": rel("p1"),
+            "p2": rel("p2"), "tension": rel("tension"), "power": rel("power")}
+
+
 def wrap_phase(angle):
     """Angle wrapped to (-pi, pi] [rad]."""
     return np.angle(np.exp(1j * np.asarray(angle)))
@@ -105,6 +150,36 @@ def window_indices(time: np.ndarray, window: float) -> slice:
         raise ValueError(f"window = {window!r} s: longer than the run "
                          f"({time[-1] - time[0]:.4g} s)")
     return slice(time.size - 1 - n, time.size - 1)
+
+
+def energy_budget(time: np.ndarray, pto_power: np.ndarray, damping_power: np.ndarray,
+                  window: float) -> dict:
+    """Energy absorbed by the PTO and dissipated by the fabric damping over the last window.
+
+    The fabric damping of the nonlinear model (`bagwec.timedomain.model`, eq (4): the force
+    zeta C_f qd on the bag's fast shape modes) dissipates the power zeta qd^T C_f qd >= 0
+    (the output ``damping_power``). Over the window W (the samples of `window_indices`, the
+    same as the mean powers; exact for a W-periodic response)
+
+        E_PTO = int_W (p1 - p2) Q dt,   E_fabric = int_W zeta qd^T C_f qd dt   [J],
+
+    and the share E_fabric / E_PTO [-] says how much of the result the fabric damping (a
+    numerical regularisation, not a measured loss) decides.
+
+    Returns
+    -------
+    dict
+        ``window_s`` [s], ``pto_energy_J``, ``fabric_damping_energy_J`` [J],
+        ``fabric_damping_share`` [-] (None when the PTO absorbed no energy, e.g. calm water).
+    """
+    time = np.asarray(time, dtype=float)
+    sl = window_indices(time, window)
+    dt = float(time[1] - time[0])
+    e_pto = float(np.sum(np.asarray(pto_power)[sl]) * dt)
+    e_fabric = float(np.sum(np.asarray(damping_power)[sl]) * dt)
+    share = e_fabric / e_pto if e_pto > 0 else None
+    return {"window_s": (sl.stop - sl.start) * dt, "pto_energy_J": e_pto,
+            "fabric_damping_energy_J": e_fabric, "fabric_damping_share": share}
 
 
 def component_amplitudes(time: np.ndarray, values: np.ndarray, omega: np.ndarray) -> np.ndarray:
