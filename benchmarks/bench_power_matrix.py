@@ -1,10 +1,11 @@
 """Benchmark: throughput of ``bagwec power-matrix`` on this machine, 1 and 2 workers.
 
 The matrix of the issue: 12 Hm0 x 13 Te cells, 3 seeds, 20 minutes of full-scale time per
-run. On the prototype scenario (scenarios/prototype_M.toml, if it exists) that is a window
-of 1200 s; on the model-scale case M it is the Froude-equivalent 1200 / sqrt(25) = 240 s
-(scale 1:25), on the grid Hm0 = 1..12 cm, Te = 0.8..2.0 s (0.25..3 m and 4..10 s at full
-scale). Each executor (a process pool of 1 and of 2 workers) computes the same cells into
+run. On the prototype scenario (scenarios/prototype_M.toml, if it exists; its [scale]
+factor S) that is a window of 1200 s on the grid S x (1..12 cm) and sqrt(S) x (0.8..2.0 s);
+on the model-scale case M (``--model-scale``, or no prototype) it is the Froude-equivalent
+1200 / sqrt(25) = 240 s (scale 1:25) on Hm0 = 1..12 cm, Te = 0.8..2.0 s.
+Each executor (a process pool of 1 and of 2 workers) computes the same cells into
 its own fresh folder; the script prints the wall time, the runs and cells per minute and
 the speed-up of 2 workers over 1 (goal >= 1.8).
 
@@ -19,8 +20,10 @@ import argparse
 import json
 import math
 import os
+import sys
 import tempfile
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -35,8 +38,8 @@ N_HM0, N_TE, SEEDS = 12, 13, 3
 
 def setup():
     prototype = ROOT / "scenarios" / "prototype_M.toml"
-    if prototype.exists():
-        scale = MODEL_SCALE
+    if prototype.exists() and "--model-scale" not in sys.argv:
+        scale = float(tomllib.loads(prototype.read_text())["scale"]["factor"])
         return prototype, scale, FULL_SCALE_WINDOW
     return ROOT / "scenarios" / "case_M.toml", 1.0, FULL_SCALE_WINDOW / math.sqrt(MODEL_SCALE)
 
@@ -46,6 +49,9 @@ def main() -> None:
     parser.add_argument("--subset", default=None, metavar="AxB",
                         help="compute a sub-grid of A x B cells of the 12 x 13 and extrapolate")
     parser.add_argument("--workers", default="1,2", help="pool sizes to time (default 1,2)")
+    parser.add_argument("--model-scale", action="store_true",
+                        help="case M at model scale (240 s windows) even if the prototype "
+                        "scenario exists")
     args = parser.parse_args()
     scenario, scale, window = setup()
     hm0 = scale * np.linspace(0.01, 0.12, N_HM0)
@@ -56,7 +62,8 @@ def main() -> None:
         te = te[np.linspace(0, N_TE - 1, b).round().astype(int)]
     n_cells = hm0.size * te.size
     print(f"scenario {scenario.name}: {N_HM0} x {N_TE} cells x {SEEDS} seeds, window "
-          f"{window:g} s per run (20 min full scale{', Froude 1:25' if scale == 1 else ''}); "
+          f"{window:g} s per run (20 min full scale{', Froude 1:25' if scale == 1 else ''}; "
+          f"grid scaled by {scale:g}); "
           + (f"SUBSET of {hm0.size} x {te.size} = {n_cells} cells, figures for the 156 cells "
              "EXTRAPOLATED from its cells per minute" if args.subset is not None
              else "the whole matrix"))
