@@ -136,3 +136,23 @@ def test_v1_tank_volume_round_trips_through_a_device_file(tmp_path):
     plain = load_device(SCENARIOS / "device.toml")
     assert plain.air.v1_tank_volume is None and plain.air.v1_tank == plain.air.tank_volume
     assert "v1_tank_volume_L" not in dump_device_toml(plain)
+
+
+def test_run_numbers_are_checked_at_the_device_scale():
+    """`check_simulation` Froude-scales its time ranges: an output interval of 0.51 s (what
+    `bagwec power-matrix` chose for the 1:20 prototype at Te 17.5 s) is refused at tank scale
+    (at most 0.5 s) and accepted at S = 20 (at most 0.5 x 20^0.5 = 2.24 s); before the fix the
+    prototype's matrix stopped with '--dt = 0.510204: must be a number in [0.001, 0.5]'."""
+    import pytest
+
+    from bagwec.config.runspec import check_simulation
+    from bagwec.config.scenario import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"--dt = 0.51: must be a number in \[0.001, 0.5\]"):
+        check_simulation(duration=1200.0, dt=0.51, rtol=1e-4, atol=1e-7, option="--")
+    check_simulation(duration=1200.0, dt=0.51, rtol=1e-4, atol=1e-7, option="--",
+                     length_scale=20.0)
+    with pytest.raises(ScenarioError,
+                       match=r"--dt = 2.3: must be a number in \[0.00447214, 2.23607\]"):
+        check_simulation(duration=1200.0, dt=2.3, rtol=1e-4, atol=1e-7, option="--",
+                         length_scale=20.0)

@@ -258,7 +258,8 @@ def _check(where: str, key: str, value, spec):
     return int(value) if kind == "int" else float(value)
 
 
-def check_simulation(*, duration, dt, rtol, atol, option: str = "") -> None:
+def check_simulation(*, duration, dt, rtol, atol, option: str = "",
+                     length_scale: float = 1.0) -> None:
     """Check the numbers of one time-domain run against `SIMULATE_KEYS` and `MAX_SAMPLES`.
 
     Parameters
@@ -269,6 +270,9 @@ def check_simulation(*, duration, dt, rtol, atol, option: str = "") -> None:
         CVODES tolerances.
     option : str
         Prefix of the names in the messages: ``"--"`` for the command line's options.
+    length_scale : float
+        Froude length ratio S of the device to the tank model: the time ranges are
+        Froude-scaled (`froude_spec`, times x S^0.5), as the scenario's own are.
 
     Raises
     ------
@@ -277,7 +281,7 @@ def check_simulation(*, duration, dt, rtol, atol, option: str = "") -> None:
     """
     values = {"duration": duration, "dt": dt, "rtol": rtol, "atol": atol}
     for key, value in values.items():
-        kind, lo, hi, unit, meaning = SIMULATE_KEYS[key]
+        kind, lo, hi, unit, meaning = froude_spec(SIMULATE_KEYS[key], length_scale)
         ok = (not isinstance(value, bool) and isinstance(value, Real)
               and math.isfinite(value) and lo <= value <= hi)
         if not ok:

@@ -503,7 +503,9 @@ def power_matrix(scenario_path, *, hm0, te, out, spectrum: str = "jonswap",
         window = settings.window
     rtol = RTOL if rtol is None else rtol
     atol = ATOL if atol is None else atol
-    check_simulation(duration=window, dt=min(window, 0.5), rtol=rtol, atol=atol, option="--")
+    size = scenario.length_scale
+    check_simulation(duration=window, dt=min(window, 0.5 * size**0.5), rtol=rtol, atol=atol,
+                     option="--", length_scale=size)
     case = assemble(scenario)
     if not case.case.inflated:
         raise ValueError(f"{scenario.path}: case {case.name} is a deflated bag: no "
@@ -526,7 +528,7 @@ def power_matrix(scenario_path, *, hm0, te, out, spectrum: str = "jonswap",
     for t in te:  # every run's numbers, before any work
         task = job.task(float(hm0[0]), float(t), 1)
         check_simulation(duration=task["transient"] + window, dt=task["dt"], rtol=rtol,
-                         atol=atol, option="--")
+                         atol=atol, option="--", length_scale=size)
     if scatter is not None and stream is not None and scatter.spectrum not in (None, spectrum):
         print(f"power-matrix: warning: {scatter.path} converts its periods to Te for the "
               f"{scatter.spectrum} spectrum, this matrix uses {spectrum}", file=stream)

@@ -100,7 +100,8 @@ def simulate_case(case: CaseAssembly, sea: SeaState, *, duration: float, dt: flo
                          "(bagwec.workflow.case.assemble)")
     if not isinstance(sea, SeaState):
         raise ValueError(f"sea: {type(sea).__name__}: must be a bagwec.config.runspec.SeaState")
-    check_simulation(duration=duration, dt=dt, rtol=rtol, atol=atol, option=option)
+    check_simulation(duration=duration, dt=dt, rtol=rtol, atol=atol, option=option,
+                     length_scale=case.scenario.length_scale)
     if out is not None:
         writable_file(out, f"{option}out")
     model = case.nonlinear
