@@ -145,12 +145,13 @@ def test_export_fmu_force_exports_with_a_warning(tmp_path, monkeypatch, capsys):
 
     monkeypatch.setattr(export, "export_fmu", stand_in)
     path = write_scenario(tmp_path, "unstable.toml", replace=[('"1+3"', '"20+3"')])
-    with pytest.warns(export.UnstableEquilibriumWarning, match=r"statically unstable .* "
-                      r"exported anyway \(force\)"):
-        status = main(["export-fmu", str(path), "-o", str(tmp_path / "u.fmu"), "--hydro",
-                       "synthetic", "--force", "--json"])
+    status = main(["export-fmu", str(path), "-o", str(tmp_path / "u.fmu"), "--hydro",
+                   "synthetic", "--force", "--json"])
     assert status == 0 and len(calls) == 1
-    summary = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    assert re.search(r"^bagwec: warning: .*statically unstable .* exported anyway \(force\) "
+                     r"\(UnstableEquilibriumWarning\)$", captured.err, re.MULTILINE), captured.err
+    summary = json.loads(captured.out)
     assert summary["static_stiffness_min_N_per_m"] == pytest.approx(-10.158, abs=1e-3)
     from bagwec.workflow.case import assemble
 
@@ -303,3 +304,28 @@ def test_plot_options_write_the_file_they_print(command, argv, tmp_path, capsys)
     assert main([command, scenario, *argv, "--plot", str(folder / "fig")]) == 0
     assert f"figure: {folder / 'fig.png'}\n" in capsys.readouterr().out
     assert [p.name for p in folder.iterdir()] == ["fig.png"]
+
+
+def test_warnings_print_as_bagwec_warnings(tmp_path, monkeypatch, capsys):
+    """A warning on the way (here a corrupt cached database moved aside) prints as
+    ``bagwec: warning: ...`` with its category, not in Python's file:line format (before:
+    ``.../workflow/case.py:230: CorruptDatabaseWarning: ...``); ``--debug`` keeps Python's."""
+    from bagwec.cli.main import main
+    from bagwec.hydro import bem
+    from tests.conftest import scenario_path, solve_equilibrium
+
+    monkeypatch.setenv("BAGWEC_CACHE_DIR", str(tmp_path / "cache"))
+    path = bem.cache_path(solve_equilibrium("M"))
+    for debug in (False, True):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(b"not a netCDF file")
+        argv = ["rao", str(scenario_path("M")), "--periods", "1:2:3", "--json"]
+        assert main(argv + (["--debug"] if debug else [])) == 0
+        err = capsys.readouterr().err
+        if debug:  # Python's own handler (under pytest: its recorder, not stderr)
+            assert "bagwec: warning" not in err
+            continue
+        lines = [line for line in err.splitlines() if "moved aside" in line]
+        assert len(lines) == 1, err
+        assert lines[0].startswith("bagwec: warning: database ")
+        assert lines[0].endswith("(CorruptDatabaseWarning)") and ".py:" not in err

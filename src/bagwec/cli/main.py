@@ -27,6 +27,7 @@ Every message is one line ``bagwec: error: ...`` on stderr and no traceback; the
 from __future__ import annotations
 
 import argparse
+import contextlib
 import errno
 import importlib
 import os
@@ -35,6 +36,7 @@ import signal
 import subprocess
 import sys
 import traceback
+import warnings
 
 from bagwec import __version__
 from bagwec.cli.commands import COMMANDS
@@ -238,8 +240,28 @@ def _interrupt(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (`EPILOG`: 0, 1, 2, 130 or 141)."""
-    with _SigintWatch() as sigint:
+    debug = "--debug" in (sys.argv[1:] if argv is None else argv)
+    with _SigintWatch() as sigint, command_line_warnings(debug):
         return _main(argv, sigint)
+
+
+@contextlib.contextmanager
+def command_line_warnings(debug: bool = False):
+    """Warnings shown as ``bagwec: warning: MESSAGE`` on stderr (with the category when it
+    is not a plain UserWarning), like the CLI's errors; with ``--debug`` Python's own
+    format (file and line). Each distinct warning once per command, as Python's default."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        stream = sys.stderr if file is None else file
+        kind = "" if category is UserWarning else f" ({category.__name__})"
+        try:
+            print(f"bagwec: warning: {message}{kind}", file=stream)
+        except (OSError, ValueError):  # a closed stream must not turn a warning into an error
+            pass
+
+    with warnings.catch_warnings():
+        if not debug:
+            warnings.showwarning = show
+        yield
 
 
 def _main(argv, sigint: _SigintWatch) -> int:

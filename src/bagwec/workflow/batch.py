@@ -187,7 +187,7 @@ def summary_rows(summaries) -> list[dict]:
             rows.append({"scenario": Path(s["scenario"]).name, "sea": "-", "status": "error",
                          "mean_power_W": None, "mean_power_linear_W": None,
                          "max_abs_z_top_m": None, "max_abs_z_bottom_m": None,
-                         "validation": s["error"].splitlines()[0][:80]})
+                         "validation": s["error"].splitlines()[0]})
             continue
         for sea in s["seas"]:
             status = sea["status"] if sea["limit"] is None else f"{sea['status']}: {sea['limit']}"
