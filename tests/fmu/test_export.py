@@ -65,8 +65,10 @@ def _parameters(model, excitation, mode, *, amplitude=0.0, period=1.5, ramp=0.0,
 
 
 #: the error tests of the C step (bagwec_step.c: BW_ETD_TOL, BW_ETD_LEVELS, BW_ETD_RTOL,
-#: BW_ENV_TAU, BW_ENV_FLOOR; bagwec.fmu.export.STEP_CONTROLLED_OUTPUTS and their targets)
+#: BW_ENV_TAU, BW_ENV_FLOOR, BW_ENV_DT, BW_ENV_PHASE; bagwec.fmu.export.STEP_CONTROLLED_OUTPUTS
+#: and their targets)
 ETD_TOL, ETD_LEVELS, ETD_RTOL, ENV_TAU, ENV_FLOOR = 4e-3, 5, 0.015, 10.0, 1e-6
+ENV_DT, ENV_PHASE = 0.1, 0.041421356237309505
 
 
 def _etd2_reference(model, p, u_of_t, stop, comm, step, *, x0=None, t_start=0.0,
@@ -75,10 +77,12 @@ def _etd2_reference(model, p, u_of_t, stop, comm, step, *, x0=None, t_start=0.0,
     input, t = 0), its phi functions from scipy's expm of the augmented matrix. Each full
     sub-step: the output error estimate C h (phi_3 - phi_2 / 2)(hL) D2 (D2 the second
     difference of N = f - L x over the previous, this and the next point) relative to
-    ETD_RTOL times each controlled output's target times its amplitude envelope sets 2^k
+    ETD_RTOL times each controlled output's target times its amplitude (half the sum of the
+    envelopes of its excursions above and below its equilibrium value, sampled from the
+    outputs on the full sub-step that reaches each k ENV_DT + ENV_PHASE) sets 2^k
     sub-steps; every (sub-)step is halved (down to 1/32) while max |x+ - a| (the embedded
     ETD1 estimate) exceeds ETD_TOL; outputs at the communication points t_start + k comm
-    (and the final state and the envelope, to carry into a next call: a new call has no
+    (and the final state and the envelopes, to carry into a next call: a new call has no
     history, as the C step after a change of the conductance)."""
     import casadi as ca
     import scipy.linalg as sl
@@ -100,7 +104,9 @@ def _etd2_reference(model, p, u_of_t, stop, comm, step, *, x0=None, t_start=0.0,
     x = x_eq.copy() if x0 is None else np.array(x0, dtype=float)
     n_sub = max(1, math.ceil(comm / step - 1e-9))
     phis = {}
-    state = {"env": np.zeros(len(rows)) if carry is None else np.array(carry), "hist": None}
+    y_eq = np.array(model.outputs(0.0, x_eq, u0, p)).ravel()[rows]
+    state = {"env": (np.zeros((2, len(rows))) if carry is None else np.array(carry)),
+             "hist": None}
 
     def phi(h):
         if h not in phis:
@@ -133,13 +139,17 @@ def _etd2_reference(model, p, u_of_t, stop, comm, step, *, x0=None, t_start=0.0,
     def full(t, x, h):
         xn, a, f0, f1, err = trial(t, x, h)
         _, phi2, phi3 = phi(h)
-        y = c_out @ (x - x_eq)
-        state["env"] = np.maximum(np.abs(y), state["env"] * math.exp(-h / ENV_TAU))
+        y = np.zeros(len(rows))
+        if math.floor((t + h - ENV_PHASE) / ENV_DT) > math.floor((t - ENV_PHASE) / ENV_DT):
+            y = np.array(model.outputs(t, x, u_of_t(t), p)).ravel()[rows] - y_eq
+        decay = math.exp(-h / ENV_TAU)
+        state["env"] = np.maximum(np.vstack([y, -y]), state["env"] * decay)
+        amplitude = 0.5 * (state["env"][0] + state["env"][1])
         levels, hist = 0, state["hist"]
         if hist is not None and abs(hist[0] + h - t) <= 1e-9 * (1 + abs(t)):
             d2 = (f1 - 2 * f0 + hist[2]) - jac @ (a - 2 * x + hist[1])
             e = c_out @ (h * (phi3 - 0.5 * phi2)) @ d2
-            ratio = np.max(np.abs(e) / (ETD_RTOL * target * np.maximum(state["env"], floor)))
+            ratio = np.max(np.abs(e) / (ETD_RTOL * target * np.maximum(amplitude, floor)))
             while levels < ETD_LEVELS and 4.0 ** levels < ratio:
                 levels += 1
         state["hist"] = (t, x.copy(), f0)

@@ -264,10 +264,11 @@ def test_accuracy_at_amplitude_against_model_exchange(built):  # noqa: F811
 # within 2 % of the amplitude, over the last four periods, communication step 0.025 s.
 
 #: largest regular-wave amplitude [m] at which Model Exchange runs valid to the end
-#: (benchmarks/fmu_accuracy.py, bisection to 2 mm: valid at it, invalid 1.25 mm above)
-A_MAX = {("U", 1.0): 0.1175, ("U", 1.4): 0.0975, ("U", 2.0): 0.1175,
-         ("M", 1.0): 0.11125, ("M", 1.4): 0.08625, ("M", 2.0): 0.1225,
-         ("L", 1.0): 0.09125, ("L", 1.4): 0.04375, ("L", 2.0): 0.07375}
+#: (benchmarks/fmu_accuracy.py, bisection to 2 mm: valid at it, invalid 1.25 mm above;
+#: measured again on 375d7f9: model.py and radiation.py changed since the former values)
+A_MAX = {("U", 1.0): 0.1175, ("U", 1.4): 0.0975, ("U", 2.0): 0.11625,
+         ("M", 1.0): 0.1125, ("M", 1.4): 0.0875, ("M", 2.0): 0.11875,
+         ("L", 1.0): 0.09375, ("L", 1.4): 0.04375, ("L", 2.0): 0.0725}
 
 
 def _accuracy_module():
@@ -322,7 +323,7 @@ def test_accuracy_at_90_percent_of_the_largest_valid_amplitude(case_fmus, case, 
     """Regular waves at 90 % of the largest amplitude at which Model Exchange runs valid
     (checked: invalid 2 mm above it). These passed before the output error test as well
     (689f398, except M T 1.4 s); the misses reported then (M 11 cm T 1.0 s, M 12 cm T 2.0 s,
-    L 7 cm T 2.0 s) lie above 90 % of the largest valid amplitude (10.0, 11.0, 6.6 cm)."""
+    L 7 cm T 2.0 s) lie above 90 % of the largest valid amplitude (10.1, 10.6, 6.5 cm)."""
     acc = _accuracy_module()
     a_max = A_MAX[case, period]
     stop = acc.duration(period)
@@ -332,10 +333,13 @@ def test_accuracy_at_90_percent_of_the_largest_valid_amplitude(case_fmus, case, 
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("period", [1.0, pytest.param(1.4, marks=_KNOWN_MISS), 2.0])
+@pytest.mark.parametrize("period", [1.0, 1.4, 2.0])
 def test_accuracy_small_wave_case_u(case_fmus, period):
-    """Case U, 1 cm: on main p1 3.3 % and tension 2.9 % off at T 1.0 s (the absolute test
-    on the scaled states missed the error of the small p1; the output test sees it)."""
+    """Case U, 1 cm: on 689f398 p1 3.3 % and tension 2.9 % off at T 1.0 s (the absolute
+    test on the scaled states missed the error of the small p1; the output test sees it);
+    on 375d7f9 z_float 1.44 % off at T 1.4 s (the output test's amplitude scale, the
+    envelope of the linearised outputs |C (x - x0)|, overstated the outputs; it is now half
+    the sum of the envelopes of the outputs' own excursions above and below equilibrium)."""
     _assert_accurate(_accuracy_module(), case_fmus["U"], 0.01, period)
 
 
@@ -354,3 +358,18 @@ def test_accuracy_under_pto_control_histories(case_fmus, history, amplitude):
     stop = acc.duration(period)
     control = acc.histories(period, round(8 * period / dt) * dt, stop, dt)[history]
     _assert_accurate(acc, case_fmus["M"], amplitude, period, control)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("history,amplitude", [("step up 1 -> 3", 0.01),
+                                               ("step down 1 -> 0.3", 0.0487)])
+def test_accuracy_under_pto_control_histories_case_u(case_fmus, history, amplitude):
+    """Case U, T 1.4 s, pto_control stepping up at 1 cm and down at half the largest valid
+    amplitude (4.87 cm). On 375d7f9 z_float was 1.06 % off (step up) and p1 2.33 %, tension
+    2.69 % (step down): the output test's amplitude scale, the envelope of the linearised
+    outputs |C (x - x0)|, overstated the outputs and loosened the test."""
+    acc = _accuracy_module()
+    period, dt = 1.4, 0.025
+    stop = acc.duration(period)
+    control = acc.histories(period, round(8 * period / dt) * dt, stop, dt)[history]
+    _assert_accurate(acc, case_fmus["U"], amplitude, period, control)

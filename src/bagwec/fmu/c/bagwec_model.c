@@ -147,11 +147,15 @@ int bw_model_jacobian(bw_model *m, double g, double *jac) {
     return bw_all_finite(jac, (size_t)BW_NX * BW_NX) ? 0 : -1;
 }
 
-int bw_model_output_jacobian(bw_model *m, double g, double *cols) {
+int bw_model_output_jacobian(bw_model *m, double g, double *cols, double *y_eq) {
     static const double zero_u[BW_NU] = {0}, zero_p[BW_NP] = {0};
     double dx[BW_NX], dy[BW_NY], t = 0.0, g_now = m->p[BW_IP_PTO];
     int j, k;
     m->p[BW_IP_PTO] = g;
+    m->arg[0] = &t; m->arg[1] = bw_x0; m->arg[2] = zero_u; m->arg[3] = m->p;
+    m->res[0] = dy;
+    bag_outputs(m->arg, m->res, m->iw, m->w, 0);
+    for (k = 0; k < BW_N_ERR_OUT; k++) y_eq[k] = dy[bw_err_out_index[k]];
     memset(dx, 0, sizeof(dx));
     memset(cols, 0, sizeof(double) * BW_NX * BW_NEP);
     for (j = 0; j < BW_NX; j++) {
@@ -165,6 +169,13 @@ int bw_model_output_jacobian(bw_model *m, double g, double *cols) {
     }
     m->p[BW_IP_PTO] = g_now;
     return bw_all_finite(cols, (size_t)BW_NX * BW_NEP) ? 0 : -1;
+}
+
+void bw_model_err_outputs(bw_model *m, double t, const double *x, double *y) {
+    int k;
+    make_input(m, t);
+    call_outputs(m, t, x);
+    for (k = 0; k < BW_N_ERR_OUT; k++) y[k] = m->y[bw_err_out_index[k]];
 }
 
 double bw_model_pto_conductance(const bw_model *m) { return m->p[BW_IP_PTO]; }
@@ -577,7 +588,7 @@ void bw_model_free_fmu_state(bw_model *m, void **state) {
  * the bw_fmu_state and an FNV-1a checksum of all that. Another FMU's state (GUID, sizes)
  * or a damaged buffer is refused with a message. */
 #define BW_SER_MAGIC 0x42575331u /* "BWS1" */
-#define BW_SER_VERSION 3u
+#define BW_SER_VERSION 4u
 #define BW_SER_GUID 64
 typedef struct {
     unsigned magic, version, tag;

@@ -50,9 +50,10 @@ typedef struct {
     double g_lin;        /* PTO conductance of the linearisation L in use (< 0: none yet) */
     /* the step's history (bagwec_step.c): state and right-hand side at the start of the last
      * full sub-step (time hist_t, size hist_h, conductance hist_g; hist_ok 0: none), and the
-     * amplitude envelope of the controlled outputs */
+     * envelopes of the controlled outputs' excursions above and below their equilibrium
+     * values (the amplitude scale is half their sum) */
     double hist_x[BW_NX], hist_f[BW_NX], hist_t, hist_h, hist_g;
-    double env[BW_N_ERR_OUT];
+    double env_hi[BW_N_ERR_OUT], env_lo[BW_N_ERR_OUT];
     int hist_ok;
     int terminated;
     int phase;
@@ -94,8 +95,9 @@ typedef struct {
     double hl[BW_NX * BW_NX], phi_work[BAGWEC_PHI_WORK(BW_NX)], phi_e[BW_NX * BW_NX],
         phi_1[BW_NX * BW_NX], phi_2[BW_NX * BW_NX], phi_3[BW_NX * BW_NX];
     /* C: Jacobian of the controlled outputs at the equilibrium (by columns, as ge) for the
-     * conductance jac_g, C x0, and the floor of each output's amplitude scale */
-    double cy[BW_NX * BW_NEP], cy_x0[BW_NEP], env_floor[BW_N_ERR_OUT];
+     * conductance jac_g, the outputs y_eq there, and the floor of each output's amplitude
+     * scale */
+    double cy[BW_NX * BW_NEP], y_eq[BW_NEP], env_floor[BW_N_ERR_OUT];
     double f0[BW_NX], f1[BW_NX], xa[BW_NXP], dx[BW_NXP];
 } bw_step_work;
 
@@ -189,8 +191,11 @@ void bw_model_rhs(bw_model *m, double t, const double *x, double *xdot);
  * (row-major BW_NX x BW_NX); 0, or -1 if not finite. */
 int bw_model_jacobian(bw_model *m, double g, double *jac);
 /* d y_k / d x at the static equilibrium with PTO conductance g, y_k the controlled outputs
- * (bw_err_out_index), by columns: cols[j BW_NEP + k]; 0, or -1 if not finite. */
-int bw_model_output_jacobian(bw_model *m, double g, double *cols);
+ * (bw_err_out_index), by columns: cols[j BW_NEP + k], and y_eq the outputs there; 0, or -1
+ * if not finite. */
+int bw_model_output_jacobian(bw_model *m, double g, double *cols, double *y_eq);
+/* The controlled outputs y_k (bw_err_out_index) at (t, x) with the inputs at t. */
+void bw_model_err_outputs(bw_model *m, double t, const double *x, double *y);
 /* The effective PTO conductance now and the nominal one (the parameter). */
 double bw_model_pto_conductance(const bw_model *m);
 double bw_model_nominal_pto_conductance(const bw_model *m);

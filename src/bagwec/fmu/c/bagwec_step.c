@@ -8,12 +8,18 @@
 #include "bagwec_solver.h"
 
 /* the output error test of full_step: tolerance relative to each controlled output's
- * amplitude envelope (time constant BW_ENV_TAU s, floor: the output's change for a change
- * of BW_ENV_FLOOR in the scaled states) */
+ * amplitude (envelopes of time constant BW_ENV_TAU s, sampled from the outputs on the full
+ * sub-step that reaches each time k BW_ENV_DT + BW_ENV_PHASE; floor: the output's change for
+ * a change of BW_ENV_FLOOR in the scaled states) */
 #ifndef BW_ETD_RTOL
 #define BW_ETD_RTOL 0.015
 #endif
 #define BW_ENV_TAU 10.0
+#define BW_ENV_DT 0.1
+/* the sampling times k BW_ENV_DT + BW_ENV_PHASE: the phase 0.1 (sqrt 2 - 1) s keeps them
+ * away from the communication points of any usual grid, so that an importer's rounding of
+ * the communication points (t_k summed or k dt) cannot move a sample to another sub-step */
+#define BW_ENV_PHASE 0.041421356237309505
 #define BW_ENV_FLOOR 1e-6
 
 /* the parameters changed since the matrices were made: forget L and the step matrices */
@@ -30,17 +36,13 @@ static void follow_epoch(bw_model *m) {
 static int linearise(bw_model *m, double g) {
     bw_step_work *w = &m->step;
     int rc = bw_model_jacobian(m, g, w->jac), k, j;
-    if (rc == 0) rc = bw_model_output_jacobian(m, g, w->cy);
-    for (k = 0; rc == 0 && k < BW_NEP; k++) {
+    if (rc == 0) rc = bw_model_output_jacobian(m, g, w->cy, w->y_eq);
+    for (k = 0; rc == 0 && k < BW_N_ERR_OUT; k++) {
         /* the amplitude scale of output k has a floor: its change for a change of
          * BW_ENV_FLOOR in every (order-one, scaled) state */
         double row = 0.0;
-        w->cy_x0[k] = 0.0;
-        for (j = 0; j < BW_NX; j++) {
-            row = fmax(row, fabs(w->cy[j * BW_NEP + k]));
-            w->cy_x0[k] += w->cy[j * BW_NEP + k] * bw_x0[j];
-        }
-        if (k < BW_N_ERR_OUT) w->env_floor[k] = BW_ENV_FLOOR * row;
+        for (j = 0; j < BW_NX; j++) row = fmax(row, fabs(w->cy[j * BW_NEP + k]));
+        w->env_floor[k] = BW_ENV_FLOOR * row;
     }
     w->jac_g = rc == 0 ? g : -1.0;
     return rc;
@@ -190,9 +192,12 @@ static int adaptive_step(bw_model *m, double t, double *x, double h, double g, i
  * so e_y = C e = GE (f1 - 2 f0 + f-) - GL (a - 2 x + x-) (N = f - L x). With
  * r = max_k |e_y,k| / (BW_ETD_RTOL max(env_k, floor_k)) > 1 the step is done as 2^k
  * sub-steps, 4^k >= r (the global error of ETD2RK falls as h^2), each again under test (1).
- * env_k: the amplitude envelope of |C_k (x - x0)| (decaying with BW_ENV_TAU), updated at
- * the start of every full sub-step. Cost: 3 BW_NX x BW_NEP products (vectorised over the
- * outputs), ~1/6 of the step's three matrix-vector products. */
+ * env_k: the amplitude, half the sum of the envelopes of the excursions of y_k(t, x) above
+ * and below y_k at the equilibrium (each decaying with BW_ENV_TAU; half the range for a
+ * lopsided output such as the tension, where the larger excursion overstated it), sampled
+ * at the start of the full sub-step that reaches each time k BW_ENV_DT + BW_ENV_PHASE. Cost:
+ * 2 BW_NX x BW_NEP products (vectorised over the outputs), ~1/8 of the step's three
+ * matrix-vector products, and one output evaluation per BW_ENV_DT. */
 static int full_step(bw_model *m, double t, double *x, double h, double g) {
     bw_step_work *w = &m->step;
     bw_snapshot *s = &m->s;
@@ -204,23 +209,27 @@ static int full_step(bw_model *m, double t, double *x, double h, double g) {
     hist = s->hist_ok && fabs(s->hist_h - h) <= 1e-9 * h && s->hist_g == g
            && fabs(s->hist_t + h - t) <= 1e-9 * (1.0 + fabs(t)) && err <= DBL_MAX;
     memset(e, 0, sizeof(e));
-    memcpy(y, w->cy_x0, sizeof(y));
-    for (k = 0; k < BW_NEP; k++) y[k] = -y[k];
     for (i = 0; i < BW_NX; i++) {
-        const double *restrict ge = mat->ge + i * BW_NEP, *restrict gl = mat->gl + i * BW_NEP,
-                               *restrict cy = w->cy + i * BW_NEP;
+        const double *restrict ge = mat->ge + i * BW_NEP, *restrict gl = mat->gl + i * BW_NEP;
         double d2f = w->f1[i] - 2.0 * w->f0[i] + s->hist_f[i];
-        double d2x = w->xa[i] - 2.0 * x[i] + s->hist_x[i], xi = x[i];
-        for (k = 0; k < BW_NEP; k++) {
-            e[k] += ge[k] * d2f - gl[k] * d2x;
-            y[k] += cy[k] * xi;
-        }
+        double d2x = w->xa[i] - 2.0 * x[i] + s->hist_x[i];
+        for (k = 0; k < BW_NEP; k++) e[k] += ge[k] * d2f - gl[k] * d2x;
+    }
+    /* the envelopes' sample: the outputs themselves (not C (x - x0): the equilibrium
+     * Jacobian put p1's amplitude at 91 Pa against the actual 12 Pa in case U, T 1.0 s,
+     * 1 cm), once per BW_ENV_DT (an output evaluation costs about half a sub-step) */
+    memset(y, 0, sizeof(y));
+    if (floor((t + h - BW_ENV_PHASE) / BW_ENV_DT) > floor((t - BW_ENV_PHASE) / BW_ENV_DT)) {
+        bw_model_err_outputs(m, t, x, y);
+        for (k = 0; k < BW_N_ERR_OUT; k++) y[k] -= w->y_eq[k];
     }
     for (k = 0; k < BW_N_ERR_OUT; k++) {
-        s->env[k] = fmax(fabs(y[k]), s->env[k] * mat->decay);
+        s->env_hi[k] = fmax(y[k], s->env_hi[k] * mat->decay);
+        s->env_lo[k] = fmax(-y[k], s->env_lo[k] * mat->decay);
         if (hist)
             ratio = fmax(ratio, fabs(e[k]) / (BW_ETD_RTOL * bw_err_out_target[k]
-                                              * fmax(s->env[k], w->env_floor[k])));
+                                              * fmax(0.5 * (s->env_hi[k] + s->env_lo[k]),
+                                                     w->env_floor[k])));
     }
     while (levels < BW_ETD_LEVELS && ldexp(1.0, 2 * levels) < ratio) levels++;
     memcpy(s->hist_x, x, sizeof(s->hist_x));
