@@ -55,7 +55,7 @@ def fit_summary(fit, linear=None) -> dict:
 
 
 def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error: float = 0.02):
-    """The radiation fit of a case's database (`bagwec.timedomain.radiation.RadiationFit`).
+    """The radiation fit of a case's database and the case's linear model.
 
     Parameters
     ----------
@@ -68,21 +68,24 @@ def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error:
         is made here in those coordinates, not the case's basis-mode fit).
     max_rel_error : float
         Error target over periods 0.6-4 s [-].
+
+    Returns
+    -------
+    fit : bagwec.timedomain.radiation.RadiationFit
+    linear : bagwec.workflow.case.LinearCase or None
+        The frequency model on the basis modes the fit is judged against (`fit_summary`);
+        None with ``transform`` (the fit is then on T's coordinates, not the basis modes).
     """
-    case = _fit_case(scenario_path, database=database, max_rel_error=max_rel_error)
+    from bagwec.workflow.case import assemble
+
+    case = assemble(scenario_path, hydro="bem", database=database,
+                    max_rel_error=max_rel_error)
     if transform is None:
-        return case.radiation_fit
+        return case.radiation_fit, case.linear
     from bagwec.timedomain.radiation import fit_database
 
     return fit_database(case.database.dataset, transform=transform,
-                        max_rel_error=max_rel_error)
-
-
-def _fit_case(scenario_path, *, database=None, max_rel_error: float = 0.02):
-    from bagwec.workflow.case import assemble
-
-    return assemble(scenario_path, hydro="bem", database=database,
-                    max_rel_error=max_rel_error)
+                        max_rel_error=max_rel_error), None
 
 
 def _run(args) -> int:
@@ -94,15 +97,8 @@ def _run(args) -> int:
     plot = None if args.plot is None else plot_path(args.plot)
     if plot is not None:
         writable_file(plot, "--plot")  # before a BEM the database may need
-    case = _fit_case(args.scenario, database=args.database, max_rel_error=args.max_rel_error)
-    if transform is None:
-        fit, linear = case.radiation_fit, case.linear
-    else:
-        from bagwec.timedomain.radiation import fit_database
-
-        fit = fit_database(case.database.dataset, transform=transform,
-                           max_rel_error=args.max_rel_error)
-        linear = None  # the frequency model is on the basis modes, not on T's coordinates
+    fit, linear = fit_scenario(args.scenario, database=args.database, transform=transform,
+                               max_rel_error=args.max_rel_error)
     written = None
     if plot is not None:
         from bagwec.plotting.radiation import plot_fit

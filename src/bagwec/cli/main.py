@@ -240,8 +240,7 @@ def _interrupt(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (`EPILOG`: 0, 1, 2, 130 or 141)."""
-    debug = "--debug" in (sys.argv[1:] if argv is None else argv)
-    with _SigintWatch() as sigint, command_line_warnings(debug):
+    with _SigintWatch() as sigint:
         return _main(argv, sigint)
 
 
@@ -273,7 +272,8 @@ def _main(argv, sigint: _SigintWatch) -> int:
         if func is None:
             parser.print_help(sys.stderr)
             return EXIT_BAD_INPUT
-        status = func(args)
+        with command_line_warnings(getattr(args, "debug", False)):
+            status = func(args)
         sys.stdout.flush()
         return EXIT_OK if status is None else int(status)
     except KeyboardInterrupt:

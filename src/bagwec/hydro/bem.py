@@ -385,19 +385,29 @@ def to_paper_convention(ds):
 
     x(t) = Re(X_c e^{-i w t}) = Re(conj(X_c) e^{+i w t}), so the complex amplitudes
     (excitation, Froude-Krylov, diffraction) are conjugated; A and B are real and unchanged.
-    The only place in bagwec that conjugates. Raises if ``ds`` is already converted.
+    With `to_capytaine_convention` (its inverse, for storing a database made in the paper's
+    convention) the only places in bagwec that conjugate. Raises if ``ds`` is already
+    converted.
     """
+    return _convert(ds, CAPYTAINE_CONVENTION, PAPER_CONVENTION)
+
+
+def to_capytaine_convention(ds):
+    """The inverse of `to_paper_convention` (what `save_database` stores)."""
+    return _convert(ds, PAPER_CONVENTION, CAPYTAINE_CONVENTION)
+
+
+def _convert(ds, source: str, target: str):
     convention = ds.attrs.get("time_convention")
-    if convention != CAPYTAINE_CONVENTION:
-        raise ValueError(f"time_convention = {convention!r}: expected {CAPYTAINE_CONVENTION!r}")
+    if convention != source:
+        raise ValueError(f"time_convention = {convention!r}: expected {source!r}")
     out = ds.copy()
     for name in COMPLEX_VARIABLES:
         if name in out:
             out[name] = np.conj(out[name])
             out[name].attrs.update(ds[name].attrs)
-    out.attrs["time_convention"] = PAPER_CONVENTION
+    out.attrs["time_convention"] = target
     return out
-
 
 def haskind_excitation(ds):
     """The excitation made energy-consistent with the BEM damping (Haskind), paper convention.
@@ -680,16 +690,9 @@ def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: boo
     key = content_hash(eq, omegas, res)
     path = Path(out) if out is not None else cache_path(eq, cache_dir=cache_dir, omegas=omegas,
                                                          **res)
-    if use_cache and path.exists():
-        try:
-            cached = load_database(path)
-            check_database(cached, path, require=COEFFICIENT_VARIABLES)
-        except CorruptDatabaseError as exc:
-            cached = None
-            _move_aside(path, exc)
-        if cached is not None and cached.attrs.get("content_hash") == key:
-            cached.attrs.update(database_path=str(path), from_cache=1, database_origin="cache")
-            return cached
+    cached = _cached_database(path, key, "cache") if use_cache else None
+    if cached is not None:
+        return cached
     if use_cache and out is None:
         ref = find_reference_database(key, getattr(getattr(eq, "case", None), "name", None))
         if ref is not None:
@@ -712,6 +715,23 @@ def load_or_compute(eq, *, cache_dir=None, progress: bool = True, use_cache: boo
     ds.attrs.update(database_path=str(path), from_cache=0, database_origin="computed")
     return ds
 
+
+def _cached_database(path: Path, key: str, origin: str):
+    """The database cached at ``path`` if it is readable, complete and of content hash
+    ``key`` (attrs ``database_path``, ``from_cache`` = 1, ``database_origin`` = ``origin``),
+    else None; a corrupt file is moved aside (`_move_aside`)."""
+    if not path.exists():
+        return None
+    try:
+        cached = load_database(path)
+        check_database(cached, path, require=COEFFICIENT_VARIABLES)
+    except CorruptDatabaseError as exc:
+        _move_aside(path, exc)
+        return None
+    if cached.attrs.get("content_hash") != key:
+        return None
+    cached.attrs.update(database_path=str(path), from_cache=1, database_origin=origin)
+    return cached
 
 def _move_aside(path: Path, error: CorruptDatabaseError) -> None:
     """Rename a corrupt cache file ``<file>.corrupt`` and warn (`CorruptDatabaseWarning`)."""
@@ -982,26 +1002,13 @@ def scaled_database(model_ds, eq, *, length_ratio: float, density_ratio: float,
     name = getattr(getattr(eq, "case", None), "name", "device")
     folder = paths.cache_dir("hydro") if cache_dir is None else Path(cache_dir)
     path = folder / f"hydro_{name}_scaled_{key[:12]}.nc"
-    if path.exists():
-        try:
-            cached = load_database(path)
-            check_database(cached, path, require=COEFFICIENT_VARIABLES)
-        except CorruptDatabaseError as exc:
-            cached = None
-            _move_aside(path, exc)
-        if cached is not None and cached.attrs.get("content_hash") == key:
-            cached.attrs.update(database_path=str(path), from_cache=1,
-                                database_origin="scaled")
-            return cached
+    cached = _cached_database(path, key, "scaled")
+    if cached is not None:
+        return cached
     out = froude_scale_database(model_ds, eq, length_ratio=length_ratio,
                                 density_ratio=density_ratio)
     paths.writable_cache_dir(folder)
-    stored = out.copy()
-    for var in COMPLEX_VARIABLES:
-        if var in stored:
-            stored[var] = np.conj(stored[var])
-            stored[var].attrs.update(out[var].attrs)
-    stored.attrs["time_convention"] = CAPYTAINE_CONVENTION
+    stored = to_capytaine_convention(out)
     for k in ("database_path", "from_cache", "database_origin"):
         stored.attrs.pop(k, None)
     save_database(stored, path)
