@@ -19,9 +19,11 @@ measures what lies there, for case M's float heave:
    float-heave entries, the case's mass and waterplane stiffness) at the wave band with each
    A_inf, relative to its peak.
 
-    python scripts/bem_tail.py [--case M] [--omegas 14,16,18,20,22,25]
+    python scripts/bem_tail.py [--case M] [--omegas 14,16,18,20,22,25] [--quick]
 
-About 5 minutes on 2 quiet cores (the fine mesh has 31 536 panels).
+About 5 minutes on 2 quiet cores (the fine mesh has 31 536 panels). ``--quick`` (a check
+for tests): a mesh for 18 rad/s (panel 0.02 m, 96 sectors, 4 panels per tendon element:
+about 10 panels per wavelength there) at 14 and 18 rad/s.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -36,7 +39,9 @@ import bagwec
 from bagwec.hydro import bem
 from bagwec.timedomain import radiation as rad
 
+ROOT = Path(__file__).resolve().parents[1]
 FINE = {"panel_size": 0.012, "n_sectors": 144, "panels_per_element": 6}
+QUICK = {"panel_size": 0.02, "n_sectors": 96, "panels_per_element": 4}
 BAND = rad.wave_band()  # periods 0.6-4 s [rad/s]
 
 
@@ -85,9 +90,12 @@ def main(argv=None) -> None:
     parser.add_argument("--case", default="M", help="scenarios/case_<CASE>.toml")
     parser.add_argument("--omegas", default="14,16,18,20,22,25",
                         help="fine-mesh frequencies [rad/s], comma separated")
+    parser.add_argument("--quick", action="store_true",
+                        help="a coarser fine mesh at 14 and 18 rad/s (tests)")
     args = parser.parse_args(argv)
-    fine_omegas = np.array([float(v) for v in args.omegas.split(",")])
-    case = bagwec.assemble(f"scenarios/case_{args.case}.toml")
+    fine_omegas = np.array([14.0, 18.0] if args.quick
+                           else [float(v) for v in args.omegas.split(",")])
+    case = bagwec.assemble(ROOT / "scenarios" / f"case_{args.case}.toml")
     ds = case.database.dataset
     sel = dict(influenced_dof="float_heave", radiating_dof="float_heave")
     omega = ds["omega"].values
@@ -97,7 +105,8 @@ def main(argv=None) -> None:
 
     start = time.perf_counter()
     fine = bem.to_paper_convention(bem.compute_database(case.equilibrium, omegas=fine_omegas,
-                                                        progress=True, **FINE))
+                                                        progress=True,
+                                                        **(QUICK if args.quick else FINE)))
     fine_b = fine["radiation_damping"].sel(**sel).values
     print(f"fine-mesh BEM: {fine.attrs['mesh_nb_faces']} panels, {fine_omegas.size} "
           f"frequencies, {time.perf_counter() - start:.0f} s")

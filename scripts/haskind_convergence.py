@@ -7,15 +7,17 @@ prints, for float heave and as the median over the bag modes, the damping B_ii a
 Haskind damping of the BEM excitation c |X_i|^2 (c = k / (4 rho g v_g)). The quantity that
 moves less under refinement is the converged one; the other is taken from it.
 
-    python scripts/haskind_convergence.py [--omegas 7,10] [--case M]
+    python scripts/haskind_convergence.py [--omegas 7,10] [--case M] [--quick]
 
 About 100 s on 2 cores for two frequencies (the finest mesh has 31 536 panels).
+``--quick``: the default mesh and the first refinement only (a check for tests).
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -23,6 +25,7 @@ import bagwec
 from bagwec.hydro import bem, mesh
 from bagwec.hydro.dispersion import group_velocity, wave_number
 
+ROOT = Path(__file__).resolve().parents[1]
 LEVELS = ((1.0, 1, 1), (0.5, 2, 2), (0.3, 3, 3))  # panel size, sectors, bag panels factors
 
 
@@ -30,15 +33,17 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--omegas", default="7,10", help="frequencies [rad/s], comma separated")
     parser.add_argument("--case", default="M", help="scenarios/case_<CASE>.toml")
+    parser.add_argument("--quick", action="store_true",
+                        help="the default mesh and the first refinement only (tests)")
     args = parser.parse_args(argv)
     omegas = np.array([float(v) for v in args.omegas.split(",")])
-    case = bagwec.assemble(f"scenarios/case_{args.case}.toml")
+    case = bagwec.assemble(ROOT / "scenarios" / f"case_{args.case}.toml")
     eq = case.equilibrium
     water = eq.device.water
     c = (wave_number(omegas, water.depth, water.g)
          / (4 * water.rho * water.g * group_velocity(omegas, water.depth, water.g)))
     rows = []
-    for size, sectors, per_element in LEVELS:
+    for size, sectors, per_element in LEVELS[:2] if args.quick else LEVELS:
         start = time.perf_counter()
         ds = bem.to_paper_convention(bem.compute_database(
             eq, omegas=omegas, panel_size=mesh.DEFAULT_PANEL_SIZE * size,

@@ -30,6 +30,7 @@ import numpy as np
 import bagwec
 from bagwec.config.scenario import load_scenario
 
+ROOT = Path(__file__).resolve().parents[1]
 
 def _nondimensional(case) -> dict:
     r = case.response
@@ -81,7 +82,8 @@ def _harmonics(case, amplitude: float, period: float) -> dict:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scenario", nargs="?", default="scenarios/case_M.toml", type=Path)
+    parser.add_argument("scenario", nargs="?", type=Path,
+                        default=ROOT / "scenarios" / "case_M.toml")
     parser.add_argument("--factor", type=float, default=20.0)
     parser.add_argument("--water", default="sea", choices=("sea", "fresh"))
     parser.add_argument("--nonlinear", action="store_true",

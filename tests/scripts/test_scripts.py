@@ -204,3 +204,77 @@ def test_validation_table_of_run_and_batch_folders(tmp_path):
     assert all(v.endswith(" %") and float(v[:-2]) < 5.0 for v in (default[6], default[8],
                                                                   default[9]))
     assert float(default[7]) < 0.05
+
+
+# --- scripts/statics_convergence.py --------------------------------------------------------
+
+def test_statics_convergence_is_second_order(tmp_path):
+    """The chain's pressure converges to the paper's 400 arc elements at second order in N
+    (observed orders 1.99, 2.00, 2.01 for N = 8 -> 64), and the N = 16 error the calibration
+    absorbs is the README's 0.93 mm of water."""
+    out = run_script(REPO / "scripts" / "statics_convergence.py", cwd=tmp_path)
+    rows = {int(line.split()[0]): line.split() for line in out.splitlines()
+            if line.split() and line.split()[0].isdigit()}
+    assert sorted(rows) == [8, 16, 32, 64]
+    errors = [float(rows[n][2]) for n in (8, 16, 32, 64)]
+    assert all(e > 0 for e in errors)
+    for n in (16, 32, 64):
+        assert float(rows[n][4]) == pytest.approx(2.0, abs=0.1), rows[n]
+    assert errors[1] == pytest.approx(0.93, abs=0.01)
+
+
+# --- scripts/scale_comparison.py -----------------------------------------------------------
+
+def test_scale_comparison_linear(tmp_path):
+    """Eq. 6 makes the prototype's linear response Froude-invariant to round-off; S^3 air
+    volumes alone do not (power 165 % off, peak 8.26 s instead of 6.11 s at 1:20)."""
+    out = run_script(REPO / "scripts" / "scale_comparison.py", cwd=tmp_path)
+    model = re.search(r"peak power at T = ([\d.]+) s \(x sqrt\(S\) = ([\d.]+) s\)", out)
+    assert model is not None, out
+    table = {c[0]: c for c in (_cells(line) for line in out.splitlines()
+                               if line.startswith("| paper eq. 6") or line.startswith("| S^3"))}
+    eq6, cube = table["paper eq. 6"], table["S^3 alone"]
+    deviations = [float(v.rstrip(" %")) for v in eq6[3:8]]
+    assert max(deviations) < 1e-6  # per cent: 1e-8 relative (measured 1.2e-10 %)
+    assert float(eq6[8]) == pytest.approx(float(model.group(2)), abs=0.01)
+    assert float(cube[7].rstrip(" %")) > 50.0  # power
+    assert float(cube[8]) > float(eq6[8]) + 1.0  # the peak moves to longer periods
+
+
+# --- scripts/haskind_convergence.py --------------------------------------------------------
+
+@pytest.mark.slow
+def test_haskind_convergence_quick(tmp_path):
+    """The evidence for `haskind_excitation`: doubling the mesh moves the float's damping B
+    by 0.2-0.4 % and its Haskind damping c |X|^2 by 1.5-2.6 %, towards B (7 and 10 rad/s,
+    3360 -> 13 248 panels): the damping is the converged side."""
+    out = run_script(REPO / "scripts" / "haskind_convergence.py", "--quick", cwd=tmp_path)
+    rows = [_cells(line) for line in out.splitlines()
+            if line.startswith("| ") and line[2].isdigit()]
+    assert [(r[0], r[1]) for r in rows] == [("7", "3360"), ("7", "13248"),
+                                            ("10", "3360"), ("10", "13248")]
+    for coarse, fine in (rows[0:2], rows[2:4]):
+        b_c, h_c, b_f, h_f = (float(coarse[2]), float(coarse[3]),
+                              float(fine[2]), float(fine[3]))
+        moved_b, moved_h = abs(b_f / b_c - 1), abs(h_f / h_c - 1)
+        assert moved_b < 0.006 and moved_h > 3 * moved_b, (coarse, fine)
+        assert abs(h_f / b_f - 1) < abs(h_c / b_c - 1)  # the excitation moves towards B
+
+
+# --- scripts/bem_tail.py -------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_bem_tail_quick(tmp_path):
+    """The damping beyond the BEM list: a mesh for 18 rad/s reproduces the README's fine-BEM
+    values (198.3, 138.7 kg/s at 14 and 18 rad/s; measured 198.4, 139.7), the model's tail
+    lies within 2.0 and 4.5 % of it, and K(0) with the model's tail is the README's 4.87 kN/m."""
+    out = run_script(REPO / "scripts" / "bem_tail.py", "--quick", cwd=tmp_path)
+    rows = [_cells(line) for line in out.splitlines()
+            if line.startswith("| ") and line[2].isdigit()]
+    fine = {float(r[0]): r for r in rows}
+    assert sorted(fine) == [14.0, 18.0]
+    for omega, readme in ((14.0, 198.3), (18.0, 138.7)):
+        assert float(fine[omega][1]) == pytest.approx(readme, rel=0.015)
+        assert abs(float(fine[omega][3].rstrip(" %"))) < 6.0  # the model's tail
+    k0 = re.search(r"\| asymptotic c2/w\^2 \+ c4/w\^4 \(the model's\) \| ([\d.]+) \|", out)
+    assert k0 is not None and float(k0.group(1)) == pytest.approx(4.87, abs=0.01)
