@@ -17,6 +17,7 @@ COMMANDS = {
     "trajectory": [],
     "hydro": [],
     "rao": ["--periods", "1:2:3"],
+    "fixed-float": ["--quiet", "--points", "3"],
     "fit": [],
     "simulate": ["--hydro", "strip", "--duration", "1"],
     "export-fmu": ["-o", "{tmp}/x.fmu", "--hydro", "synthetic"],

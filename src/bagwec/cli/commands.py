@@ -6,7 +6,7 @@ parser with ``set_defaults(func=...)``; ``func(args)`` returns an exit code or N
 do not exist yet.
 """
 
-COMMANDS = ["statics", "trajectory", "hydro", "rao", "fit", "simulate", "export_fmu", "run",
-            "batch", "scale", "power_matrix"]
+COMMANDS = ["statics", "trajectory", "hydro", "rao", "fixed_float", "fit", "simulate",
+            "export_fmu", "run", "batch", "scale", "power_matrix"]
 
 __all__ = ["COMMANDS"]

@@ -38,6 +38,7 @@ reciprocity), which is what makes the energy balance exact.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -56,6 +57,7 @@ __all__ = [
     "hydro_coefficients",
     "solve",
     "optimal_pto_conductance",
+    "clamp_float",
 ]
 
 
@@ -268,6 +270,9 @@ class LinearModel:
         R_w = tan(alpha) d [m].
     has_air : bool
         False for the deflated bag (no chamber unknowns).
+    float_fixed : bool
+        True if the float heave is clamped (`clamp_float`): ``float_heave`` is not among
+        the coordinates.
     """
 
     equilibrium: Equilibrium = field(repr=False)
@@ -283,6 +288,7 @@ class LinearModel:
     rho_air: float
     waterplane_radius: float
     has_air: bool
+    float_fixed: bool = False
 
     @property
     def n_elements(self) -> int:
@@ -386,6 +392,34 @@ def linear_model(eq: Equilibrium, case: Case | None = None) -> LinearModel:
                        volume_gradient=sel.T @ dv_dx, compliance_v1=c1, compliance_v2=c2,
                        pto_resistance=resistance, rho_air=rho_air, waterplane_radius=r_w,
                        has_air=loaded)
+
+
+def clamp_float(model: LinearModel) -> LinearModel:
+    """The linear model with the float held fixed: float heave removed (paper figure 8).
+
+    zeta_f = 0 is imposed by deleting the float-heave row and column of M, K (its
+    waterplane stiffness goes with it), of the constraint columns G and of v, so with
+    xi' = (zeta_c, dR_2..dR_N, dZ_2..dZ_N) the system is
+
+        [-w^2 (M' + A'(w)) + i w B'(w) + K'] xi' - v' p1 + G'^T tau = F'
+        G' xi' = 0,   chamber rows as in `linear_model`,
+
+    the primes marking the deletion; the support's reaction is the deleted row (not an
+    unknown). The bag node 1 is then fixed too (it hangs from the pipe). The hydrodynamic
+    coefficients must be those of the database's remaining modes (`hydro_coefficients` with
+    ``model.mode_names``): the float is still there as a fixed body in the BEM.
+    """
+    if model.float_fixed:
+        return model
+    if model.mode_names[0] != "float_heave":
+        raise ValueError(f"mode_names[0] = {model.mode_names[0]!r}: must be 'float_heave'")
+    keep = np.arange(1, len(model.mode_names))
+    sub = np.ix_(keep, keep)
+    constraints = model.constraints[:, keep]
+    return dataclasses.replace(
+        model, mode_names=list(model.mode_names[1:]), mass=model.mass[sub],
+        stiffness=model.stiffness[sub], constraints=constraints,
+        volume_gradient=model.volume_gradient[keep], float_fixed=True)
 
 
 # --------------------------------------------------------------------------------------------
@@ -514,7 +548,8 @@ def _assemble(model: LinearModel, omegas, a, b, x, conductance):
     return y, f
 
 
-def solve(model: LinearModel, coeffs: HydroCoefficients, omegas, conductance=None) -> dict:
+def solve(model: LinearModel, coeffs: HydroCoefficients, omegas, conductance=None, *,
+          force=None) -> dict:
     """The linear model's response: solve the linear system Y x = F at given frequencies.
 
     Per unit incident wave amplitude, as a dict of arrays (the Dataset of RAOs, power and
@@ -540,6 +575,11 @@ def solve(model: LinearModel, coeffs: HydroCoefficients, omegas, conductance=Non
         [rad/s], within the database frequencies.
     conductance : float or array_like (n_w,), optional
         PTO volume conductance g = 1/R [m3/(Pa s)]; default the model's.
+    force : array_like (n_xi,) or (n_w, n_xi), optional
+        A generalized force on the coordinates [N] that replaces the wave excitation X(w)
+        on the right-hand side (no waves: e.g. a unit force on the cylinder heave, the
+        forced test of paper figure 8); the outputs are then per unit of that force
+        (``xi`` in m/N, the pressures in Pa/N, ...).
 
     Returns
     -------
@@ -558,6 +598,10 @@ def solve(model: LinearModel, coeffs: HydroCoefficients, omegas, conductance=Non
     if np.any(g < 0) or not np.all(np.isfinite(g)):
         raise ValueError(f"conductance = {conductance!r}: must be finite and >= 0 [m3/(Pa s)]")
     a, b, x = coeffs.at(w)
+    if force is not None:
+        x = np.broadcast_to(np.asarray(force, dtype=complex), x.shape).copy()
+        if not np.all(np.isfinite(x)):
+            raise ValueError("force: must be finite [N]")
     y, f = _assemble(model, w, a, b, x, g)
     sol = np.linalg.solve(y, f[..., None])[..., 0]
     n_xi, n_c = model.mass.shape[0], model.constraints.shape[0]
