@@ -63,6 +63,7 @@ Frequency domain (`bagwec.frequency`)
     linear_model            the linear model Y x = F about an equilibrium
     solve                   its response at given frequencies
     scenario_response       RAOs, pressures, power, capture width and bounds (Dataset)
+    natural_period_curve    the cylinder's heave natural period, float fixed (figure 8)
 Radiation, waves and the nonlinear model (`bagwec.timedomain`)
     fit_radiation           MIMO state-space fit of the radiation kernel (Cummins)
     fit_database            fit_radiation on a database
@@ -125,6 +126,7 @@ _LAZY = {
     # frequency domain
     "linear_model": "frequency.linear", "solve": "frequency.linear",
     "scenario_response": "frequency.response",
+    "natural_period_curve": "frequency.fixed_float",
     # radiation and waves
     "fit_radiation": "timedomain.radiation", "fit_database": "timedomain.radiation",
     "RegularWave": "timedomain.waves", "jonswap_wave": "timedomain.waves",

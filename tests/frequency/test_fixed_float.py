@@ -123,8 +123,10 @@ def test_bad_air_system(device):
 def test_small_bem_point(device, deflation, tmp_path):
     """One coarse BEM of a fixed-float shape (6 frequencies around the peak). The float is
     fixed: its heave is not a coordinate, the cylinder's added mass is of the order of a
-    disc's of its radius, and the natural period lies between the undamped estimates with
-    the PTO closed and open, 2 pi sqrt((m + A_cc) / k), the bag's added mass lengthening it."""
+    disc's of its radius (measured 1.40 times), and the natural period lies between the
+    undamped estimates 2 pi sqrt((m + A_cc) / k) with the PTO closed and open (the 9 tubes
+    are in between; measured 1.029 < 1.219 < 1.357 s at 19.2 L); the peak amplifies the
+    static compliance (measured 2.8 times)."""
     s = deflation.states[3]  # about 19 L
     model = ff.fixed_float_model(s)
     omegas = np.array([3.5, 4.25, 5.0, 5.75, 6.5, 7.25])
@@ -141,5 +143,5 @@ def test_small_bem_point(device, deflation, tmp_path):
     # a thin disc of the same radius in unbounded fluid: 8/3 rho a^3 (the thickness adds)
     disc = 8.0 / 3.0 * device.water.rho * device.cylinder.radius**3
     assert 1.0 < a_cc / disc < 2.0
-    assert t_closed < period < 1.2 * t_open
-    assert peak > 1.0 / ff.static_cylinder_stiffness(model)
+    assert t_closed < period < t_open
+    assert peak * ff.static_cylinder_stiffness(model) > 2.0

@@ -35,9 +35,14 @@ def fixed_float_figure(ds):
         model = float(ds["deflated_natural_period"])
         ax.axhline(model, color="0.4", ls=":", lw=1.0,
                    label=f"deflated free device, model {model:.3f} s")
-    ax.annotate("full", (p[0], t[0]), textcoords="offset points", xytext=(4, 4), fontsize=8)
-    ax.annotate("near empty", (p[-1], t[-1]), textcoords="offset points", xytext=(4, -10),
-                fontsize=8)
+    v = ds["bag_volume"].values
+    ax.annotate(f"fullest {v[0]:.1f} L", (p[0], t[0]), textcoords="offset points",
+                xytext=(-20, 6), fontsize=8)
+    ax.annotate(f"near empty {v[-1]:.1f} L", (p[-1], t[-1]), textcoords="offset points",
+                xytext=(6, -4), fontsize=8)
+    i = int(np.argmax(t))
+    ax.annotate(f"{t[i]:.3f} s at {v[i]:.1f} L", (p[i], t[i]), textcoords="offset points",
+                xytext=(6, -2), fontsize=8)
     ax.set_xlabel("bag pressure [m of water]")
     ax.set_ylabel("heave natural period of the cylinder [s]")
     ax.set_title(f"float fixed, bag top {ds.attrs.get('top_depth_m', 1.0):g} m below the water "
