@@ -91,6 +91,21 @@ def test_undamped_reduced_case_period_is_exact(device, deflation):
         assert peak > 1e3 / k  # a pole: far above the static compliance
 
 
+def test_auto_band_holds_the_undamped_periods(device, deflation):
+    """The exact undamped periods with the PTO closed and open (disc added mass) lie inside
+    the band `auto_band` gives, with room on both sides."""
+    air = device.air
+    disc = 8.0 / 3.0 * device.water.rho * device.cylinder.radius**3
+    m = device.cylinder.mass
+    for s in deflation.states:
+        band = ff.auto_band(ff.fixed_float_model(s))
+        assert band.size == ff.AUTO_BAND_OMEGAS and np.all(np.diff(band) > 0)
+        for v_rest in (air.pipe_air_volume + air.v1_tank,
+                       air.pipe_air_volume + air.v1_tank + 3 * air.tank_volume):
+            w = math.sqrt(fd_stiffness(s, v_rest) / (m + disc))
+            assert 1.2 * band[0] < w < band[-1] / 1.2
+
+
 def test_peak_at_the_band_edge_is_an_error(device, deflation):
     s = deflation.states[2]
     model = ff.fixed_float_model(s)

@@ -6,8 +6,9 @@ top of the bag is ``--top-depth`` below the mean water line (paper figure 8,
 ``[case]`` is validated as by every command, but not used: the sweep runs over bag
 volumes). Each point solves the fixed-float
 statics, a coarse BEM of that shape (cached by content hash; ``--mesh fine`` uses the
-default mesh of the case databases) and the forced response of the cylinder; a progress bar
-over the points is shown on stderr unless ``--quiet``.
+default mesh of the case databases; ``--band auto``, the default, 10 frequencies around
+the point's period, ``--band fixed`` 29 over 1.2-24 rad/s) and the forced response of the
+cylinder; a progress bar over the points is shown on stderr unless ``--quiet``.
 
 Output: a table with units (bag volume [L], pressure [m of water], natural period [s], peak
 |zeta_c / F| [mm/N], static stiffness [N/m]) and whether the period first rises and then
@@ -53,7 +54,7 @@ def curve_summary(ds, *, scenario=None, mesh: str = "coarse") -> dict:
         out[key] = float(ds.attrs[key])
     out["deflated_natural_period_s"] = (float(ds["deflated_natural_period"])
                                         if "deflated_natural_period" in ds else None)
-    out["bem"] = {"n_sectors": int(ds.attrs["bem_n_sectors"]),
+    out["bem"] = {"band": ds.attrs["band"], "n_sectors": int(ds.attrs["bem_n_sectors"]),
                   "panel_size_m": float(ds.attrs["bem_panel_size"]),
                   "panels_per_element": int(ds.attrs["bem_panels_per_element"]),
                   "omega_min_rad_s": float(ds.attrs["omega_min_rad_s"]),
@@ -93,7 +94,8 @@ def _run(args) -> int:
         n_sectors=bmesh.DEFAULT_N_SECTORS, panel_size=bmesh.DEFAULT_PANEL_SIZE,
         panels_per_element=bmesh.DEFAULT_PANELS_PER_ELEMENT)
     ds = natural_period_curve(device, args.top_depth, args.tanks, args.tubes,
-                              n_points=args.points, bem=bem, progress=not args.quiet)
+                              n_points=args.points, bem=bem, progress=not args.quiet,
+                              omegas="auto" if args.band == "auto" else None)
     summary = curve_summary(ds, scenario=args.scenario, mesh=args.mesh)
     written = None
     if plot is not None:
@@ -106,7 +108,9 @@ def _run(args) -> int:
     print(f"float fixed, bag top {summary['top_depth_m']:g} m below the water line; tanks "
           f"{summary['tanks']}, {summary['tubes']} tubes; {args.mesh} BEM mesh "
           f"({summary['bem']['n_sectors']} sectors, {summary['bem']['panel_size_m']:g} m "
-          "panels)")
+          f"panels), {args.band} band ({summary['bem']['n_omegas']} frequencies within "
+          f"{summary['bem']['omega_min_rad_s']:.3g}-{summary['bem']['omega_max_rad_s']:.3g} "
+          "rad/s)")
     print("  bag volume [L]  pressure [m]  T_n [s]  peak |z/F| [mm/N]  k_static [N/m]")
     for v, p, t, h, k in zip(summary["bag_volume_L"], summary["pressure_m"],
                              summary["natural_period_s"], summary["peak_response_m_per_N"],
@@ -146,8 +150,11 @@ def register(subparsers) -> None:
     p.add_argument("--points", type=int, default=16, metavar="N",
                    help=f"bag volumes from near full to near empty, 3..{MAX_POINTS} (default 16)")
     p.add_argument("--mesh", choices=_MESHES, default="coarse",
-                   help="BEM mesh: coarse (default, ~10 s per point) or fine (the case "
-                   "databases' mesh, ~35 s per point)")
+                   help="BEM mesh: coarse (default) or fine (the case databases' mesh, about "
+                   "4 times slower)")
+    p.add_argument("--band", choices=("auto", "fixed"), default="auto",
+                   help="BEM frequencies: auto (default: 10 around each point's period, from "
+                   "its static stiffness) or fixed (29 over 1.2-24 rad/s at every point)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (keys with units)")
     p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",

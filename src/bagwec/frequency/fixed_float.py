@@ -38,7 +38,7 @@ import math
 
 import numpy as np
 
-from bagwec.config.device import Case, Device
+from bagwec.config.device import Case, Device, FieldValueError
 from bagwec.frequency.linear import (
     HydroCoefficients,
     LinearModel,
@@ -57,8 +57,9 @@ from bagwec.statics.fixed_float import (
 
 __all__ = ["DEFAULT_TANKS", "DEFAULT_TUBES", "COARSE_BEM", "DEFAULT_OMEGAS", "VARIABLE_ATTRS",
            "DEFAULT_VOLUME_MIN", "fixed_float_case", "fixed_float_model", "fixed_float_database",
-           "static_cylinder_stiffness", "cylinder_response", "natural_period",
-           "rises_then_falls", "natural_period_curve", "PAPER_DEFLATED_PERIOD_MEASURED"]
+           "auto_band", "AUTO_BAND_OMEGAS", "static_cylinder_stiffness", "cylinder_response",
+           "natural_period", "rises_then_falls", "natural_period_curve",
+           "PAPER_DEFLATED_PERIOD_MEASURED"]
 
 #: The air system of the paper's figure-8 test.
 DEFAULT_TANKS = "1+3"
@@ -75,6 +76,8 @@ DEFAULT_VOLUME_MIN = 2.5e-3
 #: The measured heave natural period of the deflated free device (paper section 3) [s].
 PAPER_DEFLATED_PERIOD_MEASURED = 1.19
 _CASE_NAME = "fixed_float"
+#: Frequencies of an ``omegas="auto"`` band (`auto_band`).
+AUTO_BAND_OMEGAS = 10
 
 #: long_name and units of every variable of `natural_period_curve`'s Dataset.
 VARIABLE_ATTRS = {
@@ -87,6 +90,9 @@ VARIABLE_ATTRS = {
     "cylinder_added_mass": ("cylinder heave added mass A_cc at the peak", "kg"),
     "z_bottom": ("elevation of the bottom of the bag (cylinder top)", "m"),
     "support_force": ("downward force of the support on the fixed float", "N"),
+    "bem_omega_min": ("lowest BEM frequency of the point", "rad/s"),
+    "bem_omega_max": ("highest BEM frequency of the point", "rad/s"),
+    "bem_n_omegas": ("number of BEM frequencies of the point", "1"),
     "deflated_natural_period": ("heave natural period of the deflated FREE device (model, "
                                 "same BEM mesh)", "s"),
 }
@@ -123,6 +129,26 @@ def fixed_float_database(state: FixedFloatState, *, omegas=None, cache_dir=None,
     return load_or_compute(dataclasses.replace(eq, case=case), cache_dir=cache_dir,
                            progress=False,
                            omegas=DEFAULT_OMEGAS if omegas is None else omegas, **options)
+
+
+def auto_band(model: LinearModel, n_omegas: int = AUTO_BAND_OMEGAS) -> np.ndarray:
+    """A narrow BEM band around a point's natural period, from its static stiffness [rad/s].
+
+    With a = 8/3 rho R_c^3 (a thin disc of the cylinder's radius) and m the cylinder's
+    mass, the band spans the periods 0.8 x 2 pi sqrt((m + a) / k_closed) to
+    1.6 x 2 pi sqrt((m + 2 a) / k_open) (the PTO between closed and open, the bag's added
+    mass lengthening the period), ``n_omegas`` frequencies equally spaced in omega. A peak
+    at its edge makes `natural_period_curve` fall back to `DEFAULT_OMEGAS`.
+    """
+    device = model.equilibrium.device
+    disc = 8.0 / 3.0 * device.water.rho * device.cylinder.radius**3
+    m = device.cylinder.mass
+    t_short = 0.8 * 2 * math.pi * math.sqrt(
+        (m + disc) / static_cylinder_stiffness(model, pto_open=False))
+    t_long = 1.6 * 2 * math.pi * math.sqrt(
+        (m + 2 * disc) / static_cylinder_stiffness(model, pto_open=True))
+    lo = max(2 * math.pi / t_long, 0.3)
+    return np.round(np.linspace(lo, 2 * math.pi / t_short, int(n_omegas)), 10)
 
 
 def static_cylinder_stiffness(model: LinearModel, *, pto_open: bool = True) -> float:
@@ -193,6 +219,13 @@ def natural_period(model: LinearModel, coeffs: HydroCoefficients, *, conductance
     return 2 * math.pi / w_peak, float(1.0 / inverse(w_peak))
 
 
+def _point(state, model, band, cache_dir, options):
+    """(coefficients, T_n, peak) of one point on a BEM band."""
+    ds = fixed_float_database(state, omegas=band, cache_dir=cache_dir, bem=options)
+    coeffs = hydro_coefficients(ds, model.mode_names, equilibrium=state.equilibrium)
+    return (coeffs, *natural_period(model, coeffs))
+
+
 def rises_then_falls(periods) -> bool:
     """True if the periods (in deflation order) rise to an interior maximum and then fall:
     non-decreasing up to the maximum and non-increasing after it (no other turn)."""
@@ -206,7 +239,7 @@ def rises_then_falls(periods) -> bool:
 def natural_period_curve(device: Device, top_depth: float = DEFAULT_TOP_DEPTH,
                          tanks: str = DEFAULT_TANKS, tubes: int = DEFAULT_TUBES, *,
                          n_points: int = 16, volume_min: float | None = None,
-                         volume_max: float | None = None, omegas=None,
+                         volume_max: float | None = None, omegas="auto",
                          bem: dict | None = None, cache_dir=None, progress: bool = False,
                          deflated_reference: bool = True):
     """The cylinder's heave natural period over a deflation with the float fixed (figure 8).
@@ -224,7 +257,10 @@ def natural_period_curve(device: Device, top_depth: float = DEFAULT_TOP_DEPTH,
         The deflation (`bagwec.statics.fixed_float.fixed_float_trajectory`) [-, m3, m3];
         volume_min defaults to `DEFAULT_VOLUME_MIN` (2.5 L times the length ratio cubed).
     omegas, bem, cache_dir
-        BEM frequencies [rad/s], mesh resolution and cache of `fixed_float_database`.
+        BEM frequencies [rad/s]: ``"auto"`` (default) a narrow band per point
+        (`auto_band`: 10 frequencies instead of 29; on case M's device the same periods
+        to 4 decimals and the peaks within 0.73 % of the fixed band's, README), None the fixed
+        `DEFAULT_OMEGAS`, or an array; mesh resolution and cache of `fixed_float_database`.
     progress : bool
         A progress bar over the points.
     deflated_reference : bool
@@ -250,13 +286,23 @@ def natural_period_curve(device: Device, top_depth: float = DEFAULT_TOP_DEPTH,
     traj = fixed_float_trajectory(device, top_depth, n_points=n_points,
                                   volume_min=volume_min, volume_max=volume_max)
     options = dict(COARSE_BEM if bem is None else bem)
-    omegas = DEFAULT_OMEGAS if omegas is None else np.asarray(omegas, dtype=float)
-    rows = []
+    auto = isinstance(omegas, str)
+    if auto and omegas != "auto":
+        raise FieldValueError("fixed_float", "omegas", omegas,
+                              "None, 'auto' or an array of frequencies [rad/s]")
+    omegas = DEFAULT_OMEGAS if omegas is None or auto else np.asarray(omegas, dtype=float)
+    rows, bands = [], []
     for state in tqdm(traj.states, desc="fixed float", unit="point", disable=not progress):
         model = fixed_float_model(state, tanks, tubes)
-        ds = fixed_float_database(state, omegas=omegas, cache_dir=cache_dir, bem=options)
-        coeffs = hydro_coefficients(ds, model.mode_names, equilibrium=state.equilibrium)
-        period, peak = natural_period(model, coeffs)
+        band = auto_band(model) if auto else omegas
+        try:
+            coeffs, period, peak = _point(state, model, band, cache_dir, options)
+        except RuntimeError:  # the peak at the edge of an auto band: the whole default band
+            if not auto:
+                raise
+            band = DEFAULT_OMEGAS
+            coeffs, period, peak = _point(state, model, band, cache_dir, options)
+        bands.append((band[0], band[-1], band.size))
         ic = model.mode_names.index("cylinder_heave")
         a_peak, _, _ = coeffs.at([2 * math.pi / period])
         rows.append((period, peak, static_cylinder_stiffness(model), float(a_peak[0, ic, ic])))
@@ -278,6 +324,10 @@ def natural_period_curve(device: Device, top_depth: float = DEFAULT_TOP_DEPTH,
         from bagwec.hydro.bem import deflated_natural_period
 
         data["deflated_natural_period"] = ((), deflated_natural_period(device, **options)[0])
+    bands = np.array(bands)
+    data["bem_omega_min"] = (pt, bands[:, 0])
+    data["bem_omega_max"] = (pt, bands[:, 1])
+    data["bem_n_omegas"] = (pt, bands[:, 2].astype(int))
     out = xr.Dataset(data, coords={"point": np.arange(len(traj.states))})
     for name, (long_name, units) in VARIABLE_ATTRS.items():
         if name in out.variables:
@@ -285,8 +335,9 @@ def natural_period_curve(device: Device, top_depth: float = DEFAULT_TOP_DEPTH,
     i_max = int(np.argmax(rows[:, 0]))
     out.attrs.update(
         top_depth_m=float(top_depth), tanks=f"{case.tanks_v1}+{case.tanks_v2}",
-        tubes=int(case.pto_tubes), omega_min_rad_s=float(omegas[0]),
-        omega_max_rad_s=float(omegas[-1]), n_omegas=int(omegas.size),
+        tubes=int(case.pto_tubes), band="auto" if auto else "fixed",
+        omega_min_rad_s=float(bands[:, 0].min()), omega_max_rad_s=float(bands[:, 1].max()),
+        n_omegas=int(bands[:, 2].max()),
         **{f"bem_{k}": v for k, v in options.items()},
         rises_then_falls=int(rises_then_falls(rows[:, 0])),
         max_period_s=float(rows[i_max, 0]), max_period_pressure_m=float(pressure_m[i_max]),
