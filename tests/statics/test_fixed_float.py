@@ -117,3 +117,19 @@ def test_top_depth_that_puts_the_bag_on_the_floor(device):
         ff.solve_fixed_float(device, -1e-3)
     with pytest.raises(FieldValueError, match="fixed_float.n_points"):
         ff.fixed_float_trajectory(device, n_points=2)
+
+
+def test_the_fixed_float_statics_ignore_the_float_geometry(device):
+    """With the bag top held at the same depth, the cone angle and the pipe length enter
+    only the support force: the bag's shape and pressure are the same (the free device's
+    are not: its draught moves)."""
+    other = dataclasses.replace(device, float_body=dataclasses.replace(
+        device.float_body, cone_half_angle=math.radians(36.0), pipe_length=0.30))
+    a = ff.solve_fixed_float(device, 20e-3, 1.0)
+    b = ff.solve_fixed_float(other, 20e-3, 1.0)
+    assert np.max(np.abs(a.equilibrium.nodes_z - b.equilibrium.nodes_z)) < 1e-11
+    assert np.max(np.abs(a.equilibrium.nodes_r - b.equilibrium.nodes_r)) < 1e-11
+    assert a.pressure == pytest.approx(b.pressure, rel=1e-12)
+    assert abs(a.support_force - b.support_force) > 10.0
+    free_a, free_b = chain.solve_volume(device, 20e-3), chain.solve_volume(other, 20e-3)
+    assert abs(free_a.pressure - free_b.pressure) > 1e-3 * free_a.pressure

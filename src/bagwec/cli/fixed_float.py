@@ -151,7 +151,7 @@ def register(subparsers) -> None:
                    help=f"bag volumes from near full to near empty, 3..{MAX_POINTS} (default 16)")
     p.add_argument("--mesh", choices=_MESHES, default="coarse",
                    help="BEM mesh: coarse (default) or fine (the case databases' mesh, about "
-                   "4 times slower)")
+                   "3 times slower per point: benchmarks/bench_fixed_float.py)")
     p.add_argument("--band", choices=("auto", "fixed"), default="auto",
                    help="BEM frequencies: auto (default: 10 around each point's period, from "
                    "its static stiffness) or fixed (29 over 1.2-24 rad/s at every point)")
