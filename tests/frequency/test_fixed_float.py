@@ -160,3 +160,19 @@ def test_small_bem_point(device, deflation, tmp_path):
     assert 1.0 < a_cc / disc < 2.0
     assert t_closed < period < t_open
     assert peak * ff.static_cylinder_stiffness(model) > 2.0
+
+
+@pytest.mark.slow
+def test_auto_band_falls_back_to_the_fixed_band(device, tmp_path, monkeypatch):
+    """A peak at the edge of an auto band (here a band three times too low: the response
+    still rising at its top) is recomputed on the fixed band, not returned: three points,
+    coarse BEM (about a minute). (A band three times too HIGH finds the peak of a higher
+    mode of the bag and cylinder at 2.5 L: the band must hold the fundamental.)"""
+    real = ff.auto_band
+    monkeypatch.setattr(ff, "auto_band", lambda model: real(model) / 3.0)
+    ds = ff.natural_period_curve(device, n_points=3, cache_dir=tmp_path,
+                                 deflated_reference=False)
+    assert list(ds["bem_n_omegas"].values) == [ff.DEFAULT_OMEGAS.size] * 3
+    assert ds.attrs["band"] == "auto" and ds.attrs["rises_then_falls"] == 1
+    # the fixed band's periods at these volumes (README: 1.0410, 1.1173, 0.3649 s)
+    assert ds["natural_period"].values == pytest.approx([1.0410, 1.1173, 0.3649], abs=2e-4)
