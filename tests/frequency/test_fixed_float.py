@@ -11,6 +11,7 @@ difference. Then one small BEM (coarse mesh, a few frequencies) for the real cas
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -44,8 +45,7 @@ def fd_stiffness(state, v_rest, dz=2e-5):
 def test_clamp_float_removes_the_float_row_and_column(device, deflation):
     s = deflation.states[3]
     case = ff.fixed_float_case(device, s.bag_volume)
-    free = linear_model(s.equilibrium.__class__(**{**s.equilibrium.__dict__, "case": case}),
-                        case)
+    free = linear_model(dataclasses.replace(s.equilibrium, case=case), case)
     model = clamp_float(free)
     assert model.float_fixed and not free.float_fixed
     assert model.mode_names == free.mode_names[1:]
@@ -104,6 +104,17 @@ def test_auto_band_holds_the_undamped_periods(device, deflation):
                        air.pipe_air_volume + air.v1_tank + 3 * air.tank_volume):
             w = math.sqrt(fd_stiffness(s, v_rest) / (m + disc))
             assert 1.2 * band[0] < w < band[-1] / 1.2
+
+
+def test_an_unstable_point_has_no_band(device, deflation):
+    """A negative static stiffness (here the model's K made softer by hand) is refused with
+    the volume named, not passed to sqrt."""
+    model = ff.fixed_float_model(deflation.states[2])
+    soft = dataclasses.replace(model, stiffness=model.stiffness - 1e5 * np.eye(
+        len(model.mode_names)))
+    assert ff.static_cylinder_stiffness(soft, pto_open=False) < 0
+    with pytest.raises(RuntimeError, match="static stiffness is not positive"):
+        ff.auto_band(soft)
 
 
 def test_peak_at_the_band_edge_is_an_error(device, deflation):

@@ -139,14 +139,22 @@ def auto_band(model: LinearModel, n_omegas: int = AUTO_BAND_OMEGAS) -> np.ndarra
     1.6 x 2 pi sqrt((m + 2 a) / k_open) (the PTO between closed and open, the bag's added
     mass lengthening the period), ``n_omegas`` frequencies equally spaced in omega. A peak
     at its edge makes `natural_period_curve` fall back to `DEFAULT_OMEGAS`.
+
+    Raises
+    ------
+    RuntimeError
+        If a static stiffness is not positive (a statically unstable point).
     """
     device = model.equilibrium.device
     disc = 8.0 / 3.0 * device.water.rho * device.cylinder.radius**3
     m = device.cylinder.mass
-    t_short = 0.8 * 2 * math.pi * math.sqrt(
-        (m + disc) / static_cylinder_stiffness(model, pto_open=False))
-    t_long = 1.6 * 2 * math.pi * math.sqrt(
-        (m + 2 * disc) / static_cylinder_stiffness(model, pto_open=True))
+    k_closed, k_open = (static_cylinder_stiffness(model, pto_open=p) for p in (False, True))
+    if not min(k_closed, k_open) > 0:
+        raise RuntimeError(f"fixed float, bag volume {model.equilibrium.bag_volume * 1e3:.3f} "
+                           f"L: the cylinder's static stiffness is not positive (PTO closed "
+                           f"{k_closed:.4g}, open {k_open:.4g} N/m): no natural period")
+    t_short = 0.8 * 2 * math.pi * math.sqrt((m + disc) / k_closed)
+    t_long = 1.6 * 2 * math.pi * math.sqrt((m + 2 * disc) / k_open)
     lo = max(2 * math.pi / t_long, 0.3)
     return np.round(np.linspace(lo, 2 * math.pi / t_short, int(n_omegas)), 10)
 
