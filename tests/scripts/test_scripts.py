@@ -109,6 +109,32 @@ def test_paper_comparison_quick(tmp_path):
     assert f"figures: {plot} " in out
 
 
+@pytest.mark.slow
+def test_calibration_family_quick(tmp_path):
+    """scripts/calibration_family.py --quick: the reference and 2 samples, a family file
+    that `load_family` reads, the coarse-vs-full table, the capture-band figure."""
+    from bagwec.workflow.family import load_family
+
+    out_file, plot = tmp_path / "family.json", tmp_path / "family.png"
+    out = run_script(REPO / "scripts" / "calibration_family.py", "--quick", "--out", out_file,
+                     "--plot", plot, cwd=tmp_path)
+    family = load_family(out_file)
+    data = family.data
+    assert data["samples"] == 2 and data["quick"] is True
+    assert len(family.members) == 1 + data["members_accepted"]
+    assert f"family: 2 samples, {data['members_accepted']} accepted" in out
+    assert "phase-shift period decreases U -> M -> L" in out
+    # the reference device is member 0; its deflated period on the coarse mesh within
+    # 0.03 s of the full database's (0.2 ms at the family's own resolution)
+    q = data["default"]
+    assert abs(q["quantities_coarse"]["deflated_period_s"]
+               - q["quantities_full"]["deflated_period_s"]) < 0.03
+    bands = data["capture_bands"]["curves"]["M 1+6 optimal"]
+    assert all(lo <= d <= hi for lo, d, hi in zip(bands["min_m"], bands["default_m"],
+                                                   bands["max_m"]))
+    assert_png(plot)
+
+
 # --- scenarios/linear_vs_nonlinear.py ------------------------------------------------------
 
 LVN_ROW = re.compile(r"^  A = +([0-9.]+) mm: float [0-9.]+ \(([-+0-9.]+)%\), cylinder [0-9.]+ "

@@ -27,8 +27,8 @@ from scipy import optimize
 from bagwec.config.device import Case, Device
 from bagwec.statics.chain import solve_volume
 
-__all__ = ["TABLE_CASES", "CalibrationResult", "table_residuals", "fit_tables",
-           "with_parameters"]
+__all__ = ["TABLE_CASES", "ASSUMED_DIMENSIONS", "AssumedDimension", "CalibrationResult",
+           "table_residuals", "fit_tables", "with_parameters", "FITTED_PARAMETERS"]
 
 #: (name, mean bag volume [m3], mean pressure [m of water]) of Tables 1 and 2.
 TABLE_CASES = (
@@ -47,7 +47,56 @@ PARAMETERS = {
     "cylinder_height": ("cylinder", "height"),
     "cylinder_radius": ("cylinder", "radius"),
     "pipe_radius": ("float_body", "pipe_radius"),
+    "cone_height": ("float_body", "cone_height"),
+    "cg_above_apex": ("float_body", "cg_above_apex"),
+    "pipe_air_volume": ("air", "pipe_air_volume"),
 }
+
+#: The three parameters `scripts/calibrate.py` and the calibration family fit to the tables.
+FITTED_PARAMETERS = ("cone_half_angle", "pipe_length", "cylinder_height")
+
+
+@dataclass(frozen=True)
+class AssumedDimension:
+    """A device dimension the paper does not give: its plausible range and why [SI]."""
+
+    name: str  # a key of PARAMETERS
+    low: float
+    high: float
+    unit: str
+    reason: str
+
+
+#: Plausible ranges of the dimensions the paper does not give (its model-dimension figure
+#: is missing). The defaults of scenarios/device.toml lie inside. The calibration family
+#: (`bagwec.workflow.family`) samples them and refits `FITTED_PARAMETERS` per sample.
+ASSUMED_DIMENSIONS = (
+    AssumedDimension(
+        "cylinder_radius", 0.08, 0.15, "m",
+        "aluminium cylinder with lead shot, 21.6 kg, bolted under the bag's bottom disc; the "
+        "table fit gives about 4.4 L, so 0.08 m is a 0.22 m tall can and 0.15 m a 0.06 m "
+        "flat drum; it must exceed the tendons' end radius 0.02 m (default 0.10 m)"),
+    AssumedDimension(
+        "cone_height", 0.70, 0.90, "m",
+        "the water line must cut the cone in every case: the deflated draught is about "
+        "0.61 m, and a float of about 1 m waterplane diameter (D_w = 1.02 m in case M) with "
+        "some freeboard; only the dry part changes (default 0.75 m)"),
+    AssumedDimension(
+        "cg_above_apex", 0.10, 0.40, "m",
+        "float ballasted with lead shot (low centre of gravity); the paper's own stability "
+        "example assumes d_G = 0.15 m; a hollow cone shell of 0.75 m has its centroid 0.5 m "
+        "above the apex; enters only the static stability limit (default 0.25 m)"),
+    AssumedDimension(
+        "pipe_radius", 0.020, 0.032, "m",
+        "central PVC pipe through the float whose bottom carries the bag top (brass skin "
+        "fitting) where the tendons end at r = 0.02 m, so at least 0.02 m; common PVC pipes "
+        "up to 63 mm outside diameter (default 0.02 m, the lower end)"),
+    AssumedDimension(
+        "pipe_air_volume", 0.001, 0.005, "m3",
+        "bore of the about 1.1 m long pipe (0.5-2.5 L) plus the flexible hose to the tank "
+        "assembly (about 0.5 L per metre at 25 mm bore, a few metres), part of V1 "
+        "(default 2 L)"),
+)
 
 
 def with_parameters(device: Device, **values: float) -> Device:
