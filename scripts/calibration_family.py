@@ -33,6 +33,7 @@ import numpy as np
 
 from bagwec.config.jsonsafe import dumps
 from bagwec.plotting.save import pyplot, save_figure
+from bagwec.statics.calibration import PARAMETERS as _SECTION
 from bagwec.workflow import family as fam
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -95,7 +96,24 @@ def _range(values) -> str:
 def summary(data: dict) -> list[str]:
     """The table of ranges over the family and robust / sensitive per conclusion."""
     members = [m["quantities"] for m in data["members"]]
-    lines = [f"{'quantity':62s} {'reference (coarse)':26s} {'range over the family':40s} "
+    lines = ["members' fitted parameters and criteria (reference; range over the family):"]
+    for key, scale, unit in (("cone_half_angle", 180 / np.pi, "deg"), ("pipe_length", 1, "m"),
+                             ("cylinder_height", 1, "m")):
+        v = [m["fitted"][key] * scale for m in data["members"]]
+        lines.append(f"  {key} [{unit}]: {v[0]:.4g}; {min(v):.4g} .. {max(v):.4g}")
+    v = [max(abs(r) for r in m["residuals_mm"]) for m in data["members"]]
+    lines.append(f"  max |P_model - P_table| [mm of water]: {v[0]:.3f}; {min(v):.3f} .. "
+                 f"{max(v):.3f}")
+    v = [m["deflated_period_s"] for m in data["members"]]
+    lines.append(f"  deflated heave natural period (screening BEM) [s]: {v[0]:.4f}; "
+                 f"{min(v):.4f} .. {max(v):.4f}")
+    for dim in data["assumed_dimensions"]:
+        v = [m["device"][_SECTION[dim["name"]][0]][_SECTION[dim["name"]][1]]
+             for m in data["members"]]
+        lines.append(f"  {dim['name']} [{dim['unit']}] (range {dim['low']:g}-{dim['high']:g}):"
+                     f" {v[0]:.4g}; {min(v):.4g} .. {max(v):.4g}")
+    lines.append("")
+    lines += [f"{'quantity':62s} {'reference (coarse)':26s} {'range over the family':40s} "
              "conclusion"]
     for row, keys, test in CONCLUSIONS:
         ref = "; ".join(_range([members[0][k]]) for k in keys)

@@ -94,3 +94,6 @@ def test_committed_family_members_meet_the_criteria():
     assert sum(data["rejected_by_reason"].values()) == data["samples_rejected"]
     assert math.isfinite(data["default"]["coarse_minus_full"]["U_phase_shift_period_s"])
     assert dataclasses.is_dataclass(family.members[0])
+    wide = family.select(lambda m: m.device.cylinder.radius > 0.12)
+    assert 0 < len(wide.members) < len(family.members)
+    assert all(m.device.cylinder.radius > 0.12 for m in wide.members)

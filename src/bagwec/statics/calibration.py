@@ -13,6 +13,11 @@ natural period (1.17 s predicted in the paper, measured 1.19 s) pins down: `cali
 the tables at fixed cone half-angles, and the hydrodynamics (`bagwec.hydro.bem`) give the
 natural period along that family; `scripts/calibrate.py` does both and writes
 `scenarios/device.toml`.
+
+The dimensions that stay assumed (cylinder radius, cone height, centre of gravity, pipe
+radius, pipe/hose air volume) have plausible ranges in `ASSUMED_DIMENSIONS`; the
+calibration family (`bagwec.workflow.family`, `scripts/calibration_family.py`) refits the
+tables over them.
 """
 
 from __future__ import annotations

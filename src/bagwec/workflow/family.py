@@ -279,6 +279,11 @@ class Family:
         """``quantity`` of every member (`comparison.Comparison.quantities` keys)."""
         return [m.quantities.get(quantity) for m in self.members]
 
+    def select(self, keep: Callable) -> Family:
+        """The members for which ``keep(member)`` is true (a further criterion, e.g. one
+        evaluated on `Member.device`); the raw ``data`` is shared."""
+        return Family(members=tuple(m for m in self.members if keep(m)), data=self.data)
+
 
 def load_family(path) -> Family:
     """Read a family file written by `run_family` (scripts/calibration_family.py)."""
