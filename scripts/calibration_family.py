@@ -180,7 +180,7 @@ def main(argv=None) -> None:
         data = fam.run_family(members, args.seed, ROOT / "scenarios", quick=args.quick,
                               max_samples=max_samples, stream=sys.stderr)
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(dumps(data) + "\n")
+        args.out.write_text(dumps(data, indent=None) + "\n")  # one line: 210 kB, not 380
     print(f"family: {data['samples']} samples, {data['members_accepted']} accepted, "
           f"{data['samples_rejected']} rejected ({data['rejected_by_reason']}); "
           f"wall {data['wall_time_s']:.0f} s")
