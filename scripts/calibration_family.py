@@ -2,7 +2,7 @@
 
     .venv/bin/python scripts/calibration_family.py [--members 20] [--seed 13] [--quick]
         [--out scenarios/calibration_family.json]
-        [--plot docs/figures/calibration_family_capture.png] [--replot]
+        [--plot docs/figures/calibration_family_capture.png] [--replot] [--fixed-float]
 
 Samples the dimensions the paper does not give (`bagwec.statics.calibration.
 ASSUMED_DIMENSIONS`, scrambled Sobol, seeded), refits cone half-angle, pipe length and
@@ -19,7 +19,11 @@ reference device), and prints a table of each quantity's range and whether the p
 comparison's conclusion holds for every member.
 
 ``--quick``: 2 samples, 8 BEM frequencies on a very coarse mesh, 60 periods (a check that
-the pipeline runs, for tests); ``--replot``: redraw the figure and the table from the file.
+the pipeline runs, for tests); ``--replot``: redraw the figure and the table from the file;
+``--fixed-float``: also judge every member by paper figure 8 (the float fixed, the
+cylinder's heave natural period rising then falling as the bag deflates:
+`bagwec.workflow.family.add_fixed_float`, about 25 s per member) and write it into the file
+(with ``--replot``: into the existing file).
 """
 
 from __future__ import annotations
@@ -70,6 +74,9 @@ CONCLUSIONS = (
     ("best case, 9 tubes / optimal PTO (paper M2-M3)",
      ["best_case_constant", "best_case_optimal"],
      lambda q: (q["best_case_constant"], q["best_case_optimal"])),
+    ("fixed float (paper figure 8): cylinder T_n rises, then falls",
+     ["fixed_float_rises_then_falls"], lambda q: q["fixed_float_rises_then_falls"]),
+    ("fixed float: largest cylinder T_n [s]", ["fixed_float_max_period_s"], None),
     ("M1 above the upper tangent pressure [mm of water]", ["M1_tangent_distance_pressure_mm"],
      None),
     ("M1 below the upper tangent volume [L]", ["M1_tangent_distance_volume_L"], None),
@@ -116,6 +123,8 @@ def summary(data: dict) -> list[str]:
     lines += [f"{'quantity':62s} {'reference (coarse)':26s} {'range over the family':40s} "
              "conclusion"]
     for row, keys, test in CONCLUSIONS:
+        if any(k not in q for q in members for k in keys):
+            continue  # not evaluated (e.g. the fixed float without --fixed-float)
         ref = "; ".join(_range([members[0][k]]) for k in keys)
         rng = "; ".join(_range([q[k] for q in members]) for k in keys)
         if test is None:
@@ -168,6 +177,8 @@ def main(argv=None) -> None:
                     default=ROOT / "docs" / "figures" / "calibration_family_capture.png")
     ap.add_argument("--replot", action="store_true",
                     help="redraw the figure and the table from --out, no computation")
+    ap.add_argument("--fixed-float", action="store_true",
+                    help="also judge every member by paper figure 8 (about 25 s a member)")
     args = ap.parse_args(argv)
     if args.members < 1:
         ap.error(f"--members {args.members}: must be >= 1")
@@ -179,8 +190,14 @@ def main(argv=None) -> None:
             members, max_samples = min(members, 2), 2
         data = fam.run_family(members, args.seed, ROOT / "scenarios", quick=args.quick,
                               max_samples=max_samples, stream=sys.stderr)
+    if args.fixed_float:
+        fam.add_fixed_float(data, n_points=fam.FIXED_FLOAT_POINTS,
+                            stream=sys.stderr)
+    if args.fixed_float or not args.replot:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(dumps(data, indent=None) + "\n")  # one line: 210 kB, not 380
+        partial = args.out.with_name(args.out.name + ".partial")  # no half-written file
+        partial.write_text(dumps(data, indent=None) + "\n")  # one line: 210 kB, not 380
+        partial.replace(args.out)
     print(f"family: {data['samples']} samples, {data['members_accepted']} accepted, "
           f"{data['samples_rejected']} rejected ({data['rejected_by_reason']}); "
           f"wall {data['wall_time_s']:.0f} s")

@@ -97,3 +97,30 @@ def test_committed_family_members_meet_the_criteria():
     wide = family.select(lambda m: m.device.cylinder.radius > 0.12)
     assert 0 < len(wide.members) < len(family.members)
     assert all(m.device.cylinder.radius > 0.12 for m in wide.members)
+
+
+def test_add_fixed_float_refuses_too_few_points():
+    with pytest.raises(ValueError, match="n_points = 2"):
+        fam.add_fixed_float({"members": []}, n_points=2)
+
+
+@pytest.mark.slow
+def test_fixed_float_criterion_on_two_members(tmp_path):
+    """Paper figure 8 on the family's smallest and largest cylinder: both rise then fall
+    (4 bag volumes), and the larger cylinder (more added mass, the same statics: the float
+    geometry and the cylinder radius at one volume do not enter the fixed-float statics)
+    has the longer largest period (committed family at 8 points: 1.607 s at 0.081 m,
+    1.847 s at 0.148 m)."""
+    family = fam.load_family(FAMILY_FILE)
+    members = sorted(family.data["members"], key=lambda m: m["device"]["cylinder"]["radius"])
+    data = {"members": [dict(members[0], quantities={}), dict(members[-1], quantities={})]}
+    fam.add_fixed_float(data, n_points=4, cache_dir=tmp_path)
+    small, large = (m["quantities"] for m in data["members"])
+    assert small["fixed_float_rises_then_falls"] and large["fixed_float_rises_then_falls"]
+    assert large["fixed_float_max_period_s"] > 1.05 * small["fixed_float_max_period_s"]
+    for m in data["members"]:
+        curve = m["fixed_float"]
+        assert len(curve["bag_volume_L"]) == 4 and curve["bag_volume_L"][0] > 30.0
+        assert max(curve["natural_period_s"]) == pytest.approx(
+            m["quantities"]["fixed_float_max_period_s"], abs=1e-5)
+    assert data["fixed_float"]["n_points"] == 4 and data["fixed_float"]["tubes"] == 9

@@ -23,6 +23,13 @@ The reference device (scenarios/device.toml) is member 0; it is also evaluated o
 committed reference databases, which measures the coarse BEM's error
 (``default.coarse_minus_full`` of the family file). Each member keeps its whole device, so
 the family can be re-evaluated under another criterion (`load_family`, `Member.device`).
+
+5. one more criterion from the paper (`add_fixed_float`, ``--fixed-float`` of the script):
+   figure 8, the float fixed with the bag top 1 m below the water line (tanks 1+3, 9 tubes):
+   as the bag deflates, the cylinder's heave natural period first rises to a maximum and
+   then falls (`bagwec.frequency.fixed_float.natural_period_curve`, `rises_then_falls`).
+   The paper's text gives no values of that curve (its figure is missing), so the criterion
+   is its shape; its largest period is recorded per member for the ranges.
 """
 
 from __future__ import annotations
@@ -38,11 +45,13 @@ import numpy as np
 from bagwec.config import paths
 from bagwec.config.device import PTO, AirSystem, Bag, Cylinder, Device, FloatBody, Water
 from bagwec.config.scenario import load_scenario
+from bagwec.frequency import fixed_float
 from bagwec.statics import calibration
 from bagwec.workflow import comparison
 from bagwec.workflow.case import assemble
 
-__all__ = ["TABLE_TOLERANCE_M", "PERIOD_TARGET_S", "PERIOD_TOLERANCE_S", "COARSE_BEM",
+__all__ = ["FIXED_FLOAT_POINTS", "fixed_float_criterion", "add_fixed_float",
+           "TABLE_TOLERANCE_M", "PERIOD_TARGET_S", "PERIOD_TOLERANCE_S", "COARSE_BEM",
            "QUICK_BEM", "CAPTURE_CURVES", "Screened", "Member", "Family", "sample_dimensions",
            "screen_sample", "family_cases", "evaluate_device", "device_to_dict",
            "device_from_dict", "run_family", "load_family"]
@@ -431,3 +440,66 @@ def run_family(members: int, seed: int, scenarios_dir: Path, *, quick: bool = Fa
         "capture_bands": {"period_s": np.round(period_grid, 6).tolist(),
                           "curves": bands},
     }
+
+
+#: Bag volumes of the fixed-float sweep per member (8: the maximum is resolved to one point
+#: of 4.4 L on case M's device; 16 points move its largest period by < 2 %, README).
+FIXED_FLOAT_POINTS = 8
+
+
+def fixed_float_criterion(device: Device, *, n_points: int = FIXED_FLOAT_POINTS,
+                          cache_dir: Path | None = None) -> dict:
+    """Paper figure 8 on one device: the cylinder's heave natural period with the float
+    fixed (bag top `fixed_float.DEFAULT_TOP_DEPTH` below the water line, tanks
+    `fixed_float.DEFAULT_TANKS`, `fixed_float.DEFAULT_TUBES` tubes) over a deflation of
+    ``n_points`` bag volumes, and whether it first rises and then falls.
+
+    Returns
+    -------
+    dict
+        ``fixed_float_rises_then_falls`` (bool), ``fixed_float_max_period_s`` [s],
+        ``fixed_float_max_period_pressure_m`` [m of water] (the keys join the member's
+        quantities) and ``curve``: ``bag_volume_L`` [L], ``pressure_m`` [m of water],
+        ``natural_period_s`` [s] per point, fullest bag first.
+    """
+    ds = fixed_float.natural_period_curve(device, n_points=n_points, cache_dir=cache_dir,
+                                          deflated_reference=False)
+    return {
+        "fixed_float_rises_then_falls": bool(ds.attrs["rises_then_falls"]),
+        "fixed_float_max_period_s": float(ds.attrs["max_period_s"]),
+        "fixed_float_max_period_pressure_m": float(ds.attrs["max_period_pressure_m"]),
+        "curve": {"bag_volume_L": np.round(ds["bag_volume"].values, 4).tolist(),
+                  "pressure_m": np.round(ds["pressure"].values, 6).tolist(),
+                  "natural_period_s": np.round(ds["natural_period"].values, 5).tolist()},
+    }
+
+
+def add_fixed_float(data: dict, *, n_points: int = FIXED_FLOAT_POINTS,
+                    cache_dir: Path | None = None, stream=None) -> dict:
+    """Evaluate `fixed_float_criterion` on every member of a family file's content
+    (`run_family`'s dict, or the JSON read back) and add it: the three scalar results to
+    each member's ``quantities``, the curve as the member's ``fixed_float``, the settings as
+    ``data["fixed_float"]``. Returns ``data`` (changed in place)."""
+    if n_points < 3:
+        raise ValueError(f"n_points = {n_points!r}: must be >= 3 (a rise and a fall)")
+    bar = None
+    if stream is not None:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(data["members"]), desc="fixed float", unit="member",
+                   file=stream, dynamic_ncols=True)
+    start = time.perf_counter()
+    for member in data["members"]:
+        result = fixed_float_criterion(device_from_dict(member["device"]), n_points=n_points,
+                                       cache_dir=cache_dir)
+        member["fixed_float"] = result.pop("curve")
+        member["quantities"].update(result)
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    data["fixed_float"] = {"n_points": n_points, "top_depth_m": fixed_float.DEFAULT_TOP_DEPTH,
+                           "tanks": fixed_float.DEFAULT_TANKS,
+                           "tubes": fixed_float.DEFAULT_TUBES,
+                           "wall_time_s": time.perf_counter() - start}
+    return data
