@@ -65,8 +65,8 @@ def duration(period: float) -> float:
     return max(30.0, RAMP + 12.0 * period)
 
 
-def model_exchange(path, start, stop, dt, control=None, events=True):
-    """Model Exchange in fmpy (CVode, rtol 1e-9), outputs every dt; control: a
+def model_exchange(path, start, stop, dt, control=None, events=True, rtol=1e-9):
+    """Model Exchange in fmpy (CVode, rtol `rtol`), outputs every dt; control: a
     piecewise-constant pto_control history [(t, value), ...] (fmpy stops the integrator at
     each step). None if it does not reach the stop time (validity limit or solver failure)."""
     kw = {}
@@ -81,7 +81,7 @@ def model_exchange(path, start, stop, dt, control=None, events=True):
         with contextlib.redirect_stdout(io.StringIO()):
             res = simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=stop,
                                output_interval=dt, start_values=start, output=NAMES,
-                               relative_tolerance=1e-9, record_events=events, **kw)
+                               relative_tolerance=rtol, record_events=events, **kw)
     except Exception:  # noqa: BLE001  (CVode failing: the amplitude is beyond the model)
         return None
     if res["time"][-1] < stop - 1e-9:

@@ -375,3 +375,36 @@ def test_accuracy_under_pto_control_histories_case_u(case_fmus, history, amplitu
     stop = acc.duration(period)
     control = acc.histories(period, round(8 * period / dt) * dt, stop, dt)[history]
     _assert_accurate(acc, case_fmus["U"], amplitude, period, control)
+
+
+@pytest.mark.slow
+def test_reference_model_exchange_equals_an_independent_integrator(case_fmus):
+    """The reference of these tests at a large amplitude under a pto_control step: Model
+    Exchange of the FMU (fmpy's CVode on the FMU's C, rtol 1e-9) against the Python CasADi
+    model under CasADi's CVODES (rtol 1e-10; the switch an integrator restart), case U,
+    T 1.4 s, 90 % of the largest valid amplitude (8.77 cm), pto_control 1 -> 3 at 8 T.
+    Measured: below 0.005 % in every quantity; Model Exchange at rtol 1e-6 is 0.07 % off in
+    tension and at 1e-5 0.83 % (benchmarks/fmu_references.py), so the misses of
+    Co-Simulation there (fmu/c/README.md, "Not met") are not errors of the reference."""
+    import importlib.util
+
+    from bagwec.workflow.case import assemble
+    from tests.conftest import REPO, reference_path, scenario_path
+
+    spec = importlib.util.spec_from_file_location(
+        "fmu_references", REPO / "benchmarks" / "fmu_references.py")
+    ref_module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ref_module)
+    acc = _accuracy_module()
+    period, dt, amplitude = 1.4, 0.025, acc._down(0.9 * A_MAX["U", 1.4])
+    stop = acc.duration(period)
+    control = acc.histories(period, round(8 * period / dt) * dt, stop, dt)["step up 1 -> 3"]
+    model = assemble(scenario_path("U"), hydro="bem", database=reference_path("U")).nonlinear
+    ref, limits, _t, _wall = ref_module.cvodes_reference(model, amplitude, period, stop, dt,
+                                                         control, 1e-10, 1e-10, 0.0)
+    assert np.all(limits >= 0)  # valid all along
+    start = {"wave_amplitude": amplitude, "wave_period": period, "ramp_time": acc.RAMP}
+    me = acc.model_exchange(case_fmus["U"], start, stop, dt, control=control)
+    assert me is not None
+    err = acc.compare(me, ref_module.communication_points(ref, dt), stop - 4 * period, stop, dt)
+    assert all(abs(v) < 2e-4 for v in err.values()), {k: f"{v:+.3%}" for k, v in err.items()}
