@@ -38,8 +38,9 @@ REPO = Path(__file__).resolve().parents[1]
 def cvodes_reference(model, amplitude, period, stop, dt, control, rtol, atol, max_step):
     """The CasADi model under CVODES from the equilibrium, outputs every dt; control: the
     piecewise-constant pto_control history [(t, value), ...] (restart at each switch).
-    Returns (the rows as fmu_accuracy's runs, the limit functions on them, their times, the
-    wall time [s]); at a switch two rows, before and after it."""
+    Returns (the rows as fmu_accuracy's runs, plus the states "_state" and parameter vectors
+    "_p" of the rows; the limit functions on them, their times, the wall time [s]); at a
+    switch two rows, before and after it."""
     import casadi as ca
 
     from bagwec.timedomain.integrate import limit_functions, regular_wave_parameters
@@ -54,7 +55,7 @@ def cvodes_reference(model, amplitude, period, stop, dt, control, rtol, atol, ma
     col = {k: i for i, k in enumerate(OUTPUT_NAMES)}
     u = model.zero_input()
     x = model.initial_state()
-    times, rows, limits = [], [], []
+    times, rows, limits, states, params = [], [], [], [], []
     wall = time.perf_counter()
     for j, (t0, value) in enumerate(switches):
         t1 = switches[j + 1][0] if j + 1 < len(switches) else stop
@@ -77,6 +78,8 @@ def cvodes_reference(model, amplitude, period, stop, dt, control, rtol, atol, ma
         times.append(tt)
         rows.append(y)
         limits.append(limit_functions(model, y))
+        states.append(xs)
+        params.append(np.tile(p_out, (m, 1)))
         x = xs[-1]
     wall = time.perf_counter() - wall
     t = np.concatenate(times)
@@ -87,6 +90,7 @@ def cvodes_reference(model, amplitude, period, stop, dt, control, rtol, atol, ma
         if k in ("p1", "p2"):
             v = v - model.equilibrium.pressure
         out[k] = v
+    out["_state"], out["_p"] = np.vstack(states), np.vstack(params)
     return out, np.vstack(limits), t, wall
 
 
@@ -96,7 +100,28 @@ def communication_points(res, dt):
     of the runs it is compared with (1 ms rows moved the energy by up to 0.4 %)."""
     k = np.round(res["time"] / dt)
     keep = np.abs(res["time"] - k * dt) < 1e-9
-    return {name: v[keep] for name, v in res.items()}
+    return {name: v[keep] for name, v in res.items() if not name.startswith("_")}
+
+
+def jacobian_spectrum(model, ref, t0, every=5):
+    """Largest |eigenvalue| and largest real part of J(x) = d(ode)/dx along the reference
+    from t0 (every `every`-th row), and the same at the equilibrium with the conductance in
+    use at t0: how far the linearisation L of the step is from the local one."""
+    import casadi as ca
+
+    d = model.dae
+    jac = ca.Function("J", [d["t"], d["x"], d["u"], d["p"]], [ca.jacobian(d["ode"], d["x"])])
+    u = model.zero_input()
+    rows = np.flatnonzero(ref["time"] >= t0 - 1e-9)[::every]
+    mag, real = [], []
+    for i in rows:
+        lam = np.linalg.eigvals(np.array(jac(ref["time"][i], ref["_state"][i], u,
+                                              ref["_p"][i])))
+        mag.append(np.abs(lam).max())
+        real.append(lam.real.max())
+    lam0 = np.linalg.eigvals(np.array(jac(0.0, model.initial_state(), u, ref["_p"][rows[0]])))
+    return (np.abs(lam0).max(), lam0.real.max(), np.array(mag), np.array(real),
+            ref["time"][rows])
 
 
 def main() -> None:
@@ -113,6 +138,8 @@ def main() -> None:
     parser.add_argument("--max-step", type=float, default=0.0,
                         help="CVODES largest step [s] (0: none)")
     parser.add_argument("--me-rtols", default="1e-9,1e-11")
+    parser.add_argument("--jacobian", action="store_true",
+                        help="eigenvalues of the Jacobian along the reference")
     parser.add_argument("--cs-steps", default="",
                         help="step_size values [s] of further Co-Simulation runs")
     args = parser.parse_args()
@@ -133,7 +160,7 @@ def main() -> None:
     ref, lim, t_lim, wall = cvodes_reference(model, args.amplitude, period, stop, 0.001,
                                              control, args.rtol, args.atol, args.max_step)
     print(f"  CVODES: {wall:.1f} s wall")
-    ref = communication_points(ref, dt)
+    full, ref = ref, communication_points(ref, dt)
     start = {"wave_amplitude": args.amplitude, "wave_period": period, "ramp_time": acc.RAMP}
     t0 = stop - 4 * period
     runs = {}
@@ -157,6 +184,14 @@ def main() -> None:
         print("  CS default step against ME rtol 1e-9 (the table's figure): " + ", ".join(
             f"{k} {v:+.2%}" if k == "power" else f"{k} {v:.2%}" for k, v in err.items()))
     from bagwec.timedomain.model import LIMIT_NAMES
+
+    if args.jacobian:
+        mag0, real0, mag, real, tj = jacobian_spectrum(model, full, t0)
+        print(f"  Jacobian along the last four periods (every 5 ms): largest |eigenvalue| "
+              f"{mag.max():.0f} rad/s at {tj[np.argmax(mag)]:.3f} s (median {np.median(mag):.0f};"
+              f" at the equilibrium {mag0:.0f}), above twice the equilibrium's "
+              f"{np.mean(mag > 2 * mag0):.1%} of the time; largest real part "
+              f"{real.max():+.1f} 1/s (equilibrium {real0:+.2f})")
 
     eq = lim[0]
     print("  validity margins along the CVODES run (smallest value / value at the "
