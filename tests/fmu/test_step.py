@@ -312,8 +312,9 @@ def _assert_accurate(acc, path, amplitude, period, control=None):
 
 
 _KNOWN_MISS = pytest.mark.xfail(strict=True, reason=(
-    "not met (fmu/c/README.md, Accuracy at amplitude): ETD2RK converges to Model Exchange "
-    "only below the default step here and the step's local error tests do not see it"))
+    "not met (fmu/c/README.md, Not met): tension 2.62 %; Model Exchange equals CVODES here, "
+    "no limit is grazed, and ETD2RK converges to it only below ~1 ms (0.68 % at 1 ms): the "
+    "motion stiffens far from the equilibrium of L (benchmarks/fmu_references.py)"))
 
 
 @pytest.mark.slow
@@ -408,3 +409,21 @@ def test_reference_model_exchange_equals_an_independent_integrator(case_fmus):
     assert me is not None
     err = acc.compare(me, ref_module.communication_points(ref, dt), stop - 4 * period, stop, dt)
     assert all(abs(v) < 2e-4 for v in err.values()), {k: f"{v:+.3%}" for k, v in err.items()}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case,history", [("U", "step down 1 -> 0.3"),
+                                          ("L", "step up 1 -> 3"),
+                                          ("L", "latching 0/1 every T/2")])
+def test_accuracy_under_pto_control_histories_at_90_percent(case_fmus, case, history):
+    """pto_control histories at 90 % of the largest valid amplitude (T 1.4 s; U 8.77 cm,
+    L 3.93 cm) where Model Exchange stays valid and the target is met (fmu/c/README.md:
+    tension 0.70 %, and for L at 2.2 cm 0.63 %, at 3.93 cm 0.49 % latching). L stepping up
+    at 3.93 cm leaves the valid range: it is run at half the amplitude (2.18 cm)."""
+    acc = _accuracy_module()
+    period, dt = 1.4, 0.025
+    stop = acc.duration(period)
+    fraction = 0.5 if (case, history) == ("L", "step up 1 -> 3") else 0.9
+    amplitude = acc._down(fraction * A_MAX[case, period])
+    control = acc.histories(period, round(8 * period / dt) * dt, stop, dt)[history]
+    _assert_accurate(acc, case_fmus[case], amplitude, period, control)
