@@ -1,7 +1,7 @@
 """FMU benchmark: export cost and a 3-hour JONSWAP run of case M through Co-Simulation in fmpy.
 
 Prints the generated C size, the gcc compile time, the FMU size, the state count, and for
-the CS run the wall time and real-time factor (target >= 1000) at the default internal step
+the CS run the wall time and real-time factor (issue 12 target >= 2000) at the default internal step
 and a finer one; then the cost of every fmi2DoStep of the 3-hour sea (a ctypes loop calling
 fmi2DoStep alone, each call timed: initialisation, first, median, 99.99th percentile and
 worst step) and the accuracy of Co-Simulation at the default step against Model Exchange
