@@ -61,6 +61,7 @@ from scipy import optimize
 from bagwec.config.device import Case, Device
 
 __all__ = [
+    "damped_newton",
     "Equilibrium",
     "StaticsError",
     "BagVolumeError",
@@ -364,24 +365,26 @@ __all__.append("basis_mode_names")
 # Solvers
 # --------------------------------------------------------------------------------------------
 
-def _newton(fun, jac, y0, args, tol=1e-10, max_iter=40):
-    """Damped Newton on F(y) = 0 with a backtracking line search on |F|."""
+def damped_newton(fun, jac, y0, args=(), *, scale=1.0, tol=1e-10, max_iter=40):
+    """Damped Newton on F(y) = 0 with a backtracking line search on |F / scale|_inf.
+
+    Returns (y, |F(y) / scale|_inf); the caller judges convergence by the norm (a singular
+    Jacobian or a line search that cannot reduce |F| stops the iteration)."""
     y = np.array(y0, dtype=float)
     f = np.asarray(fun(y, *args)).ravel()
-    norm = np.max(np.abs(f))
+    norm = np.max(np.abs(f / scale))
     for _ in range(max_iter):
         if norm < tol:
             return y, norm
-        j = np.asarray(jac(y, *args))
         try:
-            step = np.linalg.solve(j, -f)
+            step = np.linalg.solve(np.asarray(jac(y, *args)), -f)
         except np.linalg.LinAlgError:
             break
         lam = 1.0
         while lam > 1e-4:
             y_new = y + lam * step
             f_new = np.asarray(fun(y_new, *args)).ravel()
-            norm_new = np.max(np.abs(f_new))
+            norm_new = np.max(np.abs(f_new / scale))
             if np.isfinite(norm_new) and norm_new < (1 - 1e-4 * lam) * norm:
                 break
             lam *= 0.5
@@ -516,7 +519,8 @@ def _newton_state(device, bag_volume, y0):
     fns = _chain_functions(device)
     scale = _scale(device)
     n = fns["n"]
-    y, norm = _newton(fns["residual"], fns["jacobian"], y0, (bag_volume,), tol=1e-14 * scale)
+    y, norm = damped_newton(fns["residual"], fns["jacobian"], y0, (bag_volume,),
+                            tol=1e-14 * scale)
     ok = bool(norm < 1e-8 * scale and np.all(np.abs(y[1:n + 1]) < 1.5 * math.pi))
     return y, ok
 

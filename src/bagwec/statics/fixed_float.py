@@ -48,6 +48,7 @@ from bagwec.statics.chain import (
     Equilibrium,
     StaticsError,
     chain_equations,
+    damped_newton,
     equilibrium_from_state,
     length_ratio,
     solve_volume,
@@ -177,32 +178,6 @@ def _fixed_functions(device: Device):
                 z_bottom=ca.Function("ff_zb", [x, d], [zb]), n=n)
 
 
-def _newton(fun, jac, x0, scale, tol=1e-13, max_iter=50):
-    """Damped Newton on F(x) = 0 (|F| scaled by ``scale``); returns (x, |F|_inf)."""
-    x = np.array(x0, dtype=float)
-    f = np.asarray(fun(x)).ravel()
-    norm = np.max(np.abs(f / scale))
-    for _ in range(max_iter):
-        if norm < tol:
-            break
-        try:
-            step = np.linalg.solve(np.asarray(jac(x)), -f)
-        except np.linalg.LinAlgError:
-            break
-        lam = 1.0
-        while lam > 1e-4:
-            x_new = x + lam * step
-            f_new = np.asarray(fun(x_new)).ravel()
-            norm_new = np.max(np.abs(f_new / scale))
-            if np.isfinite(norm_new) and norm_new < (1 - 1e-4 * lam) * norm:
-                break
-            lam *= 0.5
-        else:
-            break
-        x, f, norm = x_new, f_new, norm_new
-    return x, norm
-
-
 class _Reduced:
     """The chain's residual and Jacobian with the draught row and column removed."""
 
@@ -226,8 +201,9 @@ class _Reduced:
         return np.linalg.solve(self.jacobian(x, v0), rhs)
 
     def newton(self, x0, v0):
-        x, norm = _newton(lambda x: self.residual(x, v0), lambda x: self.jacobian(x, v0),
-                          x0, self.scale, tol=1e-14)
+        x, norm = damped_newton(lambda x: self.residual(x, v0),
+                                lambda x: self.jacobian(x, v0), x0, scale=self.scale,
+                                tol=1e-14, max_iter=50)
         ok = bool(norm < 1e-8 and np.all(np.abs(x[:self.n]) < 1.5 * math.pi))
         return x, ok
 
@@ -395,8 +371,9 @@ def cylinder_line_force(state: FixedFloatState, dz: float, v_rest: float) -> flo
     scale = np.ones(x0.size) * device.float_body.mass * device.water.g
     scale[-3:-1] = device.bag.tendon_length
     scale[-1] = 1.0
-    x, norm = _newton(lambda x: fns["residual"](x, *params),
-                      lambda x: fns["jacobian"](x, *params), x0, scale, tol=1e-14)
+    x, norm = damped_newton(lambda x: fns["residual"](x, *params),
+                            lambda x: fns["jacobian"](x, *params), x0, scale=scale,
+                            tol=1e-14, max_iter=50)
     if not norm < 1e-9:
         raise StaticsError(f"fixed float: no equilibrium with the cylinder moved by "
                            f"{dz:g} m (residual {norm:.3g})")
