@@ -311,15 +311,9 @@ def _assert_accurate(acc, path, amplitude, period, control=None):
     assert not acc.misses(err), {k: f"{v:+.2%}" for k, v in err.items()}
 
 
-_KNOWN_MISS = pytest.mark.xfail(strict=True, reason=(
-    "not met (fmu/c/README.md, Not met): tension 2.62 %; Model Exchange equals CVODES here, "
-    "no limit is grazed, and ETD2RK converges to it only below ~1 ms (0.68 % at 1 ms): the "
-    "motion stiffens far from the equilibrium of L (benchmarks/fmu_references.py)"))
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("case,period", [
-    ("U", 1.0), ("U", 1.4), ("U", 2.0), ("M", 1.0), pytest.param("M", 1.4, marks=_KNOWN_MISS),
+    ("U", 1.0), ("U", 1.4), ("U", 2.0), ("M", 1.0), ("M", 1.4),
     # M 2.0 s (90 % = 10.68 cm): tension 2.15 % before the two-sided output envelopes, 1.37 %
     ("M", 2.0), ("L", 1.0), ("L", 1.4), ("L", 2.0)])
 def test_accuracy_at_90_percent_of_the_largest_valid_amplitude(case_fmus, case, period):
@@ -412,14 +406,15 @@ def test_reference_model_exchange_equals_an_independent_integrator(case_fmus):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case,history", [("U", "step down 1 -> 0.3"),
+@pytest.mark.parametrize("case,history", [("U", "step up 1 -> 3"), ("U", "step down 1 -> 0.3"),
                                           ("L", "step up 1 -> 3"),
                                           ("L", "latching 0/1 every T/2")])
 def test_accuracy_under_pto_control_histories_at_90_percent(case_fmus, case, history):
     """pto_control histories at 90 % of the largest valid amplitude (T 1.4 s; U 8.77 cm,
-    L 3.93 cm) where Model Exchange stays valid and the target is met (fmu/c/README.md:
-    tension 0.70 %, and for L at 2.2 cm 0.63 %, at 3.93 cm 0.49 % latching). L stepping up
-    at 3.93 cm leaves the valid range: it is run at half the amplitude (2.18 cm)."""
+    L 3.93 cm) where Model Exchange stays valid and the target is met (fmu/c/README.md).
+    U stepping up was 5.17 % off in tension before the stage test of the step (the outputs
+    at its two stages), 1.06 % with it. L stepping up at 3.93 cm leaves the valid range: it
+    is run at half the amplitude (2.18 cm)."""
     acc = _accuracy_module()
     period, dt = 1.4, 0.025
     stop = acc.duration(period)

@@ -55,7 +55,21 @@ static int linearise(bw_model *m, double g) {
 #ifndef BW_ETD_TOL
 #define BW_ETD_TOL 4e-3
 #endif
-#define BW_ETD_LEVELS 5
+#define BW_ETD_LEVELS 7
+/* the stage test of full_step: on a full sub-step that the embedded estimate rejects, the
+ * controlled outputs at the two stages (ETD2RK x+ and exponential Euler a, both through the
+ * model's output function) must differ by at most BW_STAGE_RTOL of each output's target
+ * times its amplitude scale */
+#ifndef BW_STAGE_RTOL
+#define BW_STAGE_RTOL 0.005
+#endif
+/* ... and only where the embedded estimate exceeds BW_STAGE_GATE times its tolerance: far
+ * from the equilibrium (the stage test on every rejected sub-step doubled the cost of the
+ * JONSWAP benchmark, Hs 4 cm, whose larger waves the embedded test rejects with estimates
+ * up to ~23 BW_ETD_TOL; at 90 % of A_max the median is ~50 to ~130 BW_ETD_TOL) */
+#ifndef BW_STAGE_GATE
+#define BW_STAGE_GATE 16.0
+#endif
 #define BW_RELIN_TOL 0.05
 #define BW_RELIN_FLOOR 1e-3
 int bw_step_needs_relinearisation(double g, double g_lin, double g_nominal) {
@@ -232,6 +246,27 @@ static int full_step(bw_model *m, double t, double *x, double h, double g) {
                                                      w->env_floor[k])));
     }
     while (levels < BW_ETD_LEVELS && ldexp(1.0, 2 * levels) < ratio) levels++;
+    if (hist && err > BW_STAGE_GATE * BW_ETD_TOL && err <= DBL_MAX) {
+        /* (3) the stage test: far from the equilibrium the motion stiffens (|eigenvalues|
+         * of J(x) up to 2.9 times those of L, real parts up to +300 1/s: case M 7.87 cm,
+         * T 1.4 s, fmu/c/README.md "Not met") and the outputs, the tension first, become
+         * far more sensitive to the state than C says; (1) and (2) then accept steps whose
+         * tension is several % off. The outputs themselves at the two stages,
+         * y(t+h, x+) - y(t+h, a), see it; r2 = max_k |that| / (BW_STAGE_RTOL target_k
+         * max(env_k, floor_k)), 4^k >= r2 sub-steps. Only on sub-steps (1) rejects
+         * by more than BW_STAGE_GATE times its tolerance (the large waves near A_max), two
+         * output evaluations each. */
+        double y1[BW_NEP], y0[BW_NEP], r2 = 0.0;
+        memset(y1, 0, sizeof(y1));
+        memset(y0, 0, sizeof(y0));
+        bw_model_err_outputs(m, t + h, xn, y1);
+        bw_model_err_outputs(m, t + h, w->xa, y0);
+        for (k = 0; k < BW_N_ERR_OUT; k++)
+            r2 = fmax(r2, fabs(y1[k] - y0[k]) / (BW_STAGE_RTOL * bw_err_out_target[k]
+                                                 * fmax(0.5 * (s->env_hi[k] + s->env_lo[k]),
+                                                        w->env_floor[k])));
+        while (levels < BW_ETD_LEVELS && ldexp(1.0, 2 * levels) < r2) levels++;
+    }
     memcpy(s->hist_x, x, sizeof(s->hist_x));
     memcpy(s->hist_f, w->f0, sizeof(s->hist_f));
     s->hist_t = t;
