@@ -413,8 +413,8 @@ def test_accuracy_under_pto_control_histories_at_90_percent(case_fmus, case, his
     """pto_control histories at 90 % of the largest valid amplitude (T 1.4 s; U 8.77 cm,
     L 3.93 cm) where Model Exchange stays valid and the target is met (fmu/c/README.md).
     U stepping up was 5.17 % off in tension before the stage test of the step (the outputs
-    at its two stages), 1.06 % with it. L stepping up at 3.93 cm leaves the valid range: it
-    is run at half the amplitude (2.18 cm)."""
+    at its two stages), 1.47 % with it (gated; 1.06 % ungated). L stepping up at 3.93 cm
+    leaves the valid range: it is run at half the amplitude (2.18 cm)."""
     acc = _accuracy_module()
     period, dt = 1.4, 0.025
     stop = acc.duration(period)
