@@ -749,24 +749,16 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h,
                       fmi3Boolean *terminate, fmi3Boolean *early_return,
                       fmi3Float64 *last_time) {
     bw_status st;
-    bw_snapshot before;
     BEGIN(DoStep);
     (void)no_set_prior;  /* the FMU state is kept anyway */
     if (!event_needed || !terminate || !early_return || !last_time)
         return refuse(c, "fmi3DoStep", "NULL argument");
     c->hold_limits = 1;
     c->held = 0;
-    before = c->m.s;
     st = bw_do_step(&c->m, t, h, "fmi3DoStep");
     c->hold_limits = 0;
-    if (st == BW_DISCARD && c->m.s.terminated && c->m.s.last_time == t) {
-        /* the internal steps again from the whole snapshot at t: the failed attempt moved
-         * the step's history and output envelopes on (not only the state), and the error
-         * tests that read them would take other sub-steps than a run stepping by one
-         * internal step (the gated stage test did: 1.4e-6 apart at the limit) */
-        c->m.s = before;
+    if (st == BW_DISCARD && c->m.s.terminated && c->m.s.last_time == t)
         st = locate_limit(c, t, h);
-    }
     if (c->held) c->log(c->env, c->held_status, "logLimits", c->held_message);
     c->held = 0;
     *event_needed = fmi3False;

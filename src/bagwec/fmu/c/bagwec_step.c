@@ -300,7 +300,7 @@ bw_status bw_step_prepare(bw_model *m) {
 }
 
 bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
-    double x_save[BW_NX];
+    bw_snapshot saved;
     double h_max = bw_model_max_step(m), h, g, g_nominal = bw_model_nominal_pto_conductance(m);
     long n, i;
     int lim;
@@ -322,7 +322,7 @@ bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
                               "most step_size = %g s: more than the %.0f allowed in one call",
                               fn, H, n_real, h_max, BW_MAX_SUBSTEPS);
     follow_epoch(m);
-    memcpy(x_save, m->s.x, sizeof(x_save));
+    saved = m->s;  /* a failed step is undone whole: state, history, envelopes, L's g */
     /* linearisation: kept while the effective conductance stays within a relative
      * BW_RELIN_TOL of the one of L (the difference is treated explicitly in N) */
     g = bw_model_pto_conductance(m);
@@ -337,19 +337,23 @@ bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
     h = ldexp(nearbyint(ldexp(H / (double)n / h_max, 32)), -32) * h_max;
     /* the validity limits are checked after every internal step, not only at the end of
      * the communication step: a limit left and re-entered inside a long communication step
-     * must still stop the run. A failed communication step is undone whole (the state and
-     * the time go back to t, the last successful time of FMI 2; the FMI 3 front-end then
-     * locates the last valid internal step itself, see bagwec_fmi3.c locate_limit). */
+     * must still stop the run. A failed communication step is undone whole (the snapshot:
+     * the state, the step's history and output envelopes and the time go back to t, the
+     * last successful time of FMI 2; the FMI 3 front-end then locates the last valid
+     * internal step itself from there, see bagwec_fmi3.c locate_limit: restoring the state
+     * alone left the history and envelopes as the failed attempt had moved them, and the
+     * error tests that read them took other sub-steps than a run stepping by one internal
+     * step, 1.4e-6 apart at the limit with the gated stage test). */
     for (i = 0; i < n; i++) {
         double t_i = t + (double)i * h, t_next = (i + 1 == n) ? t + H : t_i + h;
         int rc = full_step(m, t_i, m->s.x, h, m->s.g_lin);
         if (rc == -3) {
-            memcpy(m->s.x, x_save, sizeof(x_save));
+            m->s = saved;
             return bw_model_error(m, "%s: Jacobian at the equilibrium or matrix exponential "
                                   "of h L not finite", fn);
         }
         if (rc != 0) {
-            memcpy(m->s.x, x_save, sizeof(x_save));
+            m->s = saved;
             m->s.terminated = 1;
             m->s.last_time = t;
             bw_model_log(m, BW_WARNING, "logLimits", "integration failed (non-finite state) "
@@ -358,7 +362,7 @@ bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
         }
         lim = bw_model_violated_limit(m, t_next, m->s.x);
         if (lim >= 0) {
-            memcpy(m->s.x, x_save, sizeof(x_save));
+            m->s = saved;
             m->s.terminated = 1;
             m->s.last_time = t;
             bw_model_log(m, BW_WARNING, "logLimits", "validity limit %s left in [%.9g, %.9g] "
