@@ -311,6 +311,14 @@ def _assert_accurate(acc, path, amplitude, period, control=None):
     assert not acc.misses(err), {k: f"{v:+.2%}" for k, v in err.items()}
 
 
+def _assert_accurate_under(acc, path, amplitude, history, period=1.4, dt=0.025):
+    """`_assert_accurate` with the pto_control ``history`` of `fmu_accuracy.histories`
+    switching from t = 8 T (a communication point)."""
+    stop = acc.duration(period)
+    control = acc.histories(period, round(8 * period / dt) * dt, stop, dt)[history]
+    _assert_accurate(acc, path, amplitude, period, control)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("case,period", [
     ("U", 1.0), ("U", 1.4), ("U", 2.0), ("M", 1.0), ("M", 1.4),
@@ -350,11 +358,7 @@ def test_accuracy_under_pto_control_histories(case_fmus, history, amplitude):
     the absorbed energy (the power jumps at a switch; the switching times are
     communication points in both runs: a switch a rounding error before one made Model
     Exchange record that point after the switch, the former 0.5-56 % "power error")."""
-    acc = _accuracy_module()
-    period, dt = 1.4, 0.025
-    stop = acc.duration(period)
-    control = acc.histories(period, round(8 * period / dt) * dt, stop, dt)[history]
-    _assert_accurate(acc, case_fmus["M"], amplitude, period, control)
+    _assert_accurate_under(_accuracy_module(), case_fmus["M"], amplitude, history)
 
 
 @pytest.mark.slow
@@ -365,11 +369,7 @@ def test_accuracy_under_pto_control_histories_case_u(case_fmus, history, amplitu
     amplitude (4.87 cm). On 375d7f9 z_float was 1.06 % off (step up) and p1 2.33 %, tension
     2.69 % (step down): the output test's amplitude scale, the envelope of the linearised
     outputs |C (x - x0)|, overstated the outputs and loosened the test."""
-    acc = _accuracy_module()
-    period, dt = 1.4, 0.025
-    stop = acc.duration(period)
-    control = acc.histories(period, round(8 * period / dt) * dt, stop, dt)[history]
-    _assert_accurate(acc, case_fmus["U"], amplitude, period, control)
+    _assert_accurate_under(_accuracy_module(), case_fmus["U"], amplitude, history)
 
 
 @pytest.mark.slow
@@ -416,9 +416,5 @@ def test_accuracy_under_pto_control_histories_at_90_percent(case_fmus, case, his
     at its two stages), 1.47 % with it (gated; 1.06 % ungated). L stepping up at 3.93 cm
     leaves the valid range: it is run at half the amplitude (2.18 cm)."""
     acc = _accuracy_module()
-    period, dt = 1.4, 0.025
-    stop = acc.duration(period)
     fraction = 0.5 if (case, history) == ("L", "step up 1 -> 3") else 0.9
-    amplitude = acc._down(fraction * A_MAX[case, period])
-    control = acc.histories(period, round(8 * period / dt) * dt, stop, dt)[history]
-    _assert_accurate(acc, case_fmus[case], amplitude, period, control)
+    _assert_accurate_under(acc, case_fmus[case], acc._down(fraction * A_MAX[case, 1.4]), history)
