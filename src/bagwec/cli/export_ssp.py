@@ -79,7 +79,7 @@ def _run(args) -> int:
 
 
 def register(subparsers) -> None:
-    from bagwec.cli.simulate import SEA_OPTIONS, _range
+    from bagwec.cli.simulate import SEA_OPTIONS
     from bagwec.config.runspec import SEA_DEFAULTS, SEA_KEYS
     from bagwec.workflow.cosim import STRATEGIES
 
@@ -115,7 +115,8 @@ def register(subparsers) -> None:
             continue
         value, unit = SEA_DEFAULTS[key]
         p.add_argument(flag, dest=dest, type=typ, default=None,
-                       help=f"{SEA_KEYS[key][4]}, in {_range(SEA_KEYS[key])} (default: the "
+                       help=f"{SEA_KEYS[key][4]}, in [{SEA_KEYS[key][1]:g}, "
+                       f"{SEA_KEYS[key][2]:g}] (default: the "
                        f"scenario's [sea] {key}, else {value}{f' {unit}' if unit else ''})")
     p.add_argument("--ramp", type=float, default=None,
                    help="start-up ramp [s] (default as bagwec simulate)")
