@@ -583,3 +583,24 @@ def test_cli_writes_a_runnable_ssp(tmp_path, capsys):
     ds = run_fmpy(out)
     assert ds.sizes["time"] == 501
     assert controller_consistent(ds, _law(ctrl)) == 0
+
+
+@pytest.mark.integration
+def test_jonswap_ssp_in_three_engines(strip_fmus, controller_fmu, tmp_path):
+    """A JONSWAP sea (Integer parameters wave_mode 1 and seed in the .ssv) reaches the WEC
+    in every engine (each runner checks every parameter value after initialisation) and the
+    engines agree (state outputs across samplings, 10 s)."""
+    pytest.importorskip("ecospy")
+    pytest.importorskip("libcosimpy")
+    from bagwec.config.runspec import SeaState
+    from bagwec.fmu.ssp import read_ssp, write_ssp
+    from bagwec.validation.cosim import run_ecospy, run_fmpy, run_libcosimpy
+
+    sea = SeaState(kind="jonswap", hs=0.02, tp=1.6, gamma=3.3, seed=5, ramp=3.0)
+    ssp = write_ssp(tmp_path / "js.ssp", strip_fmus[2], controller_fmu, sea=sea, duration=10.0)
+    assert read_ssp(ssp).parameters["wec"]["seed"] == ("Integer", 5)
+    ref = run_fmpy(ssp)
+    for run in (run_ecospy(ssp), run_libcosimpy(ssp)):
+        for name in ("p1", "p2", "z_float", "pto_control"):
+            dev = np.max(np.abs(run[name].values - ref[name].values)) / np.ptp(ref[name].values)
+            assert dev <= REL, (run.attrs["engine"], name, dev)
