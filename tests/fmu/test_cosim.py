@@ -379,14 +379,31 @@ def test_export_rejects_bad_parameters(tmp_path):
 
 @pytest.mark.skipif(shutil.which("x86_64-w64-mingw32-gcc") is None, reason="no mingw-w64")
 def test_win64_binary(tmp_path):
+    """platforms=("linux64", "win64"): a PE DLL next to the .so exporting the same fmi2*
+    functions (objdump of both), importing only KERNEL32.dll and msvcrt.dll."""
+    import subprocess
+
     from bagwec.fmu.controller import export_controller_fmu
 
     path = export_controller_fmu(tmp_path / "c.fmu", platforms=("linux64", "win64"),
                                  **LATCHING).path
     with zipfile.ZipFile(path) as zf:
-        dll = zf.read("binaries/win64/bagwec_controller.dll")
-    assert dll[:2] == b"MZ"
-    assert b"fmi2DoStep" in dll
+        zf.extractall(tmp_path / "x")
+    dll = tmp_path / "x" / "binaries" / "win64" / "bagwec_controller.dll"
+    so = tmp_path / "x" / "binaries" / "linux64" / "bagwec_controller.so"
+    assert dll.read_bytes()[:2] == b"MZ"
+    if shutil.which("x86_64-w64-mingw32-objdump") is None or shutil.which("nm") is None:
+        pytest.skip("no x86_64-w64-mingw32-objdump / nm to list the exports")
+    table = subprocess.run(["x86_64-w64-mingw32-objdump", "-p", str(dll)], capture_output=True,
+                           text=True, check=True).stdout
+    exports = {w for line in table.splitlines() for w in line.split()
+               if w.startswith("fmi2")}
+    imports = {line.split()[-1] for line in table.splitlines() if "DLL Name" in line}
+    linux = {line.split()[-1] for line in subprocess.run(
+        ["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True,
+        check=True).stdout.splitlines() if line.split()[-1].startswith("fmi2")}
+    assert len(linux) == 44 and exports == linux
+    assert imports == {"KERNEL32.dll", "msvcrt.dll"}
 
 
 # ---------------------------------------------------------------- the SSP in three engines
@@ -505,14 +522,18 @@ def test_latching_changes_the_power(engine_runs, strip_fmus, tmp_path):
 
 
 @pytest.mark.slow
-def test_latching_power_matches_simulate_controlled(engine_runs, latching_ssp):
+def test_latching_power_matches_simulate_controlled(engine_runs):
     """The co-simulated latching run's mean power vs the nonlinear model's
-    simulate_controlled (same case, sea, strategy) within 1 %."""
+    simulate_controlled (same case M strip model, sea, strategy) within 1 %, over the last
+    10 periods. The co-simulation's mean is the average of the left and right samples of
+    pto_power (the trapezoid rule over each interval with its own conductance; either alone
+    differs by several % in a latched run at 0.01 s), simulate_controlled's from its
+    cumulative PTO work."""
     try:
         from bagwec.timedomain.control import Strategy, simulate_controlled, window_mean_power
     except ImportError:
         pytest.skip("needs bagwec.timedomain.control")
-    from bagwec.timedomain.waves import regular_wave
+    from bagwec.timedomain.waves import RegularWave
     from bagwec.validation.cosim import mean_power
     from bagwec.workflow.case import assemble
 
@@ -521,12 +542,12 @@ def test_latching_power_matches_simulate_controlled(engine_runs, latching_ssp):
     g_nom = model.defaults["pto_conductance"]
     strategy = Strategy.latching(g_on=LATCHING["on_control"] * g_nom,
                                  hold_s=LATCHING["hold_time"], control_interval_s=DT)
-    wave = regular_wave(amplitude=0.01, period=1.4, ramp=5.0)
+    wave = RegularWave(amplitude=0.01, period=1.4, ramp_duration=5.0)
     res = simulate_controlled(model, wave=wave, strategy=strategy, duration=25.0, rtol=1e-8,
                               atol=1e-10, progress=False)
-    p_ref = window_mean_power(res.dataset, period=1.4)["mean_power_W"]
-    p_fmu = 0.5 * (mean_power(engine_runs["fmpy"], 1.4)
-                   + mean_power(engine_runs["fmpy_right"], 1.4))
+    p_ref = window_mean_power(res.dataset, window_s=14.0, period=1.4)["mean_power_W"]
+    p_fmu = 0.5 * (mean_power(engine_runs["fmpy"], 1.4, n_periods=10)
+                   + mean_power(engine_runs["fmpy_right"], 1.4, n_periods=10))
     print(f"latching mean power: co-simulation {p_fmu:.5g} W, simulate_controlled "
           f"{p_ref:.5g} W ({p_fmu / p_ref - 1:+.2%})")
     assert p_fmu == pytest.approx(p_ref, rel=0.01)
