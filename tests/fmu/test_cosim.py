@@ -199,6 +199,7 @@ def test_simulate_fmu_with_input_table(controller_fmu):
     assert np.count_nonzero(got == 0.0) > 50  # it latched
 
 
+@pytest.mark.integration
 def test_fmu_on_recorded_wec_pressures(controller_fmu, strip_fmus):
     """The pressures of a WEC FMU run (regular wave 1 cm, T 1.4 s, constant PTO) fed to the
     controller FMU: == the law."""
@@ -418,6 +419,7 @@ def latching_ssp(strip_fmus, controller_fmu, tmp_path_factory):
     return str(write_ssp(path, strip_fmus[2], controller_fmu, sea=sea, duration=25.0))
 
 
+@pytest.mark.integration
 def test_ssp_contents(latching_ssp):
     from bagwec.fmu.ssp import CONNECTIONS, read_ssp
 
@@ -430,6 +432,7 @@ def test_ssp_contents(latching_ssp):
     assert wec["wave_amplitude"] == ("Real", 0.01) and wec["wave_period"] == ("Real", 1.4)
 
 
+@pytest.mark.integration
 def test_write_ssp_rejects_bad_input(strip_fmus, controller_fmu, tmp_path):
     from bagwec.config.runspec import SeaState
     from bagwec.fmu.ssp import write_ssp
@@ -625,3 +628,29 @@ def test_jonswap_ssp_in_three_engines(strip_fmus, controller_fmu, tmp_path):
         for name in ("p1", "p2", "z_float", "pto_control"):
             dev = np.max(np.abs(run[name].values - ref[name].values)) / np.ptp(ref[name].values)
             assert dev <= REL, (run.attrs["engine"], name, dev)
+
+
+@pytest.mark.slow
+def test_engines_agree_bem_case_m(controller_fmu, tmp_path):
+    """Case M with its BEM database (the FMU of bagwec export-ssp's default), latching,
+    regular wave 1 cm, T 1.4 s, 30 s: libcosimpy and ecospy equal the fmpy master of the
+    same sampling within 1e-6 of each output's range."""
+    pytest.importorskip("ecospy")
+    pytest.importorskip("libcosimpy")
+    from bagwec.config.runspec import SeaState
+    from bagwec.fmu.ssp import write_ssp
+    from bagwec.validation.cosim import run_ecospy, run_fmpy, run_libcosimpy
+    from bagwec.workflow.case import assemble
+    from bagwec.workflow.export import export_case
+
+    wec = export_case(assemble(scenario_path("M")), tmp_path / "M.fmu").path
+    sea = SeaState(kind="regular", amplitude=0.01, period=1.4, ramp=7.0)
+    ssp = write_ssp(tmp_path / "M.ssp", wec, controller_fmu, sea=sea, duration=30.0)
+    pairs = ((run_libcosimpy(ssp), run_fmpy(ssp)),
+             (run_ecospy(ssp), run_fmpy(ssp, sampling="right")))
+    for run, ref in pairs:
+        dev = {v: float(np.max(np.abs(run[v].values - ref[v].values)) / np.ptp(ref[v].values))
+               for v in ref.data_vars}
+        print(f"BEM case M, {run.attrs['engine']}: " + ", ".join(f"{k} {v:.1e}"
+                                                               for k, v in dev.items()))
+        assert max(dev.values()) <= REL, dev
