@@ -74,11 +74,14 @@ Radiation, waves and the nonlinear model (`bagwec.timedomain`)
     build_model             the nonlinear CasADi model of a case
 FMU (`bagwec.fmu`)
     export_fmu              a model as an FMI 2.0/3.0 FMU (ME + CS, C code, gcc)
+    export_controller_fmu   the sampled PTO controller as an FMI 2.0 CS FMU (C)
+    write_ssp               an SSP archive: the WEC FMU driven by the controller FMU
 Workflow: the commands' library calls (`bagwec.workflow`)
     assemble                a scenario's CaseAssembly: each stage once, on first use
     CaseAssembly            the stages of a case (equilibrium ... nonlinear model)
     simulate_case           one nonlinear run in one sea state (``bagwec simulate``)
     export_case             the FMU of a case (``bagwec export-fmu``)
+    export_ssp_case         the controlled-WEC SSP of a case (``bagwec export-ssp``)
     run                     the whole job and its run folder (``bagwec run``)
     run_batch               many runs in worker processes (``bagwec batch``)
 """
@@ -138,6 +141,8 @@ _LAZY = {
     "simulate_case": "workflow.simulate", "export_case": "workflow.export",
     # FMU, main job
     "export_fmu": "fmu.export", "run": "workflow.run",
+    "export_controller_fmu": "fmu.controller", "write_ssp": "fmu.ssp",
+    "export_ssp_case": "workflow.cosim",
     "run_batch": "workflow.batch",
 }
 
