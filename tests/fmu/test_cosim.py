@@ -304,6 +304,30 @@ def test_model_exchange_is_refused(controller_fmu):
         model.instantiate()
 
 
+def test_wrong_guid_is_refused_with_a_message(controller_fmu):
+    from fmpy import calloc, extract, free
+    from fmpy.fmi2 import (
+        FMU2Slave,
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
+
+    messages = []
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(lambda env, n, status, cat, msg:
+                                       messages.append(msg.decode()))
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    slave = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}",
+                      unzipDirectory=extract(controller_fmu),
+                      modelIdentifier="bagwec_controller", instanceName="x")
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        slave.instantiate(callbacks=cb)
+    assert any("GUID does not match" in m for m in messages), messages
+
+
 def test_nan_input_during_initialisation(controller_fmu):
     """A non-finite input before the end of initialisation (libcosim forwards the WEC FMU's
     outputs of initialisation mode) is a warning; still there at doStep: an error."""
