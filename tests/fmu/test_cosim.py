@@ -624,6 +624,7 @@ def test_cli_writes_a_runnable_ssp(tmp_path, capsys):
                    "--optimisation=-O1", "--json", "-o", str(out)])
     summary = json.loads(capsys.readouterr().out)
     assert status == 0
+    assert summary["free_s"] == 0.1 and summary["strategy"] == "declutching"
     g_nom = summary["g_nominal_m3_per_s_Pa"]
     ctrl = summary["controller"]
     assert ctrl["on_control"] == pytest.approx(2e-5 / g_nom, rel=1e-15)

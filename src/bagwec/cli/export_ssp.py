@@ -66,7 +66,9 @@ def _run(args) -> int:
                "g_on_m3_per_s_Pa": result.g_on_m3_per_s_Pa,
                "g_special_m3_per_s_Pa": result.g_special_m3_per_s_Pa,
                "g_nominal_m3_per_s_Pa": result.g_nominal_m3_per_s_Pa,
-               "g_max_m3_per_s_Pa": result.g_max_m3_per_s_Pa, "hold_s": result.hold_s,
+               "g_max_m3_per_s_Pa": result.g_max_m3_per_s_Pa,
+               # the design's names: hold_s (latching, constant), free_s (declutching)
+               ("free_s" if result.strategy == "declutching" else "hold_s"): result.hold_s,
                "control_interval_s": result.control_interval_s,
                "duration_s": result.duration_s, "controller": result.controller_parameters,
                "platforms": list(platforms)}
