@@ -102,6 +102,7 @@ class Row:
     status: int
     fragments: tuple
     env: dict = field(default_factory=dict)  # name -> value, or a callable(tmp, ro)
+    builds: bool = False  # the error needs the nonlinear model (its compiled code)
 
 
 def _strip(tmp):  # cheap hydrodynamics for the time-domain rows (no BEM, no fit)
@@ -258,7 +259,7 @@ ROWS = {
     "read-only codegen cache": Row(
         lambda tmp, ro: ["simulate", *_strip(tmp), "--duration", "1", "--compiled"], 2,
         ("cache folder", "codegen", "BAGWEC_CACHE_DIR", "not writable"),
-        env={"BAGWEC_CACHE_DIR": lambda tmp, ro: str(ro)}),
+        env={"BAGWEC_CACHE_DIR": lambda tmp, ro: str(ro)}, builds=True),
     # --- failed stages: status 1, the stage named
     "cylinder on the seabed (statics fail)": Row(
         lambda tmp, ro: ["statics", str(write_case(tmp, extra="[water]\ndepth_m = 1.12\n"))],
@@ -313,15 +314,27 @@ def run_main(argv, capsys):
     return status, out, err
 
 
+def _expensive(name):
+    def refuse(*args, **kwargs):
+        raise AssertionError(f"{name} called before the input check")
+    return refuse
+
+
 @pytest.mark.parametrize("name", list(ROWS))
 def test_bad_input(name, tmp_path, capsys, monkeypatch, request):
     row = ROWS[name]
     ro = request.getfixturevalue("readonly_dir") if name in READONLY else None
     for key, value in row.env.items():
         monkeypatch.setenv(key, value(tmp_path, ro) if callable(value) else value)
-    start = time.perf_counter()
+    # the error must come before the expensive work: the radiation fit and the nonlinear
+    # model (seconds to minutes) are refused outright (a wall-time limit, as before, fails
+    # only on a slow or loaded machine and passes on a fast one whatever the order)
+    expensive = ["bagwec.timedomain.radiation.fit_database"]
+    if not row.builds:
+        expensive.append("bagwec.timedomain.model.build_model")
+    for target in expensive:
+        monkeypatch.setattr(target, _expensive(target))
     status, _, err = run_main(row.argv(tmp_path, ro), capsys)
-    wall = time.perf_counter() - start
     assert "Traceback" not in err, err
     assert status == row.status, err
     assert err.startswith("bagwec: error: "), err
@@ -329,7 +342,6 @@ def test_bad_input(name, tmp_path, capsys, monkeypatch, request):
     for fragment in row.fragments:
         fragment = fragment.format(tmp=tmp_path, ro=ro)
         assert fragment in err, f"{fragment!r} not in {err!r}"
-    assert wall < 15, f"{wall:.1f} s: the error must come before the expensive work"
 
 
 @pytest.mark.parametrize("where", ["before", "after"])

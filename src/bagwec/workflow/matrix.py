@@ -510,8 +510,7 @@ def power_matrix(scenario_path, *, hm0, te, out, spectrum: str = "jonswap",
     if not case.case.inflated:
         raise ValueError(f"{scenario.path}: case {case.name} is a deflated bag: no "
                          "nonlinear model, no power matrix")
-    model = case.nonlinear
-    omega_range = tuple(float(w) for w in model.excitation.omega_range)
+    omega_range = _excitation_range(case)
     for t in te:
         share = energy_fraction(t, gamma, *omega_range)
         if share < MIN_ENERGY_FRACTION:
@@ -535,6 +534,19 @@ def power_matrix(scenario_path, *, hm0, te, out, spectrum: str = "jonswap",
     return _compute(job, case, out, jobs=jobs, scheduler=scheduler,
                     local_cluster=local_cluster, scatter=scatter, stream=stream, plots=plots,
                     omega_range=omega_range)
+
+
+def _excitation_range(case) -> tuple[float, float]:
+    """The frequency range [rad/s] of the excitation table the nonlinear model will use
+    (`BagModel.excitation` maps the basis-mode table, same frequencies), read without
+    building the model or its radiation fit, so that bad input fails fast."""
+    if case.hydro == "bem":
+        from bagwec.timedomain.excitation import ExcitationTable
+
+        table = ExcitationTable.from_database(case.database.dataset)
+    else:  # strip / synthetic: no fit behind them
+        table = case.hydrodynamics.excitation
+    return tuple(float(w) for w in table.omega_range)
 
 
 def _lock(out: Path):
