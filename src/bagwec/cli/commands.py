@@ -7,6 +7,6 @@ do not exist yet.
 """
 
 COMMANDS = ["statics", "trajectory", "hydro", "rao", "fixed_float", "fit", "simulate",
-            "export_fmu", "run", "batch", "scale", "power_matrix"]
+            "export_fmu", "run", "batch", "scale", "power_matrix", "control"]
 
 __all__ = ["COMMANDS"]
