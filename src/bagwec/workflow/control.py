@@ -68,11 +68,12 @@ def _period(sea: SeaState, option: str) -> float:
 
 
 def _check_band(case: CaseAssembly, period: float, sea: SeaState, option: str) -> None:
-    lo, hi = case.nonlinear.excitation.omega_range
-    if case.linear is not None:
-        w = case.linear.coefficients
-        lo = max(lo, float(np.min(w.omega)))
-        hi = min(hi, float(np.max(w.omega)))
+    """The period (Tp) inside the frequencies of the case's BEM database."""
+    if case.linear is None:
+        raise ValueError(f"case {case.name}: hydro {case.hydro!r} has no BEM database; "
+                         "control needs one (hydro 'bem')")
+    omegas = np.asarray(case.linear.coefficients.omega, dtype=float)
+    lo, hi = float(omegas.min()), float(omegas.max())
     omega = 2 * math.pi / period
     if not lo <= omega <= hi:
         name = "period" if sea.kind == "regular" else "tp"
@@ -219,8 +220,8 @@ def control_case(case: CaseAssembly, sea: SeaState, strategy_name: str, *,
                          f"({2 * period:g} s)")
     if strategy_name == "optimal":
         optimal = _optimal_module()  # before any work: a clear error if it is missing
-    model = case.nonlinear
     _check_band(case, period, sea, option)
+    model = case.nonlinear
     g_ref = best_constant_conductance(case, period, g_max)
     wave = sea_wave(sea, repeat_period=REPEAT_FACTOR * duration,
                     omega_range=model.excitation.omega_range)
