@@ -304,3 +304,29 @@ def test_bem_tail_quick(tmp_path):
         assert abs(float(fine[omega][3].rstrip(" %"))) < 6.0  # the model's tail
     k0 = re.search(r"\| asymptotic c2/w\^2 \+ c4/w\^4 \(the model's\) \| ([\d.]+) \|", out)
     assert k0 is not None and float(k0.group(1)) == pytest.approx(4.87, abs=0.01)
+
+
+# --- scripts/control_table.py --------------------------------------------------------------
+
+def test_control_table_quick(tmp_path):
+    """Case M at T = 2 s, A = 1 cm, a coarse tuning: one table row, the JSON and the figure;
+    constant is the reference (gain 1), tuned latching gains off resonance (1.65 in the
+    README table), declutching never loses (its tuning contains free 0), every run valid,
+    the linear model within 1 % of the nonlinear one (measured 0.2 %), below the bound."""
+    figure = tmp_path / "control_power.png"
+    out = run_script(REPO / "scripts" / "control_table.py", "--quick", "--out",
+                     tmp_path / "table", "--figure", figure, cwd=tmp_path)
+    rows = [_cells(line) for line in out.splitlines() if line.startswith("| M |")]
+    assert len(rows) == 1 and rows[0][1] == "2"
+    data = json.loads((tmp_path / "table" / "control_table.json").read_text())
+    (row,) = data["rows"]
+    assert row["constant"]["gain"] == 1.0
+    assert row["latching"]["gain"] > 1.3
+    assert row["declutching"]["gain"] > 0.99
+    for strategy in ("constant", "latching", "declutching"):
+        r = row[strategy]
+        assert r["status"] == "ok" and r["reference_status"] == "ok"
+        assert abs(r["linear_mean_power_W"] / r["mean_power_W"] - 1) < 0.01
+        assert r["mean_power_W"] < row["bound_W"]
+    assert rows[0][-1] == "ok"
+    assert_png(figure)

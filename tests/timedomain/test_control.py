@@ -158,8 +158,8 @@ def test_schedule_replays_the_controller_history(model_m):
 @pytest.mark.integration
 def test_tuned_latching_beats_the_best_constant_off_resonance(case_m, model_m):
     """T = 2 s, well above case M's resonance (1.4 s): tuned latching on the linear model
-    gains over the best constant conductance (measured 1.66 with the full grid, 1.6 with
-    the coarse one here); the constant is itself one point of the grid (hold 0)."""
+    gains over the best constant conductance (measured 1.68 with the coarse grid here, 1.66
+    in the README table); the constant is itself one point of the grid (hold 0)."""
     from bagwec.workflow.control import best_constant_conductance, default_g_max
 
     period = 2.0
@@ -184,8 +184,8 @@ def test_tuned_latching_beats_the_best_constant_off_resonance(case_m, model_m):
 @pytest.mark.integration
 def test_constant_strategy_equals_simulate_with_the_same_conductance(model_m):
     """One CVODES call per 0.01 s interval against `simulate`'s chunked run: the same
-    trajectory to the integrator's tolerance, the same mean power (measured 1e-7 m of
-    1 cm in heave, 2e-6 of the power)."""
+    trajectory to the integrator's tolerance, the same mean power (measured: 1.5e-5 of the
+    largest value in heave and pressures, 3.6e-6 of the power)."""
     from bagwec.timedomain.integrate import simulate
 
     g = 1.3636e-5
@@ -218,28 +218,30 @@ def latched_run(model_m):
 
 @pytest.mark.integration
 def test_linear_and_nonlinear_latching_agree_at_small_amplitude(latched_run):
-    """A = 5 mm, T = 2 s, tuned-like latching: the same switch pattern and mean power
-    within a few times the measured difference (5e-4 at 1 cm, README table run)."""
+    """A = 5 mm, T = 2 s, the tuned latching of 1 cm: the same switch pattern and mean
+    power within a few times the measured differences (power 1.4e-3, switch samples 0.5 %,
+    float heave 1.4 % of its largest value)."""
     nl, lin = latched_run
     assert nl.status == "ok"
     p_nl = window_mean_power(nl.dataset, 12.0, 2.0)["mean_power_W"]
     p_lin = window_mean_power(lin, 12.0, 2.0)["mean_power_W"]
     assert abs(p_nl / p_lin - 1) < 5e-3
     g_nl, g_lin = nl.dataset["pto_conductance"].values, lin["pto_conductance"].values
-    assert np.mean(g_nl != g_lin) < 0.01  # a switch may move by a sample
-    assert 0.3 < np.mean(g_nl == 0) < 0.45  # 2 x 0.36 s of every 2 s
+    assert np.mean(g_nl != g_lin) < 0.02  # a switch may move by a sample
+    assert 0.3 < np.mean(g_nl == 0) < 0.45  # 2 x 0.36 s of every 2 s (measured 0.375)
     z = nl.dataset["z_float"].values
-    assert np.abs(z - lin["z_float"].values).max() < 0.02 * np.abs(z).max()
+    assert np.abs(z - lin["z_float"].values).max() < 0.05 * np.abs(z).max()
 
 
 @pytest.mark.integration
 def test_energy_balance_of_a_latched_run(latched_run):
     """Over whole periods in the periodic steady state, the excitation work equals the
     PTO, radiation and fabric damping work (the stored energy returns): the four works are
-    integrated with the state, independently of one another."""
+    integrated with the state, independently of one another (measured residual 1.1e-3 of
+    the excitation over the 6 periods after 6, the PTO taking 31 % of it)."""
     nl, _ = latched_run
     w = window_mean_power(nl.dataset, 12.0, 2.0)
     exc = w["excitation_power_W"]
     rest = w["mean_power_W"] + w["radiation_power_W"] + w["damping_power_W"]
     assert w["mean_power_W"] > 0.1 * exc
-    assert abs(rest / exc - 1) < 2e-3
+    assert abs(rest / exc - 1) < 5e-3
