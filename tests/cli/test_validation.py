@@ -23,6 +23,7 @@ COMMANDS = {
     "export-fmu": ["-o", "{tmp}/x.fmu", "--hydro", "synthetic"],
     "run": ["--short", "--no-fmu", "--quiet", "--out", "{tmp}/run"],
     "batch": ["--short", "--no-fmu", "--quiet", "--out", "{tmp}/batch"],
+    "control": ["--strategy", "constant", "--quiet"],
 }
 
 
