@@ -308,6 +308,7 @@ def test_bem_tail_quick(tmp_path):
 
 # --- scripts/control_table.py --------------------------------------------------------------
 
+@pytest.mark.slow
 def test_control_table_quick(tmp_path):
     """Case M at T = 2 s, A = 1 cm, a coarse tuning: one table row, the JSON and the figure;
     constant is the reference (gain 1), tuned latching gains off resonance (1.65 in the
