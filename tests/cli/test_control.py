@@ -131,3 +131,16 @@ def test_optimal_strategy_bounds_the_causal_ones(capsys):
     bound = float(incident_power_flux(omega, 3.0, amplitude=0.005)
                   * lambda_over_2pi_bound(omega, 3.0))
     assert data["mean_power_W"] <= bound
+
+
+@pytest.mark.integration
+def test_a_run_stopped_at_a_validity_limit_exits_1_and_says_which(capsys):
+    """A 15 cm wave slackens the tendon within seconds (measured: tendon_slack in both the
+    latched and the reference run): exit 1, the limit named, the status not "ok"."""
+    status, out, err = _run(capsys, "--strategy", "latching", "--wave", "regular",
+                            "--amplitude", "0.15", "--period", "1.4", "--ramp", "1.4",
+                            "--duration", "6", "--g-on", "2.5e-5", "--hold", "0.2", "--json")
+    assert status == 1, err
+    data = json.loads(out)
+    assert data["status"] == "limit" and data["limit"] == "tendon_slack"
+    assert data["reference_status"] == "limit"

@@ -500,7 +500,7 @@ def simulate_controlled(model, *, wave, strategy, duration: float, rtol: float =
 
 
 def _ramp(t, duration):
-    """The half-cosine start-up ramp r(t) and its first two derivatives (3, n_t)."""
+    """The half-cosine start-up ramp r(t) of the model (1 without a ramp)."""
     t = np.asarray(t, dtype=float)
     if duration <= 0:
         return np.ones_like(t)
@@ -509,6 +509,7 @@ def _ramp(t, duration):
 
 
 def _ramp_derivatives(t, duration):
+    """r(t), r'(t), r''(t) of the half-cosine ramp."""
     t = np.asarray(t, dtype=float)
     if duration <= 0:
         return np.ones_like(t), np.zeros_like(t), np.zeros_like(t)

@@ -251,6 +251,8 @@ def control_case(case: CaseAssembly, sea: SeaState, strategy_name: str, *,
             strategy = Strategy.declutching(g_on, special, g_max, dt)
     else:
         strategy = None
+    if strategy is not None:
+        strategy.validated(g_max, period)
     out = {"strategy": strategy_name, "case": case.name, "sea": sea.label,
            **sea_attributes(sea), "duration_s": duration, "g_max_m3_per_s_Pa": g_max,
            "reference_g_m3_per_s_Pa": g_ref, "control_interval_s": dt}
@@ -265,7 +267,6 @@ def control_case(case: CaseAssembly, sea: SeaState, strategy_name: str, *,
     out["linear_reference_power_W"] = window_mean_power(lin_ref, period=win_period)[
         "mean_power_W"]
     if strategy is not None:
-        strategy.validated(g_max, period)
         if strategy == reference:
             run = ref_run
         else:
