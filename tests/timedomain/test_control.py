@@ -245,3 +245,30 @@ def test_energy_balance_of_a_latched_run(latched_run):
     rest = w["mean_power_W"] + w["radiation_power_W"] + w["damping_power_W"]
     assert w["mean_power_W"] > 0.1 * exc
     assert abs(rest / exc - 1) < 5e-3
+
+
+@pytest.mark.integration
+def test_schedule_replay_and_an_irregular_sea_on_the_nonlinear_model(model_m):
+    """A JONSWAP sea (Hs 1 cm, Tp 1.6 s) under latching: the nonlinear run and the linear
+    one agree (the irregular input of each, built independently: quintic knots per interval
+    in the CVODES input, Van Loan exponential of the quintic in the linear run; measured
+    0.55 % of mean power here, 31 % of the intervals latched); replaying the run's g
+    history as an open-loop schedule gives the same run to the last bit."""
+    from bagwec.timedomain.waves import jonswap_wave
+
+    wave = jonswap_wave(hs=0.01, tp=1.6, duration=20.0, seed=3,
+                        omega_range=model_m.excitation.omega_range)
+    s = Strategy.latching(2.5e-5, 0.2, 0.01)
+    nl = simulate_controlled(model_m, wave=wave, strategy=s, duration=16.0, ramp_duration=4.0)
+    lin = linear_controlled(model_m, wave=wave, strategy=s, duration=16.0, ramp_duration=4.0)
+    assert nl.status == "ok"
+    p_nl = window_mean_power(nl.dataset)["mean_power_W"]
+    p_lin = window_mean_power(lin)["mean_power_W"]
+    assert p_nl > 0 and abs(p_nl / p_lin - 1) < 0.02
+    g = nl.dataset["pto_conductance"].values
+    assert 0.15 < np.mean(g == 0) < 0.45
+    replay = simulate_controlled(model_m, wave=wave, duration=4.0, ramp_duration=4.0,
+                                 strategy=Schedule(t_s=nl.dataset["time"].values, g=g))
+    n = replay.dataset.sizes["time"]
+    assert np.array_equal(replay.dataset["pto_conductance"].values, g[:n])
+    assert np.array_equal(replay.dataset["p1"].values, nl.dataset["p1"].values[:n])
