@@ -10,14 +10,13 @@
   three agree within 1e-6 of each output's range, and each engine's pto_control is the law
   of the recorded p1 - p2 one sample earlier (a Jacobi master);
 - the latching run's mean power against the nonlinear model's ``simulate_controlled``
-  (skipped until bagwec.timedomain.control is merged);
+  (`bagwec.timedomain.control`, the same law on the CasADi model);
 - bad input of ``bagwec export-ssp``: exit 2.
 """
 
 from __future__ import annotations
 
 import ctypes
-import math
 import shutil
 import zipfile
 
@@ -37,38 +36,15 @@ REL = 1e-6  # engine agreement, relative to each output's range (issue 16)
 
 
 # ---------------------------------------------------------------- the law in Python
-# PRIVATE COPY of the law of /work/briefs/control_design.md, to be REPLACED at the merge
-# of branch `causal` by `from bagwec.timedomain.control import Controller, Strategy`
-# (Controller(Strategy(kind, g_on, g_special, hold_s, control_interval_s)).sample).
-class _Law:
-    """The sampled controller: ``sample(dp)`` returns the output over the next interval."""
-
-    def __init__(self, on, special, hold, dt):
-        self.on, self.special = on, special
-        self.n_hold = math.floor(hold / dt + 0.5)
-        self.reset()
-
-    def reset(self):
-        self.mode, self.n, self.s = 0, 0, 0
-        return self.on
-
-    def sample(self, dp):
-        sign = (dp > 0) - (dp < 0)
-        if self.mode == 0:
-            if self.n_hold > 0 and self.s != 0 and dp != 0 and sign != self.s:
-                self.mode, self.n = 1, self.n_hold
-            if dp != 0:
-                self.s = sign
-        else:
-            self.n -= 1
-            if self.n == 0:
-                self.mode, self.s = 0, sign
-        return self.special if self.mode == 1 else self.on
-
-
 def _law(params):
-    return _Law(params["on_control"], params["special_control"], params["hold_time"],
-                params["sample_interval"])
+    """The Python reference of the law (`bagwec.timedomain.control.Controller`) with the
+    controller FMU's parameters (conductances relative to the WEC FMU's, so its outputs
+    are pto_control values)."""
+    from bagwec.timedomain.control import Controller, Strategy
+
+    on, special, hold = params["on_control"], params["special_control"], params["hold_time"]
+    kind = "constant" if hold == 0 else ("latching" if special == 0 else "declutching")
+    return Controller(Strategy(kind, on, special, hold, params["sample_interval"]))
 
 
 # ---------------------------------------------------------------- fixtures
@@ -556,10 +532,7 @@ def test_latching_power_matches_simulate_controlled(engine_runs):
     pto_power (the trapezoid rule over each interval with its own conductance; either alone
     differs by several % in a latched run at 0.01 s), simulate_controlled's from its
     cumulative PTO work."""
-    try:
-        from bagwec.timedomain.control import Strategy, simulate_controlled, window_mean_power
-    except ImportError:
-        pytest.skip("needs bagwec.timedomain.control")
+    from bagwec.timedomain.control import Strategy, simulate_controlled, window_mean_power
     from bagwec.timedomain.waves import RegularWave
     from bagwec.validation.cosim import mean_power
     from bagwec.workflow.case import assemble
@@ -584,7 +557,7 @@ def test_latching_power_matches_simulate_controlled(engine_runs):
 @pytest.mark.parametrize("extra,text", [
     (["--g-on", "0"], "--g-on = 0.0: must be in (0, g_max"),
     (["--g-on", "1e-5", "--g-max", "-1"], "--g-max = -1.0: must be > 0"),
-    (["--g-on", "1e-3"], "--g-on = 0.001: must be in (0, g_max = 0.000303"),
+    (["--g-on", "1e-3"], "--g-on = 0.001: must be in (0, g_max = 2.57"),
     (["--g-on", "1e-5", "--hold", "3"], "--hold = 3.0: must be in [0, 2 T = 2.8]"),
     (["--g-on", "1e-5", "--control-interval", "0.2"],
      "--control-interval = 0.2: must be in (0, T/10 = 0.14]"),

@@ -11,11 +11,10 @@ issue 16, shared with `bagwec.timedomain.control`):
 - ``declutching``: g_special = g_max for ``hold_s`` (the design's free_s).
 
 Ranges: g_on in (0, g_max] [m3/(s Pa)]; hold_s in [0, 2 T] [s] (T the wave period, Tp of a
-JONSWAP sea); control_interval_s in (0, T/10] [s]; g_max > 0 (default: all
-`bagwec.config.device.MAX_PTO_TUBES` tubes open). g_on defaults to the best constant
-conductance of the linear model at the wave's period
-(`bagwec.frequency.linear.optimal_pto_conductance`, as ``bagwec rao --optimal-pto``),
-clipped to g_max.
+JONSWAP sea); control_interval_s in (0, T/10] [s]; g_max > 0 (default: the whole tube
+bank open, `bagwec.workflow.control.default_g_max`, as ``bagwec control``). g_on defaults
+to the best constant conductance of the linear model at the wave's period, clipped to
+g_max (`bagwec.workflow.control.best_constant_conductance`, as ``bagwec control``).
 """
 
 from __future__ import annotations
@@ -28,8 +27,7 @@ from pathlib import Path
 from bagwec.config.paths import writable_file
 from bagwec.workflow.case import CaseAssembly
 
-__all__ = ["STRATEGIES", "SspExport", "export_ssp_case", "default_g_max", "best_constant_g",
-           "DEFAULT_CONTROL_INTERVAL_S"]
+__all__ = ["STRATEGIES", "SspExport", "export_ssp_case", "DEFAULT_CONTROL_INTERVAL_S"]
 
 STRATEGIES = ("constant", "latching", "declutching")
 #: The control interval at model scale [s] (times sqrt(S) for a [scale] scenario).
@@ -51,26 +49,6 @@ class SspExport:
     duration_s: float
     controller_parameters: dict
     ssp_bytes: int
-
-
-def default_g_max(case: CaseAssembly) -> float:
-    """All `MAX_PTO_TUBES` tubes open: MAX_PTO_TUBES / R_tube [m3/(s Pa)]."""
-    from bagwec.config.device import MAX_PTO_TUBES
-
-    return MAX_PTO_TUBES / case.device.pto.tube_resistance
-
-
-def best_constant_g(case: CaseAssembly, period: float) -> float:
-    """The linear model's best constant conductance at ``period`` [m3/(s Pa)]
-    (`bagwec.frequency.linear.optimal_pto_conductance`); ValueError without a BEM
-    database (``--hydro strip``)."""
-    from bagwec.frequency.linear import optimal_pto_conductance
-
-    if case.linear is None:
-        raise ValueError(f"--g-on: required with --hydro {case.hydro} (the default, the best "
-                         "constant conductance, needs the linear model of a BEM database)")
-    return float(optimal_pto_conductance(case.linear.model, case.linear.coefficients,
-                                         [2 * math.pi / period])[0])
 
 
 def _positive(name: str, value, unit: str) -> float:
@@ -105,6 +83,7 @@ def export_ssp_case(case: CaseAssembly, path, *, sea, strategy: str, duration: f
     """
     from bagwec.fmu.controller import export_controller_fmu
     from bagwec.fmu.ssp import write_ssp
+    from bagwec.workflow.control import best_constant_conductance, default_g_max
     from bagwec.workflow.export import export_case
 
     if strategy not in STRATEGIES:
@@ -131,7 +110,11 @@ def export_ssp_case(case: CaseAssembly, path, *, sea, strategy: str, duration: f
         raise ValueError(f"--hold = {hold_s!r}: must be in [0, 2 T = {2 * period:.6g}] [s] "
                          f"(T = {period:g} s the wave period)")
     if g_on is None:
-        g_on = min(best_constant_g(case, period), g_max)
+        if case.linear is None:
+            raise ValueError(f"--g-on: required with --hydro {case.hydro} (the default, the "
+                             "best constant conductance, needs the linear model of a BEM "
+                             "database)")
+        g_on = best_constant_conductance(case, period, g_max)
     elif isinstance(g_on, bool) or not isinstance(g_on, (int, float)) \
             or not (math.isfinite(g_on) and 0 < g_on <= g_max):
         raise ValueError(f"--g-on = {g_on!r}: must be in (0, g_max = {g_max:.6g}] [m3/(s Pa)]")
