@@ -123,7 +123,8 @@ def step_costs(path: Path, start: dict, duration: float, h: float) -> None:
     us = cpu / 1e3  # CPU time of the thread: without the waits of a busy machine
     print(f"  the same, CPU time of the thread per call: first {us[0]:.0f} us, median "
           f"{np.median(us):.1f} us, 99.99th percentile {np.percentile(us, 99.99):.0f} us, "
-          f"worst {us.max():.0f} us (at t = {np.argmax(us) * h:.1f} s)")
+          f"worst {us.max():.0f} us (at t = {np.argmax(us) * h:.1f} s); sum "
+          f"{us.sum() / 1e6:.3f} s (the sum least moved by other load on the machine)")
 
 
 def accuracy(path: Path, start: dict, window: float, h: float) -> None:

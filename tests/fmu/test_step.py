@@ -407,14 +407,19 @@ def test_reference_model_exchange_equals_an_independent_integrator(case_fmus):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("case,history", [("U", "step up 1 -> 3"), ("U", "step down 1 -> 0.3"),
+                                          ("M", "step up 1 -> 3"),
+                                          ("M", "latching 0/1 every T/2"),
                                           ("L", "step up 1 -> 3"),
                                           ("L", "latching 0/1 every T/2")])
 def test_accuracy_under_pto_control_histories_at_90_percent(case_fmus, case, history):
     """pto_control histories at 90 % of the largest valid amplitude (T 1.4 s; U 8.77 cm,
-    L 3.93 cm) where Model Exchange stays valid and the target is met (fmu/c/README.md).
-    U stepping up was 5.17 % off in tension before the stage test of the step (the outputs
-    at its two stages), 1.47 % with it (gated; 1.06 % ungated). L stepping up at 3.93 cm
-    leaves the valid range: it is run at half the amplitude (2.18 cm)."""
+    M 7.87 cm, L 3.93 cm) where Model Exchange stays valid (fmu/c/README.md). U stepping up
+    was 5.17 % off in tension before the stage test of the step (the outputs at its two
+    stages), 1.47 % with it (gated; 1.06 % ungated). M stepping up (tension 82.4 %, p1
+    4.95 %) and latching (tension 7.37 %) missed the target on f1494aa, before the stiff
+    fallback of the step (RODAS3 with the Jacobian at the current state, bagwec_step.c).
+    L stepping up at 3.93 cm leaves the valid range: it is run at half the amplitude
+    (2.18 cm)."""
     acc = _accuracy_module()
     fraction = 0.5 if (case, history) == ("L", "step up 1 -> 3") else 0.9
     _assert_accurate_under(acc, case_fmus[case], acc._down(fraction * A_MAX[case, 1.4]), history)

@@ -147,6 +147,24 @@ int bw_model_jacobian(bw_model *m, double g, double *jac) {
     return bw_all_finite(jac, (size_t)BW_NX * BW_NX) ? 0 : -1;
 }
 
+int bw_model_state_jacobian(bw_model *m, double t, const double *x, double *jac) {
+    static const double zero_u[BW_NU] = {0}, zero_p[BW_NP] = {0};
+    double dx[BW_NX], col[BW_NX];
+    int i, j;
+    make_input(m, t);
+    memset(dx, 0, sizeof(dx));
+    for (j = 0; j < BW_NX; j++) {
+        dx[j] = 1.0;
+        m->arg[0] = &t; m->arg[1] = x; m->arg[2] = m->u; m->arg[3] = m->p;
+        m->arg[4] = dx; m->arg[5] = zero_u; m->arg[6] = zero_p;
+        m->res[0] = col;
+        bag_ode_fwd(m->arg, m->res, m->iw, m->w, 0);
+        for (i = 0; i < BW_NX; i++) jac[i * BW_NX + j] = col[i];
+        dx[j] = 0.0;
+    }
+    return bw_all_finite(jac, (size_t)BW_NX * BW_NX) ? 0 : -1;
+}
+
 int bw_model_output_jacobian(bw_model *m, double g, double *cols, double *y_eq) {
     static const double zero_u[BW_NU] = {0}, zero_p[BW_NP] = {0};
     double dx[BW_NX], dy[BW_NY], t = 0.0, g_now = m->p[BW_IP_PTO];
@@ -410,6 +428,7 @@ bw_status bw_model_set_real(bw_model *m, const unsigned int vr[], size_t n,
             if (!(fabs(v) <= DBL_MAX)) return bw_model_error(m, "%s: non-finite state", fn);
             m->s.x[r - BW_VR_X0] = v;
             m->s.hist_ok = 0;  /* the step's history belongs to the former state */
+            m->s.stiff_on = 0;
         } else return bw_model_error(m, "%s: value reference %u is not settable", fn, r);
     }
     return BW_OK;
@@ -458,6 +477,7 @@ bw_status bw_model_set_states(bw_model *m, const double x[], size_t n, const cha
     if (!bw_all_finite(x, BW_NX)) return bw_model_error(m, "%s: non-finite state", fn);
     memcpy(m->s.x, x, sizeof(m->s.x));
     m->s.hist_ok = 0;
+    m->s.stiff_on = 0;
     return BW_OK;
 }
 
@@ -588,7 +608,7 @@ void bw_model_free_fmu_state(bw_model *m, void **state) {
  * the bw_fmu_state and an FNV-1a checksum of all that. Another FMU's state (GUID, sizes)
  * or a damaged buffer is refused with a message. */
 #define BW_SER_MAGIC 0x42575331u /* "BWS1" */
-#define BW_SER_VERSION 4u
+#define BW_SER_VERSION 5u
 #define BW_SER_GUID 64
 typedef struct {
     unsigned magic, version, tag;

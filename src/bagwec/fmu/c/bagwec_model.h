@@ -55,6 +55,7 @@ typedef struct {
     double hist_x[BW_NX], hist_f[BW_NX], hist_t, hist_h, hist_g;
     double env_hi[BW_N_ERR_OUT], env_lo[BW_N_ERR_OUT];
     int hist_ok;
+    int stiff_on;        /* the step's stiff fallback is on (bagwec_step.c full_step) */
     int terminated;
     int phase;
 } bw_snapshot;
@@ -99,6 +100,12 @@ typedef struct {
      * scale */
     double cy[BW_NX * BW_NEP], y_eq[BW_NEP], env_floor[BW_N_ERR_OUT];
     double f0[BW_NX], f1[BW_NX], xa[BW_NXP], dx[BW_NXP];
+    /* the stiff fallback (bagwec_step.c ros_interval): J(t, x), the LU factors of
+     * I / (gamma h) - J with their row permutation, the stages K_1..K_4, the stage state,
+     * right-hand sides and f_t (all here: no allocation while stepping) */
+    double ros_jac[BW_NX * BW_NX], ros_lu[BW_NX * BW_NX];
+    int ros_piv[BW_NX];
+    double ros_k[4][BW_NX], ros_y[BW_NX], ros_f[BW_NX], ros_f0[BW_NX], ros_ft[BW_NX];
 } bw_step_work;
 
 typedef struct {
@@ -190,6 +197,10 @@ void bw_model_rhs(bw_model *m, double t, const double *x, double *xdot);
 /* L = d f / d x at the static equilibrium (t = 0, zero input) with PTO conductance g
  * (row-major BW_NX x BW_NX); 0, or -1 if not finite. */
 int bw_model_jacobian(bw_model *m, double g, double *jac);
+/* J = d f / d x at (t, x) with the current inputs and PTO conductance (row-major
+ * BW_NX x BW_NX, forward directional derivatives of the generated C, one per column): the
+ * Jacobian of the step's stiff fallback (bagwec_step.c); 0, or -1 if not finite. */
+int bw_model_state_jacobian(bw_model *m, double t, const double *x, double *jac);
 /* d y_k / d x at the static equilibrium with PTO conductance g, y_k the controlled outputs
  * (bw_err_out_index), by columns: cols[j BW_NEP + k], and y_eq the outputs there; 0, or -1
  * if not finite. */

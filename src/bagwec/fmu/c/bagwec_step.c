@@ -196,6 +196,209 @@ static int adaptive_step(bw_model *m, double t, double *x, double h, double g, i
     return 0;
 }
 
+/* ---------------------------------------------------------------- the stiff fallback
+ * Far from the equilibrium the local Jacobian J(x) is far stiffer than L (|eigenvalues| up to
+ * 2392 rad/s against 829 at the equilibrium, real parts up to +163 1/s; case M 7.87 cm,
+ * T 1.4 s, stepping up to 3: fmu/c/README.md "Accuracy at amplitude"), and ETD2RK, exact
+ * only for L, integrates the remainder N = f - L x explicitly: its error stays large until
+ * h |J(x) - L| is small (fixed sub-steps of 0.1 ms left the tension 9.4 % off there), and
+ * the stage test of full_step, splitting the sub-step into up to 128 ETD2RK steps, left it
+ * 82.4 % off. Where the embedded estimate of full_step says the motion is far from the
+ * equilibrium (on above BW_STIFF_ON times its tolerance, off at or below BW_STIFF_OFF), the
+ * sub-step is instead integrated by a linearly implicit method with the Jacobian at the
+ * CURRENT state: RODAS3, the Rosenbrock method of Sandu, Verwer, Blom, Spee, Carmichael &
+ * Potra (1997, "Benchmarking stiff ODE solvers for atmospheric chemistry problems II:
+ * Rosenbrock solvers", Atmos. Environ. 31, 3459-3472), 4 stages, order 3 with an embedded
+ * order-2 solution, L-stable and stiffly accurate. In the form without matrix-vector
+ * products of Hairer & Wanner (Solving ODEs II, IV.7, (7.25)), W = I / (gamma h) - J(t, x):
+ *   W K_i = f(t + alpha_i h, x + sum_{j<i} a_ij K_j) + sum_{j<i} (c_ij / h) K_j
+ *           + gamma_i h f_t(t, x),                               i = 1..4
+ *   x+ = x + sum_i m_i K_i,   error estimate E = sum_i e_i K_i (x+ minus the order-2 result)
+ * gamma = 1/2; a_21 = 0, a_31 = 2, a_32 = 0, a_41 = 2, a_42 = 0, a_43 = 1;
+ * c_21 = 4, c_31 = 1, c_32 = -1, c_41 = 1, c_42 = -1, c_43 = -8/3;
+ * alpha = (0, 0, 1, 1), gamma_i = (1/2, 3/2, 0, 0), m = (2, 0, 1, 1), e = (0, 0, 0, 1)
+ * (the coefficients of that paper's RODAS3, as in the Rosenbrock integrators of the KPP
+ * kinetic preprocessor). So x+ = x + 2 K_1 + K_3 + K_4 and E = K_4; stage 2 reuses f(t, x)
+ * (a_21 = 0, alpha_2 = 0). Checked before use with a NumPy transcription on a stiff nonlinear
+ * non-autonomous test problem against DOP853 at rtol 1e-13: the global error falls by 7.8-8.0
+ * per halving of h (order 3); R(z) of y' = lambda y tends to 0 as z -> -inf (L-stable) and
+ * R(1) = 1 + 1 + 1/2 + 1/6 (order 3).
+ * J(t, x): the forward directional derivatives of the generated C, one per column
+ * (bw_model_state_jacobian, exact to rounding). -DBW_ROS_JAC_FD takes one-sided differences
+ * of the right-hand side instead (fd_jacobian, 2.6 times cheaper, the same accuracy table),
+ * but their rounding noise (~1e-9 of J, varying with the last bits of x) makes runs whose
+ * communication points round apart by 1e-12 s differ by 6e-9 relatively at a validity limit
+ * (tests/fmu/test_fmi3_limits.py wants 1e-9; the exact Jacobian passes). f_t = (f(t + d, x) - f(t, x)) / d,
+ * d = 1e-6 (1 + |t|) s (f_t only enters through gamma_i h f_t). W is factorised here (LU
+ * with partial pivoting, below); all buffers are in bw_step_work (no allocation while
+ * stepping). Step-size control inside the sub-step: err = max_i |E_i| / BW_ROS_TOL (scaled,
+ * order-one states) <= 1; the first try is the whole sub-step (no step-size history: a
+ * restored FMU state continues bit for bit); a rejected step shrinks by
+ * max(0.2, 0.9 err^-1/3) (the Jacobian is kept, only W is refactorised), an accepted one
+ * grows by min(BW_ROS_FAC_MAX, 0.9 err^-1/3). At most BW_ROS_MAX_STEPS tries per sub-step,
+ * then an error. Cost of one step: BW_NX forward derivatives (3.4 us each, case M), 3
+ * right-hand sides (1.3 us each), one LU (BW_NX^3 / 3 multiply-adds) and 4 triangular
+ * solves; a rejected try 2 right-hand sides, the LU and the solves. */
+#ifndef BW_ROS_TOL
+#define BW_ROS_TOL 1e-4
+#endif
+#define BW_ROS_FAC_MAX 4.0
+#ifndef BW_STIFF_ON
+#define BW_STIFF_ON 32.0
+#endif
+#ifndef BW_STIFF_OFF
+#define BW_STIFF_OFF 4.0
+#endif
+#ifndef BW_ROS_MAX_STEPS
+#define BW_ROS_MAX_STEPS 4096
+#endif
+
+/* LU factorisation with partial (row) pivoting of the row-major n x n matrix a, in place:
+ * P a = L U, L unit lower (below the diagonal), U upper, piv[k] the row swapped into row k
+ * at column k. 0, or -1 if a pivot is zero or not finite (W singular: the step is rejected). */
+static int lu_factor(double *a, int *piv, int n) {
+    int i, j, k, p;
+    for (k = 0; k < n; k++) {
+        double big = 0.0, inv;
+        p = k;
+        for (i = k; i < n; i++)
+            if (fabs(a[i * n + k]) > big) { big = fabs(a[i * n + k]); p = i; }
+        if (!(big > 0.0 && big <= DBL_MAX)) return -1;
+        piv[k] = p;
+        if (p != k)
+            for (j = 0; j < n; j++) {
+                double tmp = a[k * n + j];
+                a[k * n + j] = a[p * n + j];
+                a[p * n + j] = tmp;
+            }
+        inv = 1.0 / a[k * n + k];
+        for (i = k + 1; i < n; i++) {
+            double l = a[i * n + k] * inv;
+            const double *restrict rk = a + k * n;
+            double *restrict ri = a + i * n;
+            ri[k] = l;
+            if (l != 0.0)
+                for (j = k + 1; j < n; j++) ri[j] -= l * rk[j];
+        }
+    }
+    return 0;
+}
+
+/* Solve (P^-1 L U) z = b in place (b becomes z), the factors of lu_factor. */
+static void lu_solve(const double *lu, const int *piv, int n, double *b) {
+    int i, j;
+    for (i = 0; i < n; i++)
+        if (piv[i] != i) { double tmp = b[i]; b[i] = b[piv[i]]; b[piv[i]] = tmp; }
+    for (i = 1; i < n; i++) {
+        double s = b[i];
+        for (j = 0; j < i; j++) s -= lu[i * n + j] * b[j];
+        b[i] = s;
+    }
+    for (i = n - 1; i >= 0; i--) {
+        double s = b[i];
+        for (j = i + 1; j < n; j++) s -= lu[i * n + j] * b[j];
+        b[i] = s / lu[i * n + i];
+    }
+}
+
+#ifdef BW_ROS_JAC_FD
+/* J = d f / d x at (t, x) by one-sided differences of the right-hand side, f0 = f(t, x):
+ * column j = (f(t, x + d e_j) - f0) / d, d = BW_FD_STEP (the states are scaled to order
+ * one). BW_NX right-hand sides: 2.6 times cheaper than the BW_NX forward directional
+ * derivatives of the generated C (1.3 against 3.4 us each, case M); it differs from them
+ * by at most 2.3e-5 of the largest entry along the stiff run of case M at 7.87 cm stepping
+ * up to 3 (fmu/c/README.md). 0, or -1 if not finite. */
+#ifndef BW_FD_STEP
+#define BW_FD_STEP 1e-7
+#endif
+static int fd_jacobian(bw_model *m, double t, const double *x, const double *f0,
+                       double *jac) {
+    bw_step_work *w = &m->step;
+    int i, j;
+    memcpy(w->ros_y, x, sizeof(double) * BW_NX);
+    for (j = 0; j < BW_NX; j++) {
+        volatile double xj = x[j] + BW_FD_STEP;
+        double d = xj - x[j];  /* the step as represented */
+        w->ros_y[j] = xj;
+        bw_model_rhs(m, t, w->ros_y, w->ros_f);
+        w->ros_y[j] = x[j];
+        for (i = 0; i < BW_NX; i++) jac[i * BW_NX + j] = (w->ros_f[i] - f0[i]) / d;
+    }
+    return bw_all_finite(jac, (size_t)BW_NX * BW_NX) ? 0 : -1;
+}
+#endif
+
+/* One RODAS3 step of size h from (t, x) into xn, J = w->ros_jac at (t, x), f(t, x) in
+ * w->ros_f0 and f_t in w->ros_ft; returns max_i |E_i| / BW_ROS_TOL (infinite if W is
+ * singular or a stage not finite). */
+static double ros_trial(bw_model *m, double t, const double *x, double h, double *xn) {
+    bw_step_work *w = &m->step;
+    double (*k)[BW_NX] = w->ros_k, d = 1.0 / (0.5 * h), err = 0.0;
+    int i, q;
+    for (q = 0; q < BW_NX * BW_NX; q++) w->ros_lu[q] = -w->ros_jac[q];
+    for (i = 0; i < BW_NX; i++) w->ros_lu[i * BW_NX + i] += d;
+    if (lu_factor(w->ros_lu, w->ros_piv, BW_NX) != 0) return HUGE_VAL;
+    /* stage 1: W K1 = f(t, x) + h/2 f_t */
+    for (i = 0; i < BW_NX; i++) k[0][i] = w->ros_f0[i] + 0.5 * h * w->ros_ft[i];
+    lu_solve(w->ros_lu, w->ros_piv, BW_NX, k[0]);
+    /* stage 2: W K2 = f(t, x) + 4 K1 / h + 3h/2 f_t */
+    for (i = 0; i < BW_NX; i++)
+        k[1][i] = w->ros_f0[i] + 4.0 * k[0][i] / h + 1.5 * h * w->ros_ft[i];
+    lu_solve(w->ros_lu, w->ros_piv, BW_NX, k[1]);
+    /* stage 3: W K3 = f(t + h, x + 2 K1) + (K1 - K2) / h */
+    for (i = 0; i < BW_NX; i++) w->ros_y[i] = x[i] + 2.0 * k[0][i];
+    bw_model_rhs(m, t + h, w->ros_y, w->ros_f);
+    for (i = 0; i < BW_NX; i++) k[2][i] = w->ros_f[i] + (k[0][i] - k[1][i]) / h;
+    lu_solve(w->ros_lu, w->ros_piv, BW_NX, k[2]);
+    /* stage 4: W K4 = f(t + h, x + 2 K1 + K3) + (K1 - K2 - 8/3 K3) / h */
+    for (i = 0; i < BW_NX; i++) w->ros_y[i] = x[i] + 2.0 * k[0][i] + k[2][i];
+    bw_model_rhs(m, t + h, w->ros_y, w->ros_f);
+    for (i = 0; i < BW_NX; i++)
+        k[3][i] = w->ros_f[i] + (k[0][i] - k[1][i] - (8.0 / 3.0) * k[2][i]) / h;
+    lu_solve(w->ros_lu, w->ros_piv, BW_NX, k[3]);
+    /* x+ = x + 2 K1 + K3 + K4, E = K4 */
+    for (i = 0; i < BW_NX; i++) {
+        xn[i] = w->ros_y[i] + k[3][i];
+        if (!(fabs(xn[i]) <= DBL_MAX)) return HUGE_VAL;
+        err = fmax(err, fabs(k[3][i]));
+    }
+    return err / BW_ROS_TOL;
+}
+
+/* The interval [t, t + H] from x in place by RODAS3 steps under the error control above; 0,
+ * -4 after BW_ROS_MAX_STEPS steps, -2 if the state is not finite where the step cannot
+ * shrink further. */
+static int ros_interval(bw_model *m, double t, double *x, double H) {
+    bw_step_work *w = &m->step;
+    double tau = 0.0, hr = H, xn[BW_NX];
+    int count = 0, i;
+    while (tau < H) {
+        double tn = t + tau, dt = 1e-6 * (1.0 + fabs(tn)), err;
+        int last;
+        bw_model_rhs(m, tn + dt, x, w->ros_ft);
+        bw_model_rhs(m, tn, x, w->ros_f0);
+#ifndef BW_ROS_JAC_FD
+        if (bw_model_state_jacobian(m, tn, x, w->ros_jac) != 0) return -2;
+#else
+        if (fd_jacobian(m, tn, x, w->ros_f0, w->ros_jac) != 0) return -2;
+#endif
+        for (i = 0; i < BW_NX; i++) w->ros_ft[i] = (w->ros_ft[i] - w->ros_f0[i]) / dt;
+        for (;;) {
+            last = tau + hr >= H * (1.0 - 1e-12);
+            if (last) hr = H - tau;
+            if (++count > BW_ROS_MAX_STEPS) return -4;
+            err = ros_trial(m, tn, x, hr, xn);
+            if (err <= 1.0) break;
+            if (hr < 1e-12 * H) return -2;
+            hr *= err <= DBL_MAX ? fmax(0.2, 0.9 * pow(err, -1.0 / 3.0)) : 0.2;
+        }
+        memcpy(x, xn, sizeof(xn));
+        tau = last ? H : tau + hr;
+        hr *= fmin(BW_ROS_FAC_MAX, err > 0.0 ? 0.9 * pow(err, -1.0 / 3.0) : BW_ROS_FAC_MAX);
+    }
+    return 0;
+}
+
 /* One full sub-step of size h from (t, x) in place. Two error tests on the ETD2RK trial:
  * (1) the embedded ETD1 estimate max |x+ - a| > BW_ETD_TOL (absolute, scaled states): the
  * nonlinearity is strong, the step is halved (adaptive_step); (2) ETD2RK's own local error
@@ -211,7 +414,10 @@ static int adaptive_step(bw_model *m, double t, double *x, double h, double g, i
  * lopsided output such as the tension, where the larger excursion overstated it), sampled
  * at the start of the full sub-step that reaches each time k BW_ENV_DT + BW_ENV_PHASE. Cost:
  * 2 BW_NX x BW_NEP products (vectorised over the outputs), ~1/8 of the step's three
- * matrix-vector products, and one output evaluation per BW_ENV_DT. */
+ * matrix-vector products, and one output evaluation per BW_ENV_DT. (3) the stage test
+ * (below). (4) Far from the equilibrium (the switch s->stiff_on, set where (1) exceeds
+ * BW_STIFF_ON times its tolerance and cleared where it is at or below BW_STIFF_OFF times it)
+ * the sub-step goes to the stiff fallback ros_interval instead of (1)-(3). */
 static int full_step(bw_model *m, double t, double *x, double h, double g) {
     bw_step_work *w = &m->step;
     bw_snapshot *s = &m->s;
@@ -246,7 +452,17 @@ static int full_step(bw_model *m, double t, double *x, double h, double g) {
                                                      w->env_floor[k])));
     }
     while (levels < BW_ETD_LEVELS && ldexp(1.0, 2 * levels) < ratio) levels++;
-    if (hist && err > BW_STAGE_GATE * BW_ETD_TOL && err <= DBL_MAX) {
+    /* (4) the stiff fallback (ros_interval): switched on by a sub-step whose embedded
+     * estimate exceeds BW_STIFF_ON times its tolerance, off again at the first one at or
+     * below BW_STIFF_OFF times it (the switch is part of the FMU state). On above 4 times
+     * the tolerance without the hysteresis, the JONSWAP benchmark's sea (Hs 4 cm) reached it
+     * on 675 sub-steps of its first 1200 s (+37 % CPU time); on above 16, on 66 sub-steps
+     * of the 3 hours (the sum unchanged, but the worst fmi2DoStep 3.7 ms of CPU time against
+     * 0.63 ms); on above 32, on none, while case M at 7.87 cm (nominal, stepping up to 3,
+     * latching) exceeds it in every period (fmu/c/README.md). */
+    if (err > BW_STIFF_ON * BW_ETD_TOL) s->stiff_on = 1;
+    else if (err <= BW_STIFF_OFF * BW_ETD_TOL) s->stiff_on = 0;
+    if (!s->stiff_on && hist && err > BW_STAGE_GATE * BW_ETD_TOL && err <= DBL_MAX) {
         /* (3) the stage test: far from the equilibrium the motion stiffens (|eigenvalues|
          * of J(x) up to 2.9 times those of L, real parts up to +300 1/s: case M 7.87 cm,
          * T 1.4 s, fmu/c/README.md "Not met") and the outputs, the tension first, become
@@ -273,6 +489,7 @@ static int full_step(bw_model *m, double t, double *x, double h, double g) {
     s->hist_h = h;
     s->hist_g = g;
     s->hist_ok = 1;
+    if (s->stiff_on) return ros_interval(m, t, x, h);
     if (levels == 0 && err > BW_ETD_TOL) levels = 1;
     if (levels == 0) {
         if (!(err <= DBL_MAX)) return -2;
@@ -351,6 +568,11 @@ bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
             m->s = saved;
             return bw_model_error(m, "%s: Jacobian at the equilibrium or matrix exponential "
                                   "of h L not finite", fn);
+        }
+        if (rc == -4) {
+            m->s = saved;
+            return bw_model_error(m, "%s: the stiff fallback needed more than %d steps in "
+                                  "[%.9g, %.9g] s", fn, BW_ROS_MAX_STEPS, t_i, t_next);
         }
         if (rc != 0) {
             m->s = saved;
