@@ -109,6 +109,43 @@ def test_do_step_rules(built):  # noqa: F811
     fmu.freeInstance()
 
 
+def test_stiff_fallback_is_bounded(tmp_path):
+    """The stiff fallback of the step (RODAS3 with the Jacobian at the current state, far
+    from the equilibrium) takes at most BW_ROS_MAX_STEPS tries per sub-step, then fmi2Error
+    with a message naming the interval. Built with BW_ROS_MAX_STEPS = 1 (its first try, the
+    whole sub-step, must pass), a wave far too big for the device reaches the fallback
+    before its validity limit (seen: at 0.9 s) and fails there; the default build runs the
+    same wave to the validity limit (1.1 s, fmi2Discard)."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2Discard, fmi2Error
+
+    from bagwec.workflow.case import assemble
+    from bagwec.workflow.export import export_case
+    from tests.conftest import scenario_path
+    from tests.fmu.conftest import LIMIT_WAVE
+
+    case = assemble(scenario_path("M"), hydro="strip")
+    ends = {}
+    for name, flags in (("bounded", "-DBW_ROS_MAX_STEPS=1"), ("default", "-O0")):
+        fmu_ref = {"path": str(export_case(case, tmp_path / f"{name}.fmu",
+                                           optimisation=flags).path)}
+        fmu, vr, messages, _cb = _slave(fmu_ref)
+        _start(fmu, vr, reals=LIMIT_WAVE)
+        h = 0.025
+        with pytest.raises(FMICallException) as err:
+            for i in range(400):
+                fmu.doStep(i * h, h)
+        ends[name] = (err.value.status, i * h, messages[-1][2])
+        fmu.freeInstance()
+    status, t, message = ends["bounded"]
+    assert status == fmi2Error, ends
+    assert "stiff fallback needed more than 1 tries in" in message, message
+    assert f"[{t:.9g}," in message, message
+    status, t_limit, message = ends["default"]
+    assert status == fmi2Discard and "validity limit" in message, ends
+    assert t < t_limit
+
+
 def test_model_exchange_limit_logged_once(built):  # noqa: F811
     """A validity limit left in Model Exchange is logged once, although both
     fmi2CompletedIntegratorStep and the event update (fmi2NewDiscreteStates) report it

@@ -571,7 +571,7 @@ bw_status bw_do_step(bw_model *m, double t, double H, const char *fn) {
         }
         if (rc == -4) {
             m->s = saved;
-            return bw_model_error(m, "%s: the stiff fallback needed more than %d steps in "
+            return bw_model_error(m, "%s: the stiff fallback needed more than %d tries in "
                                   "[%.9g, %.9g] s", fn, BW_ROS_MAX_STEPS, t_i, t_next);
         }
         if (rc != 0) {

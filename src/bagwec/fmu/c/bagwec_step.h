@@ -10,7 +10,9 @@
  * general (stiff order 2): the stiff linear dynamics cost nothing, the error comes from the
  * time variation of the forcing and from the nonlinearity. The matrix functions are those
  * of bagwec_solver.h; the matrices of the last two step sizes are kept (bw_step_work in
- * bagwec_model.h).
+ * bagwec_model.h). Far from the equilibrium, where J(x) is far stiffer than L, sub-steps go
+ * to a stiff fallback instead: RODAS3 (a Rosenbrock method of order 3) with the Jacobian at
+ * the current state (bagwec_step.c, ros_interval).
  */
 #ifndef BAGWEC_STEP_H
 #define BAGWEC_STEP_H
@@ -27,7 +29,8 @@
  * a validity limit (logged, the state kept at t, the simulation marked terminated);
  * BW_ERROR for an invalid call (fn names the FMI function in the message): a terminated
  * simulation, t or H not finite, H <= 0, t not the FMU's time, t + H beyond a defined
- * stop time, or more than BW_MAX_SUBSTEPS sub-steps. */
+ * stop time, more than BW_MAX_SUBSTEPS sub-steps, or a sub-step on which the stiff fallback
+ * needed more than BW_ROS_MAX_STEPS (bagwec_step.c) tries. */
 /* At the end of initialisation (Co-Simulation): L for the conductance in use and the step
  * matrices for h = step_size, so that the first fmi*DoStep does no matrix work (a
  * communication step that is a multiple of step_size uses them). BW_OK or BW_ERROR. */
