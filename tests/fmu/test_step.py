@@ -109,6 +109,43 @@ def test_do_step_rules(built):  # noqa: F811
     fmu.freeInstance()
 
 
+def test_stiff_fallback_is_bounded(tmp_path):
+    """The stiff fallback of the step (RODAS3 with the Jacobian at the current state, far
+    from the equilibrium) takes at most BW_ROS_MAX_STEPS tries per sub-step, then fmi2Error
+    with a message naming the interval. Built with BW_ROS_MAX_STEPS = 1 (its first try, the
+    whole sub-step, must pass), a wave far too big for the device reaches the fallback
+    before its validity limit (seen: at 0.9 s) and fails there; the default build runs the
+    same wave to the validity limit (1.1 s, fmi2Discard)."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2Discard, fmi2Error
+
+    from bagwec.workflow.case import assemble
+    from bagwec.workflow.export import export_case
+    from tests.conftest import scenario_path
+    from tests.fmu.conftest import LIMIT_WAVE
+
+    case = assemble(scenario_path("M"), hydro="strip")
+    ends = {}
+    for name, flags in (("bounded", "-DBW_ROS_MAX_STEPS=1"), ("default", "-O0")):
+        fmu_ref = {"path": str(export_case(case, tmp_path / f"{name}.fmu",
+                                           optimisation=flags).path)}
+        fmu, vr, messages, _cb = _slave(fmu_ref)
+        _start(fmu, vr, reals=LIMIT_WAVE)
+        h = 0.025
+        with pytest.raises(FMICallException) as err:
+            for i in range(400):
+                fmu.doStep(i * h, h)
+        ends[name] = (err.value.status, i * h, messages[-1][2])
+        fmu.freeInstance()
+    status, t, message = ends["bounded"]
+    assert status == fmi2Error, ends
+    assert "stiff fallback needed more than 1 tries in" in message, message
+    assert f"[{t:.9g}," in message, message
+    status, t_limit, message = ends["default"]
+    assert status == fmi2Discard and "validity limit" in message, ends
+    assert t < t_limit
+
+
 def test_model_exchange_limit_logged_once(built):  # noqa: F811
     """A validity limit left in Model Exchange is logged once, although both
     fmi2CompletedIntegratorStep and the event update (fmi2NewDiscreteStates) report it
@@ -407,14 +444,19 @@ def test_reference_model_exchange_equals_an_independent_integrator(case_fmus):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("case,history", [("U", "step up 1 -> 3"), ("U", "step down 1 -> 0.3"),
+                                          ("M", "step up 1 -> 3"),
+                                          ("M", "latching 0/1 every T/2"),
                                           ("L", "step up 1 -> 3"),
                                           ("L", "latching 0/1 every T/2")])
 def test_accuracy_under_pto_control_histories_at_90_percent(case_fmus, case, history):
     """pto_control histories at 90 % of the largest valid amplitude (T 1.4 s; U 8.77 cm,
-    L 3.93 cm) where Model Exchange stays valid and the target is met (fmu/c/README.md).
-    U stepping up was 5.17 % off in tension before the stage test of the step (the outputs
-    at its two stages), 1.47 % with it (gated; 1.06 % ungated). L stepping up at 3.93 cm
-    leaves the valid range: it is run at half the amplitude (2.18 cm)."""
+    M 7.87 cm, L 3.93 cm) where Model Exchange stays valid (fmu/c/README.md). U stepping up
+    was 5.17 % off in tension before the stage test of the step (the outputs at its two
+    stages), 1.47 % with it (gated; 1.06 % ungated). M stepping up (tension 82.4 %, p1
+    4.95 %) and latching (tension 7.37 %) missed the target on f1494aa, before the stiff
+    fallback of the step (RODAS3 with the Jacobian at the current state, bagwec_step.c).
+    L stepping up at 3.93 cm leaves the valid range: it is run at half the amplitude
+    (2.18 cm)."""
     acc = _accuracy_module()
     fraction = 0.5 if (case, history) == ("L", "step up 1 -> 3") else 0.9
     _assert_accurate_under(acc, case_fmus[case], acc._down(fraction * A_MAX[case, 1.4]), history)
