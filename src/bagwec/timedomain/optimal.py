@@ -66,6 +66,21 @@ discretisation error (should be ~0). Each term is integrated with the collocatio
 quadrature (J); `OptimalResult.energy_balance` reports them in J per period and the
 relative residual (W_exc - E_pto - E_rad - E_fabric) / W_exc.
 
+Measured (case M, 5 mm, g_max = 45 tubes, N = 20, d = 3; tests/timedomain/test_optimal.py,
+benchmarks/bench_optimal.py, 2026-12-15 on 2 shared cores)
+-------------------------------------------------------------------------------------------
+constant=True: 0.05543 W at 1.4 s, 0.01395 W at 2.0 s, within 8.7e-4 and 5.4e-4 of the
+model's own linearisation at its optimum (the fitted radiation both sides), the conductance
+within 1.0e-3 of ``optimal_pto_conductance``. Free g(t): 0.06325 W (gain 1.141, 0.969 of
+the lambda/2pi bound) and 0.03549 W (gain 2.544, 0.183 of it), latching-like histories
+(g = g_max, then 0 for a few intervals near the turning points); 2840 unknowns, 3180
+constraints, 12-20 IPOPT iterations, 20-70 s. CVODES with the optimal history
+(`replay`) gives 3.0e-3 and 8.1e-3 more power (6.9e-3 with N = 40): the L-stable
+collocation damps the fast bag modes (300-800 rad/s) that every jump of g excites, CVODES
+resolves them; with a constant g the two agree to 5e-6. Most of the cost per IPOPT
+iteration is the Jacobian and the Hessian of the collocation equations (CasADi SX, about
+0.5 s each for N = 20); IPOPT's linear algebra is negligible.
+
 Finite horizon (irregular sea, future known): `optimal_horizon`
 ----------------------------------------------------------------
 The same collocation on [t_0, t_0 + H + H_tail] with h the interval, the irregular
@@ -477,7 +492,8 @@ def _collocate(model, *, owner, h, n_intervals, degree, t_col, x_warm, p_base, u
                g_start, constant, periodic, x_init, n_count, tol, max_iter, hessian,
                progress, warm_power, info, t_base=0.0):
     """Build and solve the collocation NLP (periodic, or from a fixed x_init with a free
-    end state); the power counted is that of the first ``n_count`` intervals."""
+    end state); the objective is the mean power over all intervals, the power reported
+    that of the first ``n_count``."""
     import casadi as ca
 
     n, d, n_x = n_intervals, degree, model.n_x
@@ -508,7 +524,7 @@ def _collocate(model, *, owner, h, n_intervals, degree, t_col, x_warm, p_base, u
     res, quad, lim = fmap(starts, xc, t0, ca.DM.ones(1, n) * h, p_mat, u_mat)
     res_scaled = res / ca.repmat(ca.DM(scale), 1, n * d)
     duration = h * n_count
-    power = ca.sum2(quad[0, :n_count]) / duration
+    power = ca.sum2(quad[0, :]) / (h * n)  # the tail counts in the objective, not the report
     p_ref = abs(warm_power) if warm_power and math.isfinite(warm_power) else 1.0
     # IPOPT minimises: -power / p_ref
     g_con = ca.vertcat(ca.vec(res_scaled), ca.vec(lim))
