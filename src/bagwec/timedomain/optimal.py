@@ -123,6 +123,8 @@ _DYNAMIC = ("p1", "p2")  # reported as deviations from the mean, as in integrate
 _ENERGY_TERMS = ("pto_power", "excitation_power", "radiation_power", "damping_power")
 #: IPOPT return statuses that count as converged.
 _CONVERGED = ("Solve_Succeeded",)
+#: IPOPT print level (0: quiet; 5: its iteration table, for debugging a solve).
+_PRINT_LEVEL = 0
 
 
 @dataclass(frozen=True)
@@ -290,7 +292,7 @@ def _solve(nlp, x0, lbx, ubx, lbg, ubg, *, tol, max_iter, progress, label, power
     """IPOPT on the NLP dict; returns (x, stats, solve time)."""
     import casadi as ca
 
-    opts = {"ipopt.tol": tol, "ipopt.max_iter": max_iter, "ipopt.print_level": 0,
+    opts = {"ipopt.tol": tol, "ipopt.max_iter": max_iter, "ipopt.print_level": _PRINT_LEVEL,
             "print_time": False, "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive",
             "ipopt.nlp_scaling_method": "none"}
     if hessian == "limited-memory":
@@ -626,7 +628,8 @@ def optimal_horizon(model: BagModel, wave_components, *, g_max: float, horizon_s
                     start_s: float = 20.0, tail_s: float | None = None,
                     interval_s: float = 0.07, degree: int = 3, g_start: float | None = None,
                     linear=None, ramp_duration: float = 10.0, tol: float = 1e-8,
-                    max_iter: int = 500, progress: bool = False) -> OptimalResult:
+                    max_iter: int = 500, hessian: str = "exact",
+                    progress: bool = False) -> OptimalResult:
     """The g(t) in [0, g_max] of largest PTO energy over a record of an irregular sea with
     the future known (the non-causal bound; module docstring, "Finite horizon").
 
@@ -664,7 +667,7 @@ def optimal_horizon(model: BagModel, wave_components, *, g_max: float, horizon_s
         ``case.linear`` for the default ``g_start``.
     ramp_duration : float
         Start-up ramp of the sea in the run up to t_0 [s].
-    tol, max_iter, progress
+    tol, max_iter, hessian, progress
         As `optimal_periodic`.
 
     Returns
@@ -739,7 +742,7 @@ def optimal_horizon(model: BagModel, wave_components, *, g_max: float, horizon_s
     return _collocate(model, owner=owner, h=h, n_intervals=n, degree=degree, t_col=t_col,
                       x_warm=x_warm, p_base=p_base, u_cols=u_cols, g_max=g_max,
                       g_start=g_start, constant=False, periodic=False, x_init=x_init,
-                      n_count=n_count, tol=tol, max_iter=max_iter, hessian="exact",
+                      n_count=n_count, tol=tol, max_iter=max_iter, hessian=hessian,
                       progress=progress, warm_power=warm_power, t_base=t_base,
                       info={"horizon_s": n_count * h, "tail_s": (n - n_count) * h,
                             "start_s": t_base, "peak_period_s": tp})
