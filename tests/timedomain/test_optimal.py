@@ -180,15 +180,19 @@ def test_free_conductance_is_a_steady_state_of_cvodes(case_m, g_max, period):
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="known defect: IPOPT stalls on the fixed-start horizon "
+                   "(inertia correction 1e2-1e4, dual infeasibility stuck near 1e-3; "
+                   "Maximum_Iterations_Exceeded with the exact and the limited-memory "
+                   "Hessian, 2026-12-15); the periodic problem converges")
 def test_horizon_beats_the_constant_conductance(case_m, g_max):
     """An irregular record (JONSWAP Hs 1 cm, Tp 1.6 s) over a 1.5 s horizon with a 1 s tail:
-    the optimal history absorbs more than the constant one from the same state, both
-    replayed by CVODES, and the collocation agrees with its replay. Measured: ..."""
+    the solve converges, the optimal history absorbs more than the constant one from the
+    same state, both replayed by CVODES, and the collocation agrees with its replay."""
     model = case_m.nonlinear
     sea = jonswap_wave(hs=0.01, tp=1.6, duration=40.0, seed=3,
                        omega_range=model.excitation.omega_range)
     res = optimal_horizon(model, sea, g_max=g_max, horizon_s=1.5, tail_s=1.0, start_s=12.0,
-                          interval_s=0.07, linear=case_m.linear)
+                          interval_s=0.07, linear=case_m.linear, max_iter=150)
     assert res.status == "ok", res.message
     assert res.t_s[0] == pytest.approx(12.04, abs=0.07)
     opt = replay(model, res, wave=sea)

@@ -93,6 +93,15 @@ counted: the reported mean power is over [t_0, t_0 + H] only (the optimum on the
 of a longer horizon approaches the infinite-horizon one: turnpike). A terminal energy
 condition would need the stored energy of the nonlinear model with its radiation states,
 which the model does not define.
+
+Known defect (measured 2026-12-15, case M, JONSWAP Hs 1 cm, Tp 1.6 s, h = 0.07 s): the
+horizon problem does not converge. IPOPT reaches a feasible point in a few iterations, then
+needs inertia corrections of 1e2-1e4 on the Hessian and stalls with the dual infeasibility
+near 1e-3 (exact Hessian: 2.14e-3 from iteration 2 on, 11 intervals; limited-memory: the
+power rises from 0.0432 W to 0.0549 W over the first 110 iterations of 36 intervals, then
+stalls); the result is then status "not_converged" with "Maximum_Iterations_Exceeded". The
+periodic problem, the same collocation without the fixed initial state, converges in
+12-20 iterations with no correction. The cause is not found.
 """
 
 from __future__ import annotations
