@@ -99,8 +99,10 @@ horizon problem does not converge. IPOPT reaches a feasible point in a few itera
 needs inertia corrections of 1e2-1e4 on the Hessian and stalls with the dual infeasibility
 near 1e-3 (exact Hessian: 2.14e-3 from iteration 2 on, 11 intervals; limited-memory: the
 power rises from 0.0432 W to 0.0549 W over the first 110 iterations of 36 intervals, then
-stalls); the result is then status "not_converged" with "Maximum_Iterations_Exceeded". The
-periodic problem, the same collocation without the fixed initial state, converges in
+stalls; a monotone barrier update stalls the same way, so it is not IPOPT's adaptive mu);
+the objective keeps creeping up with tiny steps, as along a very flat or unbounded
+direction. The result is then status "not_converged" with "Maximum_Iterations_Exceeded".
+The periodic problem, the same collocation without the fixed initial state, converges in
 12-20 iterations with no correction. The cause is not found.
 """
 
