@@ -74,7 +74,9 @@ model's own linearisation at its optimum (the fitted radiation both sides), the 
 within 1.0e-3 of ``optimal_pto_conductance``. Free g(t): 0.06325 W (gain 1.141, 0.969 of
 the lambda/2pi bound) and 0.03549 W (gain 2.544, 0.183 of it), latching-like histories
 (g = g_max, then 0 for a few intervals near the turning points); 2840 unknowns, 3180
-constraints, 12-20 IPOPT iterations, 20-70 s. CVODES with the optimal history
+constraints, 30 and 12 IPOPT iterations, 38.5 s and 20.3 s wall for the whole call
+(`python benchmarks/bench_optimal.py 1.4,2.0 20`, idle machine; N = 40 at 2.0 s: 23
+iterations, 233 s on a loaded one, 0.03704 W). CVODES with the optimal history
 (`replay`) gives 3.0e-3 and 8.1e-3 more power (6.9e-3 with N = 40): the L-stable
 collocation damps the fast bag modes (300-800 rad/s) that every jump of g excites, CVODES
 resolves them; with a constant g the two agree to 5e-6. Most of the cost per IPOPT
