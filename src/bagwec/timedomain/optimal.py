@@ -105,7 +105,7 @@ stalls; a monotone barrier update stalls the same way, so it is not IPOPT's adap
 the objective keeps creeping up with tiny steps, as along a very flat or unbounded
 direction. The result is then status "not_converged" with "Maximum_Iterations_Exceeded".
 The periodic problem, the same collocation without the fixed initial state, converges in
-12-20 iterations with no correction. The cause is not found.
+12-30 iterations with no correction. The cause is not found.
 """
 
 from __future__ import annotations
