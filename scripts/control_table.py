@@ -7,8 +7,13 @@ every case's valid range: the validity status of every run is printed) at the pe
 conductance of the linear model, latching and declutching tuned on the linearised model),
 each run on the nonlinear model: mean power, the linear model's prediction, the gain over
 the best constant conductance, and the lambda/2pi bound times the incident energy flux
-(an axisymmetric heaving absorber). The optimal bound column (``bagwec control --strategy
-optimal``) is left to be filled where `bagwec.timedomain.optimal` exists.
+(an axisymmetric heaving absorber). The optimal bound column is
+`bagwec.timedomain.optimal.optimal_periodic` (what ``bagwec control --strategy optimal``
+solves) on the same case, wave and g_max: ``--optimal`` adds it to rows written before
+(``--merge`` files), one case per process if run in parallel::
+
+    python scripts/control_table.py --optimal --merge runs/control_U/control_table.json \
+        --out runs/control_U_opt
 
 Writes ``OUT/control_table.json`` and the figure (``--figure``, default
 docs/figures/control_power.png: power vs period per case, the three strategies and the
@@ -86,10 +91,47 @@ def run(cases, periods, amplitude, quick: bool):
     return rows
 
 
+def add_optimal(rows, n_intervals: int) -> None:
+    """Fill ``row["optimal"]`` (mean power, status, gain over the best constant conductance,
+    energy-balance residual, solve time) with `optimal_periodic` at g_max of the row."""
+    from bagwec.timedomain.optimal import optimal_periodic
+    from bagwec.timedomain.waves import RegularWave
+
+    cases = {}
+    for row in rows:
+        name = row["case"]
+        if name not in cases:
+            cases[name] = bagwec.assemble(REPO / "scenarios" / f"case_{name}.toml")
+        case = cases[name]
+        c = row["constant"]
+        wave = RegularWave(amplitude=row["amplitude_m"], period=row["period_s"])
+        start = time.perf_counter()
+        res = optimal_periodic(case.nonlinear, wave, g_max=c["g_max_m3_per_s_Pa"],
+                               n_intervals=n_intervals, linear=case.linear)
+        row["optimal"] = {"mean_power_W": float(res.mean_power_W), "status": str(res.status),
+                          "message": str(res.message), "n_intervals": n_intervals,
+                          "gain": float(res.mean_power_W) / c["reference_power_W"],
+                          "energy_relative_residual":
+                              float(res.energy_balance["relative_residual"]),
+                          "wall_time_s": time.perf_counter() - start}
+        print(f"  case {name} T {row['period_s']:g} s optimal     P "
+              f"{res.mean_power_W:.5g} W gain {row['optimal']['gain']:.3f} status {res.status}"
+              f" ({row['optimal']['wall_time_s']:.0f} s)", flush=True)
+
+
+def _optimal_cell(row) -> str:
+    opt = row.get("optimal")
+    if opt is None:
+        return "not computed"
+    if opt["status"] != "ok":
+        return f"{opt['status']} ({opt['message']})"
+    return f"{opt['mean_power_W']:.4g} ({opt['gain']:.3f})"
+
+
 def table(rows) -> str:
     head = ("| case | T [s] | P constant [W] | P latching [W] | gain latching | "
             "hold [s] | P declutching [W] | gain declutching | free [s] | "
-            "P optimal [W] (bound) | lambda/2pi bound [W] | validity |")
+            "P optimal [W] (gain) | lambda/2pi bound [W] | validity |")
     lines = [head, "| " + " | ".join(["---"] * 12) + " |"]
     for r in rows:
         c, lt, dc = r["constant"], r["latching"], r["declutching"]
@@ -98,7 +140,7 @@ def table(rows) -> str:
             f"| {r['case']} | {r['period_s']:g} | {c['mean_power_W']:.4g} | "
             f"{lt['mean_power_W']:.4g} | {lt['gain']:.3f} | {lt.get('hold_s', 0):.2f} | "
             f"{dc['mean_power_W']:.4g} | {dc['gain']:.3f} | {dc.get('free_s', 0):.2f} | "
-            f"(at the merge) | {r['bound_W']:.4g} | {', '.join(sorted(status))} |")
+            f"{_optimal_cell(r)} | {r['bound_W']:.4g} | {', '.join(sorted(status))} |")
     return "\n".join(lines)
 
 
@@ -115,6 +157,10 @@ def figure(rows, path: Path) -> Path:
                     label=f"{strategy} (nonlinear)")
             ax.plot(t, [r[strategy]["linear_mean_power_W"] for r in sub], ls=":", color=color,
                     lw=1)
+        opt = [(r["period_s"], r["optimal"]["mean_power_W"]) for r in sub
+               if r.get("optimal", {}).get("status") == "ok"]
+        if opt:
+            ax.plot(*zip(*opt), marker="*", color="tab:green", label="optimal g(t) (bound)")
         ax.plot(t, [r["bound_W"] for r in sub], "--", color="0.5", label="lambda/2pi bound")
         ax.set_yscale("log")
         ax.set_xlabel("wave period [s]")
@@ -138,6 +184,11 @@ def main(argv=None) -> int:
     ap.add_argument("--merge", type=Path, nargs="+", default=None, metavar="JSON",
                     help="no runs: the table and figure of control_table.json files written "
                     "before (e.g. one per case, run in parallel)")
+    ap.add_argument("--optimal", action="store_true",
+                    help="add the optimal bound (optimal_periodic) to the rows")
+    ap.add_argument("--optimal-intervals", type=int, default=40,
+                    help="control intervals per period of the optimal problem (default 40, "
+                    "as bagwec control)")
     ap.add_argument("--quick", action="store_true",
                     help="case M at T = 2 s, short runs, a coarse tuning grid (the script's "
                     "test)")
@@ -156,6 +207,10 @@ def main(argv=None) -> int:
     else:
         rows = run(cases, periods, args.amplitude, args.quick)
         wall = time.perf_counter() - start
+    if args.optimal:
+        opt_start = time.perf_counter()
+        add_optimal(rows, args.optimal_intervals)
+        wall += time.perf_counter() - opt_start
     args.out.mkdir(parents=True, exist_ok=True)
     data = {"amplitude_m": rows[0]["amplitude_m"], "quick": args.quick, "rows": rows,
             "wall_time_s": wall}

@@ -1,14 +1,12 @@
 """``bagwec control``: JSON keys and units, the plot, and every bad input (exit 2).
 
 Run in-process through `bagwec.cli.main.main`. The bad inputs are refused before the
-nonlinear model is built or any run made. The ``optimal`` strategy needs
-`bagwec.timedomain.optimal` (another branch of issue 16): until it is merged the CLI says
-so (exit 2), and the test of the optimal path is skipped.
+nonlinear model is built or any run made. The ``optimal`` strategy is the periodic bound of
+`bagwec.timedomain.optimal`.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 
@@ -19,7 +17,6 @@ from tests.conftest import SCENARIOS
 
 CASE_M = str(SCENARIOS / "case_M.toml")
 REGULAR = ["--wave", "regular", "--amplitude", "0.005", "--period", "2.0"]
-HAVE_OPTIMAL = importlib.util.find_spec("bagwec.timedomain.optimal") is not None
 
 
 def _run(capsys, *argv):
@@ -73,13 +70,6 @@ def test_period_outside_the_bem_band_is_bad_input(tmp_path, capsys):
     assert "--period = 1: outside the BEM band" in err and "rad/s" in err
 
 
-@pytest.mark.skipif(HAVE_OPTIMAL, reason="bagwec.timedomain.optimal is available")
-def test_optimal_without_its_module_is_a_clear_error(capsys):
-    status, _, err = _run(capsys, "--strategy", "optimal", *REGULAR)
-    assert status == 2
-    assert "needs bagwec.timedomain.optimal" in err
-
-
 @pytest.mark.integration
 def test_json_keys_units_and_plot(tmp_path, capsys):
     plot = tmp_path / "control.png"
@@ -114,8 +104,7 @@ def test_constant_default_is_the_best_constant_conductance(capsys):
     assert data["gain"] == 1.0
 
 
-@pytest.mark.integration
-@pytest.mark.skipif(not HAVE_OPTIMAL, reason="needs bagwec.timedomain.optimal")
+@pytest.mark.slow
 def test_optimal_strategy_bounds_the_causal_ones(capsys):
     """The optimal periodic g(t) of a 5 mm wave at T = 2 s: at least the best constant
     conductance, at most the lambda/2pi bound, and status ok."""

@@ -90,7 +90,7 @@ def test_radau_coefficients_integrate_polynomials():
 
 # --- 1. constant g: the best constant conductance ----------------------------------------
 
-@pytest.mark.integration
+@pytest.mark.slow
 @pytest.mark.parametrize("period", PERIODS)
 def test_constant_reproduces_the_best_constant_conductance(case_m, g_max, period):
     """constant=True against the linear optimum. Measured (5 mm): P / P_own - 1 = +8.7e-4

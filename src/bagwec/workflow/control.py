@@ -37,16 +37,12 @@ from bagwec.workflow.case import CaseAssembly
 from bagwec.workflow.simulate import sea_attributes, sea_wave
 
 __all__ = ["control_case", "CONTROL_STRATEGIES", "PTO_BANK_TUBES", "default_g_max",
-           "best_constant_conductance", "default_duration", "OPTIMAL_UNAVAILABLE"]
+           "best_constant_conductance", "default_duration"]
 
 CONTROL_STRATEGIES = (*STRATEGIES, "optimal")
 #: Tubes of the PTO bank of the tank model (paper section 3: "The assembly consisted of 17
 #: tubes"; 9 to 17 were open in the tests).
 PTO_BANK_TUBES = 17
-#: Message of ``optimal`` while `bagwec.timedomain.optimal` is not in this build.
-OPTIMAL_UNAVAILABLE = ("strategy 'optimal' needs bagwec.timedomain.optimal (the CasADi "
-                       "optimal-control bound of issue 16), which this build does not have; "
-                       "use constant, latching or declutching")
 #: Regular-wave runs: this many periods after the ramp by default.
 DEFAULT_PERIODS = 25
 #: Irregular-sea runs: default duration at model scale [s] (times sqrt(S)).
@@ -101,17 +97,6 @@ def default_duration(sea: SeaState) -> float:
     if sea.kind == "regular":
         return sea.ramp + DEFAULT_PERIODS * sea.period
     return DEFAULT_IRREGULAR_S * math.sqrt(sea.length_scale)
-
-
-def _optimal_module():
-    import importlib
-
-    try:
-        return importlib.import_module("bagwec.timedomain.optimal")
-    except ModuleNotFoundError as exc:
-        if exc.name != "bagwec.timedomain.optimal":
-            raise
-        raise ValueError(OPTIMAL_UNAVAILABLE) from None
 
 
 def _positive(option: str, name: str, value, unit: str) -> float:
@@ -218,8 +203,6 @@ def control_case(case: CaseAssembly, sea: SeaState, strategy_name: str, *,
     if duration < 2 * period:
         raise ValueError(f"{opt}duration = {duration!r}: must be at least two periods "
                          f"({2 * period:g} s)")
-    if strategy_name == "optimal":
-        optimal = _optimal_module()  # before any work: a clear error if it is missing
     _check_band(case, period, sea, option)
     model = case.nonlinear
     g_ref = best_constant_conductance(case, period, g_max)
@@ -288,7 +271,7 @@ def control_case(case: CaseAssembly, sea: SeaState, strategy_name: str, *,
         out["energy_W"] = {k: v for k, v in win.items() if k.endswith("_W")}
         out["window_s"] = win["window_s"]
     else:
-        mean_power, status, limit, dataset = _optimal(optimal, model, sea, wave, g_max,
+        mean_power, status, limit, dataset = _optimal(model, sea, wave, g_max,
                                                       duration, out, runs)
         out["window_s"] = ref_win["window_s"]
     ref_power = ref_win["mean_power_W"]
@@ -305,8 +288,10 @@ def control_case(case: CaseAssembly, sea: SeaState, strategy_name: str, *,
     return out
 
 
-def _optimal(optimal, model, sea, wave, g_max, duration, out, runs):
+def _optimal(model, sea, wave, g_max, duration, out, runs):
     """The optimal bound (`bagwec.timedomain.optimal`), replayed open loop when periodic."""
+    from bagwec.timedomain import optimal
+
     if sea.kind == "regular":
         res = optimal.optimal_periodic(model, wave, g_max=g_max)
     else:
