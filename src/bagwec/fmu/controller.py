@@ -3,7 +3,7 @@
 `export_controller_fmu` writes an FMU whose one C file is the hand-written
 ``bagwec/fmu/c/controller/bagwec_controller.c`` (the law, the FMI 2.0 front-end) preceded by
 a generated block of ``#define`` (the GUID and the start values, the same as the
-``modelDescription.xml``'s), compiled like the WEC FMU (`bagwec.fmu.export.compile_binary`:
+``modelDescription.xml``'s), compiled like the WEC FMU (`bagwec.fmu.export.compile_binaries`:
 gcc for linux64, mingw-w64 for win64).
 
 The law (the same as `bagwec.timedomain.control.Controller`), in the units of the WEC FMU's
@@ -30,15 +30,13 @@ import datetime
 import hashlib
 import math
 import tempfile
-import time
 import uuid
 import zipfile
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-from bagwec.fmu.export import PLATFORMS, compile_binary, fmu_source_dir, platform_compiler
+from bagwec.fmu.export import PLATFORMS, compile_binaries, fmu_source_dir, platform_compiler
 
 __all__ = ["ControllerVariable", "VARIABLES", "CONTROLLER_SOURCE", "ControllerExport",
            "controller_source_dir", "controller_description", "export_controller_fmu",
@@ -279,14 +277,7 @@ def export_controller_fmu(path, *, on_control: float, special_control: float,
                                    version=__version__))
         binaries = {f"binaries/{PLATFORMS[p].folder[2]}/{model_identifier}"
                     f"{PLATFORMS[p].suffix}": p for p in platforms}
-        t0 = time.perf_counter()
-        with ThreadPoolExecutor(max_workers=len(binaries)) as pool:
-            jobs = [pool.submit(compile_binary, src, tmp / name, optimisation=optimisation,
-                                compiler=compilers[p], platform=p)
-                    for name, p in binaries.items()]
-            for job in jobs:
-                job.result()
-        seconds = time.perf_counter() - t0
+        seconds = compile_binaries(src, tmp, binaries, compilers, optimisation=optimisation)
         path.parent.mkdir(parents=True, exist_ok=True)
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
             zf.write(tmp / "modelDescription.xml", "modelDescription.xml")

@@ -83,8 +83,8 @@ from bagwec.statics.chain import length_ratio
 from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, PARAMETER_NAMES, BagModel
 
 __all__ = ["ExportResult", "fmu_source_dir", "fmi_header_dir", "fmu_sea", "hydro_provenance",
-           "generate_sources", "compile_binary", "export_fmu", "WRAPPER_FILES", "PLATFORMS",
-           "Platform", "platform_compiler",
+           "generate_sources", "compile_binary", "compile_binaries", "export_fmu",
+           "WRAPPER_FILES", "PLATFORMS", "Platform", "platform_compiler",
            "DEFAULT_MODEL_IDENTIFIER", "model_identifier_for"]
 
 #: The hand-written C files of ``fmu/c`` common to both FMI versions: the model, the
@@ -326,6 +326,23 @@ def generate_sources(model: BagModel, folder, *, guid: str = "{GUID}",
     return {"files": files, "generated_c_bytes": c_bytes}
 
 
+def compile_binaries(folder, root, binaries: dict, compilers: dict, *,
+                     optimisation: str = "-O2") -> float:
+    """`compile_binary` for every platform at once (one thread each: gcc runs in parallel);
+    ``binaries`` maps the archive name of each library (under ``root``) to its platform,
+    ``compilers`` a platform to its compiler (`platform_compiler`); wall seconds taken."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    start = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=len(binaries)) as pool:
+        jobs = [pool.submit(compile_binary, folder, Path(root) / name,
+                            optimisation=optimisation, compiler=compilers[p], platform=p)
+                for name, p in binaries.items()]
+        for job in jobs:
+            job.result()
+    return time.perf_counter() - start
+
+
 def compile_binary(folder, output, *, optimisation: str = "-O2",
                    compiler: str | None = None, platform: str = "linux64") -> float:
     """Compile the C sources of ``folder`` into the shared library ``output``; seconds taken.
@@ -404,7 +421,6 @@ def export_fmu(model: BagModel, path, *, fmi_version: int = 2,
     -------
     ExportResult
     """
-    from concurrent.futures import ThreadPoolExecutor
 
     from bagwec import __version__
     from bagwec.statics.chain import basis_mode_names
@@ -452,14 +468,7 @@ def export_fmu(model: BagModel, path, *, fmi_version: int = 2,
         for p in platforms:
             spec = PLATFORMS[p]
             binaries[f"binaries/{spec.folder[fmi_version]}/{model_identifier}{spec.suffix}"] = p
-        start = time.perf_counter()
-        with ThreadPoolExecutor(max_workers=len(binaries)) as pool:
-            jobs = [pool.submit(compile_binary, src, tmp / name, optimisation=optimisation,
-                                compiler=compilers[p], platform=p)
-                    for name, p in binaries.items()]
-            for job in jobs:
-                job.result()
-        seconds = time.perf_counter() - start
+        seconds = compile_binaries(src, tmp, binaries, compilers, optimisation=optimisation)
         readme = fmu_source_dir() / "README.md"
         path.parent.mkdir(parents=True, exist_ok=True)
         with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:

@@ -46,10 +46,7 @@ Runs:
 
 from __future__ import annotations
 
-import contextlib
 import math
-import signal
-import threading
 import time
 from dataclasses import dataclass, field, replace
 
@@ -62,6 +59,8 @@ from bagwec.timedomain.integrate import (
     irregular_input,
     limit_functions,
     regular_wave_parameters,
+    reraise_interrupt,
+    sigint_watch,
 )
 from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS, PARAMETER_NAMES
 
@@ -269,33 +268,6 @@ class Schedule:
 # The nonlinear model under control
 # --------------------------------------------------------------------------------------------
 
-_SIGINT = {"seen": False}
-
-
-@contextlib.contextmanager
-def _sigint_watch():
-    """Note a Ctrl-C that CasADi turns into an integrator error (as `integrate.simulate`)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.getsignal(signal.SIGINT)
-
-    def handler(signum, frame):
-        _SIGINT["seen"] = True
-        if callable(previous):
-            previous(signum, frame)
-        else:
-            raise KeyboardInterrupt
-
-    _SIGINT["seen"] = False
-    signal.signal(signal.SIGINT, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        _SIGINT["seen"] = False
-
-
 def _interval_integrator(model, h: float, rtol: float, atol: float, max_steps: int,
                          compiled: bool):
     """CVODES over one control interval [0, h] of the model's ODE with the four powers
@@ -345,7 +317,7 @@ def _control_of(strategy):
     raise ValueError(f"strategy: {type(strategy).__name__}: must be a Strategy or a Schedule")
 
 
-@_sigint_watch()
+@sigint_watch()
 def simulate_controlled(model, *, wave, strategy, duration: float, rtol: float = 1e-6,
                         atol: float = 1e-9, progress: bool = False, compiled: bool = True,
                         parameters: dict | None = None, ramp_duration: float | None = None,
@@ -450,11 +422,9 @@ def simulate_controlled(model, *, wave, strategy, duration: float, rtol: float =
             try:
                 xf = np.array(integ(x0=xa, p=p, u=u_of(k))["xf"]).ravel()
             except RuntimeError as exc:
-                if _SIGINT["seen"] or "KeyboardInterrupt" in str(exc):
-                    raise KeyboardInterrupt("interrupted during the time integration") from exc
+                reraise_interrupt(exc)
                 xf = None
-            if _SIGINT["seen"]:
-                raise KeyboardInterrupt("interrupted during the time integration")
+            reraise_interrupt()
             if xf is None or not np.all(np.isfinite(xf)):
                 status, limit, limit_time = "integration_failure", "integration_failure", \
                     float(t_all[k])

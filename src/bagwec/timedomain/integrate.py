@@ -38,7 +38,8 @@ import numpy as np
 from bagwec.timedomain.model import LIMIT_NAMES, OUTPUT_NAMES, OUTPUT_UNITS, BagModel
 
 __all__ = ["SimulationResult", "regular_wave_parameters",
-           "irregular_input", "simulate", "save_run", "limit_functions", "OUTPUT_LONG_NAMES"]
+           "irregular_input", "simulate", "save_run", "limit_functions", "OUTPUT_LONG_NAMES",
+           "sigint_watch", "reraise_interrupt"]
 
 OUTPUT_LONG_NAMES = {
     "eta": "incident wave elevation at the device axis",
@@ -236,18 +237,18 @@ def _integrator(model: BagModel, dt: float, n_intervals: int, rtol: float, atol:
     return cache[key]
 
 
-_SIGINT = {"seen": False}  # set by the handler of `_sigint_watch`
+_SIGINT = {"seen": False}  # set by the handler of `sigint_watch`
 
 
 @contextlib.contextmanager
-def _sigint_watch():
+def sigint_watch():
     """Note a Ctrl-C (SIGINT) that CasADi swallows.
 
     A SIGINT during an integrator call reaches Python inside CVODES's right-hand side, where
     CasADi turns the KeyboardInterrupt into "rhs failed" and CVODES into CV_RHSFUNC_FAIL, a
     RuntimeError that says nothing of the interrupt: the run would go on as an integration
     failure. The handler installed here (main thread only) records the signal, then behaves
-    as the previous handler (KeyboardInterrupt), so `_reraise_interrupt` can tell.
+    as the previous handler (KeyboardInterrupt), so `reraise_interrupt` can tell.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -270,13 +271,13 @@ def _sigint_watch():
         _SIGINT["seen"] = False
 
 
-def _reraise_interrupt(exc: RuntimeError | None = None) -> None:
-    """Raise KeyboardInterrupt if a Ctrl-C was swallowed by CasADi (see `_sigint_watch`)."""
+def reraise_interrupt(exc: RuntimeError | None = None) -> None:
+    """Raise KeyboardInterrupt if a Ctrl-C was swallowed by CasADi (see `sigint_watch`)."""
     if _SIGINT["seen"] or (exc is not None and "KeyboardInterrupt" in str(exc)):
         raise KeyboardInterrupt("interrupted during the time integration") from exc
 
 
-@_sigint_watch()
+@sigint_watch()
 def simulate(model: BagModel, *, duration: float, dt: float = 0.05, wave=None,
              parameters: dict | None = None,
              rtol: float = 1e-6, atol: float = 1e-9, chunk_duration: float = 5.0,
@@ -423,11 +424,11 @@ def _run_chunk(model, dt, m, x0, p, u, rtol, atol, max_steps, compiled):
         steps = int(stats.get("nsteps", 0))
         _RHS_STATS[0] += int(stats.get("n_call_daeF", 0))
         _RHS_STATS[1] += float(stats.get("t_wall_daeF", 0.0))
-        _reraise_interrupt()
+        reraise_interrupt()
         if np.all(np.isfinite(states)):
             return states, steps, False
     except RuntimeError as exc:
-        _reraise_interrupt(exc)
+        reraise_interrupt(exc)
     one = _integrator(model, dt, 1, rtol, atol, max_steps, compiled)
     states, steps, x = [], 0, np.asarray(x0, dtype=float)
     i_offset = 8
@@ -438,7 +439,7 @@ def _run_chunk(model, dt, m, x0, p, u, rtol, atol, max_steps, compiled):
         try:
             xj = np.array(one(x0=x, p=pj, u=uj)["xf"]).ravel()
         except RuntimeError as exc:
-            _reraise_interrupt(exc)
+            reraise_interrupt(exc)
             break
         steps += int(one.stats().get("nsteps", 0))
         if not np.all(np.isfinite(xj)):
