@@ -484,6 +484,30 @@ def _steps(fmu, vr, t0, n, h=0.05, names=("z_float", "p1", "tension")):
     return np.array(out)
 
 
+def test_outputs_are_finite_in_initialisation_mode(built):
+    """Every output read in initialisation mode (what libcosim forwards to the connected
+    inputs before the first step) is finite and, at the equilibrium, the pressures'
+    deviations and the PTO power are 0; also after a parameter is set there."""
+    from bagwec.fmu.description import OUTPUTS
+
+    md_outputs = [name for name, _unit, _text in OUTPUTS]
+    fmu, vr, _messages, _cb = _slave(built)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    before = fmu.getReal([vr[k] for k in md_outputs])
+    fmu.setReal([vr["pto_conductance"]], [2.0 * fmu.getReal([vr["pto_conductance"]])[0]])
+    after = fmu.getReal([vr[k] for k in md_outputs])
+    fmu.exitInitializationMode()
+    ready = fmu.getReal([vr[k] for k in md_outputs])
+    fmu.terminate()
+    fmu.freeInstance()
+    for values in (before, after, ready):
+        assert all(math.isfinite(v) for v in values), dict(zip(md_outputs, values))
+        for name, v in zip(md_outputs, values):
+            if name in ("p1", "p2", "pto_power", "mass_flow"):
+                assert abs(v) < 1e-9, (name, v)
+
+
 def test_invalid_parameters_are_refused(built):
     from fmpy.fmi1 import FMICallException
 

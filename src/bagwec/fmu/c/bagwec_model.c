@@ -232,6 +232,8 @@ static void set_defaults(bw_model *m) {
     m->s.g_lin = -1.0;
     m->stop_defined = 0;
     m->stop_time = 0.0;
+    make_parameters(m);  /* outputs read before the end of initialisation are the start
+                          * values' (not a zero parameter vector: p2 would be 0/0) */
     invalidate(m);
 }
 
@@ -411,6 +413,8 @@ bw_status bw_model_set_real(bw_model *m, const unsigned int vr[], size_t n,
                                       bw_real_par_names[i]);
             if (check_real_par(m, i, v) != BW_OK) return BW_ERROR;
             m->par[i] = v;
+            make_parameters(m);  /* the outputs in initialisation mode follow it */
+            invalidate(m);
         } else if (r == BW_VR_PTO_CONTROL) {
             if (!(v >= BW_PTO_CONTROL_MIN && v <= BW_PTO_CONTROL_MAX))
                 return bw_model_error(m, "input pto_control = %g: must be in [%g, %g]", v,
@@ -454,6 +458,8 @@ bw_status bw_model_set_integer(bw_model *m, const unsigned int vr[], size_t n,
         if (vr[k] == BW_VR_WAVE_MODE) {
             if (check_wave_mode(m, value[k]) != BW_OK) return BW_ERROR;
             m->wave_mode = value[k];
+            make_parameters(m);
+            invalidate(m);
         } else if (vr[k] == BW_VR_SEED) {
             if (check_seed(m, value[k]) != BW_OK) return BW_ERROR;
             m->seed = value[k];
