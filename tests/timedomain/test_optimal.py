@@ -180,27 +180,36 @@ def test_free_conductance_is_a_steady_state_of_cvodes(case_m, g_max, period):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="known defect: IPOPT stalls on the fixed-start horizon "
-                   "(inertia correction 1e2-1e4, dual infeasibility stuck near 1e-3; "
-                   "Maximum_Iterations_Exceeded with the exact and the limited-memory "
-                   "Hessian, 2026-12-15); the periodic problem converges")
-def test_horizon_beats_the_constant_conductance(case_m, g_max):
+def test_horizon_beats_the_best_constant_conductance(case_m, g_max):
     """An irregular record (JONSWAP Hs 1 cm, Tp 1.6 s) over a 1.5 s horizon with a 1 s tail:
-    the solve converges, the optimal history absorbs more than the constant one from the
-    same state, both replayed by CVODES, and the collocation agrees with its replay."""
+    IPOPT converges, the collocation agrees with its CVODES replay over the horizon, and the
+    bound is at least the power of the best constant conductance over the same horizon from
+    the same state (CVODES, a bounded scalar search over [0, g_max]).
+
+    Measured 2026-12-15: 19 iterations, 0.05879 W (replay 0.05905 W, +4.4e-3), best constant
+    0.395 g_max with 0.05506 W: gain 1.068."""
+    from scipy.optimize import minimize_scalar
+
     model = case_m.nonlinear
     sea = jonswap_wave(hs=0.01, tp=1.6, duration=40.0, seed=3,
                        omega_range=model.excitation.omega_range)
     res = optimal_horizon(model, sea, g_max=g_max, horizon_s=1.5, tail_s=1.0, start_s=12.0,
-                          interval_s=0.07, linear=case_m.linear, max_iter=150)
+                          interval_s=0.07, linear=case_m.linear, max_iter=60)
     assert res.status == "ok", res.message
     assert res.t_s[0] == pytest.approx(12.04, abs=0.07)
-    opt = replay(model, res, wave=sea)
-    const = replay(model, dataclasses.replace(res, g=np.full(res.g.size, res.info["g_start"])),
-                   wave=sea)
-    assert opt.attrs["mean_power_W"] == pytest.approx(res.info["mean_power_with_tail_W"],
-                                                      rel=1e-2)
-    assert opt.attrs["mean_power_W"] > const.attrs["mean_power_W"]
+    n_h = int(round(res.info["horizon_s"] / res.interval_s))
+
+    def horizon_power(g):  # CVODES from res.x0 over the horizon alone
+        return replay(model, dataclasses.replace(res, g=g), wave=sea).attrs["mean_power_W"]
+
+    p_opt = horizon_power(res.g[:n_h])
+    assert p_opt == pytest.approx(res.mean_power_W, rel=1.5e-2)  # the fast bag modes
+    best = minimize_scalar(lambda c: -horizon_power(np.full(n_h, c * g_max)),
+                           bounds=(0.0, 1.0), method="bounded", options={"xatol": 1e-3})
+    p_const = -best.fun
+    assert 0.0 < best.x < 1.0  # an interior maximum: the search found the best constant
+    assert res.mean_power_W > p_const
+    assert p_opt > p_const
 
 
 # --- 5. bad input ------------------------------------------------------------------------

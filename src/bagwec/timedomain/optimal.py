@@ -88,7 +88,8 @@ Finite horizon (irregular sea, future known): `optimal_horizon`
 The same collocation on [t_0, t_0 + H + H_tail] with h the interval, the irregular
 excitation through the model's input (quintic Hermite per interval, `irregular_input` with
 the knot interval h), the initial state fixed to that of a CVODES run up to t_0 with the
-best constant conductance, and a FREE end state. A free end state lets the optimiser drain
+constant conductance g_start (the linear optimum at the peak frequency by default), and a
+FREE end state. A free end state lets the optimiser drain
 the energy stored in the device at the end (the end game); to keep it out of the figure,
 the horizon is extended by a tail H_tail (default two peak periods) whose power is not
 counted: the reported mean power is over [t_0, t_0 + H] only (the optimum on the first part
@@ -96,16 +97,30 @@ of a longer horizon approaches the infinite-horizon one: turnpike). A terminal e
 condition would need the stored energy of the nonlinear model with its radiation states,
 which the model does not define.
 
-Known defect (measured 2026-12-15, case M, JONSWAP Hs 1 cm, Tp 1.6 s, h = 0.07 s): the
-horizon problem does not converge. IPOPT reaches a feasible point in a few iterations, then
-needs inertia corrections of 1e2-1e4 on the Hessian and stalls with the dual infeasibility
-near 1e-3 (exact Hessian: 2.14e-3 from iteration 2 on, 11 intervals; limited-memory: the
-power rises from 0.0432 W to 0.0549 W over the first 110 iterations of 36 intervals, then
-stalls; a monotone barrier update stalls the same way, so it is not IPOPT's adaptive mu);
-the objective keeps creeping up with tiny steps, as along a very flat or unbounded
-direction. The result is then status "not_converged" with "Maximum_Iterations_Exceeded".
-The periodic problem, the same collocation without the fixed initial state, converges in
-12-30 iterations with no correction. The cause is not found.
+Convergence: MUMPS's pivot tolerance (measured 2026-12-15, case M, JONSWAP Hs 1 cm, Tp 1.6 s,
+seed 3, t_0 = 12 s, h = 0.07 s, d = 3, exact Hessian)
+-----------------------------------------------------------------------------------------
+With IPOPT's default MUMPS relative pivot tolerance (mumps_pivtol = 1e-6) the horizon problem
+stalled: feasible after 1-2 iterations, then a Hessian regularisation delta_w of 1e2-1e4
+(11 intervals: H = 0.5 s, tail 0.28 s) or 1e10 (35 intervals: 1.5 s + 1 s) at every
+iteration, steps of 1e-11..1e-5, g never moving from g_start (0.528 g_max), the dual
+infeasibility stuck at 2.14e-3, Maximum_Iterations_Exceeded. The problem itself does not ask
+for that regularisation: at the warm start of the 11-interval problem, with the exact
+costates (J_X^T lambda = -grad_X f, J_X of condition 4.6e6), the reduced Hessian's generalised
+eigenvalues (Z^T H Z v = mu Z^T Z v) lie in [-2.4e-3, 5.6e-3], so delta_w ~ 1e-3 would give
+the right inertia. The inertia MUMPS reports with such small pivots is wrong: IPOPT's
+inertia-free curvature test (neg_curv_test_tol = 1e-12, pivtol unchanged) moves g at once
+and reaches 0.06254 W, the same history (to 1e-3 of g_max) as the fix. The fix: the horizon
+problem is solved with mumps_pivtol = 1e-2 (`_HORIZON_PIVTOL`; stabler pivots, a correct
+inertia count). Measured with it: 11 intervals, 16 iterations, 0.06254 W (constant g_start
+0.05144 W); 35 intervals (tests/timedomain/test_optimal.py::
+test_horizon_beats_the_best_constant_conductance), 19 iterations, 32 s in IPOPT, 43 s for
+the call on 2 shared cores, 0.05879 W over the 1.47 s horizon (0.05779 W with the tail),
+CVODES replay of the history over the horizon 0.05905 W (+4.4e-3, the fast bag modes as in
+the periodic case), the best constant conductance over the same horizon from the same state
+(CVODES, bounded scalar search) 0.395 g_max with 0.05506 W: gain 1.068. Why the periodic
+problem converges with the default tolerance (12-30 iterations) is not established; it is
+left at the default (its measured figures above were obtained so).
 """
 
 from __future__ import annotations
@@ -136,6 +151,8 @@ _DYNAMIC = ("p1", "p2")  # reported as deviations from the mean, as in integrate
 _ENERGY_TERMS = ("pto_power", "excitation_power", "radiation_power", "damping_power")
 #: IPOPT return statuses that count as converged.
 _CONVERGED = ("Solve_Succeeded",)
+#: MUMPS relative pivot tolerance of the horizon problem (module docstring, "Finite horizon").
+_HORIZON_PIVTOL = 1e-2
 #: IPOPT print level (0: quiet; 5: its iteration table, for debugging a solve).
 _PRINT_LEVEL = 0
 
@@ -301,13 +318,17 @@ class _Progress:
 
 
 def _solve(nlp, x0, lbx, ubx, lbg, ubg, *, tol, max_iter, progress, label, power_of,
-           hessian):
-    """IPOPT on the NLP dict; returns (x, stats, solve time)."""
+           hessian, pivtol=None):
+    """IPOPT on the NLP dict; returns (x, stats, solve time). ``pivtol``: MUMPS's relative
+    pivot tolerance (None: IPOPT's default, 1e-6; see "Finite horizon" in the module
+    docstring for why the horizon problem needs 1e-2)."""
     import casadi as ca
 
     opts = {"ipopt.tol": tol, "ipopt.max_iter": max_iter, "ipopt.print_level": _PRINT_LEVEL,
             "print_time": False, "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive",
             "ipopt.nlp_scaling_method": "none"}
+    if pivtol is not None:
+        opts["ipopt.mumps_pivtol"] = float(pivtol)
     if hessian == "limited-memory":
         opts["ipopt.hessian_approximation"] = "limited-memory"
     elif hessian != "exact":
@@ -555,7 +576,8 @@ def _collocate(model, *, owner, h, n_intervals, degree, t_col, x_warm, p_base, u
     label = f"{owner} {model.case.name}"
     sol, stats, wall = _solve(nlp, x0, lbx, ubx, lbg, ubg, tol=tol, max_iter=max_iter,
                               progress=progress, label=label,
-                              power_of=lambda f: -f * p_ref, hessian=hessian)
+                              power_of=lambda f: -f * p_ref, hessian=hessian,
+                              pivtol=None if periodic else _HORIZON_PIVTOL)
     message = str(stats.get("return_status", "unknown"))
     status = "ok" if stats.get("success", False) and message in _CONVERGED else "not_converged"
     zs = sol[:n_x * n * d].reshape(n * d, n_x)
