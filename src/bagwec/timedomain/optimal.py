@@ -120,7 +120,8 @@ CVODES replay of the history over the horizon 0.05905 W (+4.4e-3, the fast bag m
 the periodic case), the best constant conductance over the same horizon from the same state
 (CVODES, bounded scalar search) 0.395 g_max with 0.05506 W: gain 1.068. Why the periodic
 problem converges with the default tolerance (12-30 iterations) is not established; it is
-left at the default (its measured figures above were obtained so).
+left at the default (its measured figures above were obtained so). The default horizon
+(5 s + 3.2 s tail, 117 intervals) converges too: 57 iterations (`optimal_horizon`).
 """
 
 from __future__ import annotations
@@ -683,9 +684,11 @@ def optimal_horizon(model: BagModel, wave_components, *, g_max: float, horizon_s
     g_max : float
         Largest conductance, > 0 [m3/(s Pa)].
     horizon_s : float
-        Horizon H whose power is reported [s]. The default (5 s, 72 intervals with the tail
-        of two peak periods of 1.6 s) solves in a few minutes on one core; the cost grows
-        about linearly with the number of intervals per IPOPT iteration.
+        Horizon H whose power is reported [s]. The default, 5 s (71 intervals of 0.07 s and
+        46 more of the tail of two peak periods of 1.6 s), measured 2026-12-15 on case M,
+        JONSWAP Hs 1 cm, seed 3, start_s = 12 s: 57 iterations, 280 s in IPOPT on 2 shared
+        cores, 0.02939 W against 0.02239 W at the constant g_start; the cost grows about
+        linearly with the number of intervals per IPOPT iteration.
     start_s : float
         Start t_0 of the horizon (>= ramp_duration: past the start-up ramp) [s].
     tail_s : float, optional
