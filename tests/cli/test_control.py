@@ -122,6 +122,24 @@ def test_optimal_strategy_bounds_the_causal_ones(capsys):
     assert data["mean_power_W"] <= bound
 
 
+@pytest.mark.slow
+def test_optimal_bound_of_an_irregular_sea_over_its_own_window(capsys):
+    """``--strategy optimal`` in a JONSWAP sea: the non-causal bound on [ramp + 10 s,
+    duration] (here 1.5 s, 19 IPOPT iterations, ~45 s) against the best constant
+    conductance over the SAME window from the same state (measured by the horizon test in
+    tests/timedomain/test_optimal.py on this sea: gain 1.068 over the interior constant
+    optimum; the constant here is the linear optimum at Tp, so the gain is at least that)."""
+    status, out, err = _run(capsys, "--strategy", "optimal", "--wave", "jonswap", "--hs",
+                            "0.01", "--tp", "1.6", "--seed", "3", "--ramp", "10",
+                            "--duration", "21.5", "--json")
+    assert status == 0, err
+    data = json.loads(out)
+    assert data["strategy"] == "optimal" and data["status"] == "ok"
+    assert data["window_s"] == pytest.approx(1.5)
+    assert data["reference_power_W"] == data["horizon_reference_power_W"]
+    assert data["gain"] >= 1.0
+
+
 @pytest.mark.integration
 def test_a_run_stopped_at_a_validity_limit_exits_1_and_says_which(capsys):
     """A 15 cm wave slackens the tendon within seconds (measured: tendon_slack in both the

@@ -91,6 +91,20 @@ def best_constant_conductance(case: CaseAssembly, period: float, g_max: float) -
     return min(max(g, 0.0), g_max)
 
 
+#: Horizon of the irregular-sea optimal bound by default at model scale [s] (times
+#: sqrt(S)): `bagwec.timedomain.optimal.optimal_horizon`'s, about 5 minutes of IPOPT.
+OPTIMAL_HORIZON_S = 5.0
+#: Start of that horizon after the sea's ramp at model scale [s] (times sqrt(S)).
+OPTIMAL_SETTLE_S = 10.0
+
+
+def optimal_horizon_start(sea: SeaState) -> float:
+    """t_0 of the irregular-sea optimal bound: the ramp plus `OPTIMAL_SETTLE_S` x sqrt(S)
+    [s]; the bound is solved on [t_0, duration] from the state of the best constant
+    conductance's run at t_0."""
+    return sea.ramp + OPTIMAL_SETTLE_S * math.sqrt(sea.length_scale)
+
+
 def default_duration(sea: SeaState) -> float:
     """The ramp plus `DEFAULT_PERIODS` periods (regular), `DEFAULT_IRREGULAR_S` x sqrt(S)
     (irregular) [s]."""
@@ -197,12 +211,18 @@ def control_case(case: CaseAssembly, sea: SeaState, strategy_name: str, *,
         if value is not None and not (math.isfinite(value) and 0 <= value <= 2 * period):
             raise ValueError(f"{names[key]} = {value!r}: must be in [0, 2 T = "
                              f"{2 * period:.6g}] [s] (T = {period:g} s)")
+    horizon = strategy_name == "optimal" and sea.kind != "regular"
     if duration is None:
-        duration = default_duration(sea)
+        duration = (optimal_horizon_start(sea) + OPTIMAL_HORIZON_S * math.sqrt(scale)
+                    if horizon else default_duration(sea))
     duration = _positive("", f"{opt}duration" if option else "duration", duration, "s")
-    if duration < 2 * period:
+    if duration < 2 * period and not horizon:
         raise ValueError(f"{opt}duration = {duration!r}: must be at least two periods "
                          f"({2 * period:g} s)")
+    if horizon and duration <= optimal_horizon_start(sea):
+        raise ValueError(f"{opt}duration = {duration!r}: the optimal bound of an irregular "
+                         f"sea is solved on [{optimal_horizon_start(sea):g} s, duration] "
+                         f"(past the ramp): must be > {optimal_horizon_start(sea):g} s")
     _check_band(case, period, sea, option)
     model = case.nonlinear
     g_ref = best_constant_conductance(case, period, g_max)
@@ -271,10 +291,13 @@ def control_case(case: CaseAssembly, sea: SeaState, strategy_name: str, *,
         out["energy_W"] = {k: v for k, v in win.items() if k.endswith("_W")}
         out["window_s"] = win["window_s"]
     else:
-        mean_power, status, limit, dataset = _optimal(model, sea, wave, g_max,
+        mean_power, status, limit, dataset = _optimal(model, sea, wave, g_max, g_ref,
                                                       duration, out, runs)
         out["window_s"] = ref_win["window_s"]
     ref_power = ref_win["mean_power_W"]
+    if "horizon_reference_power_W" in out:  # irregular optimal: its own window
+        ref_power = out["horizon_reference_power_W"]
+        out["window_s"] = out["horizon_s"][1] - out["horizon_s"][0]
     out.update(mean_power_W=mean_power, reference_power_W=ref_power,
                gain=mean_power / ref_power if ref_power > 0 else float("nan"),
                status=status, reference_status=ref_run.status)
@@ -288,14 +311,21 @@ def control_case(case: CaseAssembly, sea: SeaState, strategy_name: str, *,
     return out
 
 
-def _optimal(model, sea, wave, g_max, duration, out, runs):
+def _optimal(model, sea, wave, g_max, g_ref, duration, out, runs):
     """The optimal bound (`bagwec.timedomain.optimal`), replayed open loop when periodic."""
     from bagwec.timedomain import optimal
 
     if sea.kind == "regular":
         res = optimal.optimal_periodic(model, wave, g_max=g_max)
     else:
-        res = optimal.optimal_horizon(model, wave, g_max=g_max, horizon_s=duration)
+        start = optimal_horizon_start(sea)
+        res = optimal.optimal_horizon(model, wave, g_max=g_max, horizon_s=duration - start,
+                                      start_s=start, g_start=g_ref, ramp_duration=sea.ramp,
+                                      progress=runs["progress"])
+        # the reference over the same window from the same state: the constant g_ref run
+        # the horizon starts from (optimal_horizon's warm start)
+        out["horizon_reference_power_W"] = float(res.info["warm_start_power_W"])
+        out["horizon_s"] = [start, duration]
     out["optimal_status"] = str(res.status)
     dataset = res.dataset
     if sea.kind == "regular" and str(res.status) == "ok":
