@@ -25,8 +25,7 @@ import math
 from pathlib import Path
 
 from bagwec.cli.common import add_scenario_argument, plot_path, print_json
-from bagwec.cli.simulate import SEA_OPTIONS, SIMULATE_DEFAULTS, sea_of
-from bagwec.config.runspec import SEA_DEFAULTS, SEA_KEYS
+from bagwec.cli.simulate import SIMULATE_DEFAULTS, add_sea_arguments, sea_of
 
 __all__ = ["register", "JSON_KEYS"]
 
@@ -108,21 +107,7 @@ def register(subparsers) -> None:
     p.add_argument("--control-interval", dest="control_interval", type=float, default=None,
                    metavar="DT", help="control interval [s], in (0, T/10] (default 0.01 s, "
                    "times sqrt(S) for a [scale] scenario)")
-    p.add_argument("--wave", choices=("regular", "jonswap"), default=None,
-                   help="sea kind (default: the scenario's [sea] kind, else "
-                   f"{SEA_DEFAULTS['kind'][0]} from SEA_DEFAULTS)")
-    p.add_argument("--sea-index", type=int, default=None, metavar="N",
-                   help="sea state N (0-based) of the scenario's [sea] sweep (default 0)")
-    for dest, (flag, key, kind, typ) in SEA_OPTIONS.items():
-        if dest == "ramp":
-            continue
-        value, unit = SEA_DEFAULTS[key]
-        p.add_argument(flag, dest=dest, type=typ, default=None,
-                       help=f"{SEA_KEYS[key][4]} (default: the scenario's [sea] {key}, else "
-                       f"{value}{f' {unit}' if unit else ''})")
-    p.add_argument("--ramp", type=float, default=None,
-                   help="start-up ramp [s] (default: the scenario's [sea] ramp_s, else 5 "
-                   "periods regular, 10 s jonswap)")
+    add_sea_arguments(p, kinds=("regular", "jonswap"))
     p.add_argument("--duration", type=float, default=None,
                    help="simulated time [s] (default: ramp + 25 periods regular, 200 s "
                    "jonswap, times sqrt(S) for a [scale] scenario)")

@@ -81,8 +81,7 @@ def _run(args) -> int:
 
 
 def register(subparsers) -> None:
-    from bagwec.cli.simulate import SEA_OPTIONS
-    from bagwec.config.runspec import SEA_DEFAULTS, SEA_KEYS
+    from bagwec.cli.simulate import add_sea_arguments
     from bagwec.workflow.cosim import STRATEGIES
 
     p = subparsers.add_parser(
@@ -108,20 +107,7 @@ def register(subparsers) -> None:
     p.add_argument("--g-max", dest="g_max", type=float, default=None,
                    help="largest conductance [m3/(s Pa)], > 0 (default: all tubes open); "
                    "declutching's special conductance")
-    p.add_argument("--wave", choices=("regular", "jonswap", "calm"), default=None,
-                   help="sea kind (default: the scenario's [sea] kind, as bagwec simulate)")
-    p.add_argument("--sea-index", type=int, default=None, metavar="N",
-                   help="sea state N (0-based) of the scenario's [sea] sweep (default 0)")
-    for dest, (flag, key, kind, typ) in SEA_OPTIONS.items():
-        if dest == "ramp":
-            continue
-        value, unit = SEA_DEFAULTS[key]
-        p.add_argument(flag, dest=dest, type=typ, default=None,
-                       help=f"{SEA_KEYS[key][4]}, in [{SEA_KEYS[key][1]:g}, "
-                       f"{SEA_KEYS[key][2]:g}] (default: the "
-                       f"scenario's [sea] {key}, else {value}{f' {unit}' if unit else ''})")
-    p.add_argument("--ramp", type=float, default=None,
-                   help="start-up ramp [s] (default as bagwec simulate)")
+    add_sea_arguments(p, kinds=("regular", "jonswap"))
     p.add_argument("--duration", type=float, default=None,
                    help="stopTime of the SSP's default experiment [s] (default 30, times "
                    "sqrt(S)); also the JONSWAP realisation's length")

@@ -32,7 +32,7 @@ from bagwec.config.runspec import (
     froude_spec,
 )
 
-__all__ = ["register", "sea_of", "SEA_OPTIONS", "SIMULATE_DEFAULTS"]
+__all__ = ["register", "sea_of", "add_sea_arguments", "SEA_OPTIONS", "SIMULATE_DEFAULTS"]
 
 #: argparse dest -> (option, [sea] key, sea kind, type) of the sea options.
 SEA_OPTIONS = {
@@ -208,16 +208,11 @@ def _run(args) -> int:
     return 0 if result.status == "ok" else 1
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "simulate", help="time-domain run of the nonlinear model",
-        description="Run the nonlinear model of a case from its mean equilibrium in the "
-        "scenario's [sea] (first sea state of a sweep, or --sea-index) or the sea the "
-        "options give: regular, JONSWAP or calm water. Without [sea] the defaults are "
-        "SEA_DEFAULTS of bagwec.config.runspec. Exit status 1 if the run stopped at a "
-        "validity limit or an integration failure (what was computed is still written).")
-    add_scenario_argument(p)
-    p.add_argument("--wave", choices=("regular", "jonswap", "calm"), default=None,
+def add_sea_arguments(p, kinds=("regular", "jonswap", "calm")) -> None:
+    """The sea options of every command that runs a sea (``simulate``, ``control``,
+    ``export-ssp``): ``--wave`` (of ``kinds``), ``--sea-index`` and `SEA_OPTIONS`, read
+    back by `sea_of`."""
+    p.add_argument("--wave", choices=kinds, default=None,
                    help="sea kind (default: the scenario's [sea] kind, else "
                    f"{SEA_DEFAULTS['kind'][0]} from SEA_DEFAULTS); another kind than the "
                    "scenario's takes its keys from SEA_DEFAULTS")
@@ -235,6 +230,18 @@ def register(subparsers) -> None:
                    help="start-up ramp [s] (default: the scenario's [sea] ramp_s, else 5 "
                    f"periods regular, {SEA_DEFAULTS['ramp_s'][0]:g} s jonswap from "
                    "SEA_DEFAULTS)")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "simulate", help="time-domain run of the nonlinear model",
+        description="Run the nonlinear model of a case from its mean equilibrium in the "
+        "scenario's [sea] (first sea state of a sweep, or --sea-index) or the sea the "
+        "options give: regular, JONSWAP or calm water. Without [sea] the defaults are "
+        "SEA_DEFAULTS of bagwec.config.runspec. Exit status 1 if the run stopped at a "
+        "validity limit or an integration failure (what was computed is still written).")
+    add_scenario_argument(p)
+    add_sea_arguments(p)
     p.add_argument("--duration", type=float, default=None,
                    help="simulated time [s] (default 60, times sqrt(S) for a scenario with "
                    "[scale] factor = S)")
