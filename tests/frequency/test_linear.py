@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace as dataclasses_replace
 
 import numpy as np
 import pytest
@@ -193,6 +194,60 @@ def test_energy_balance(name, optimal):
     balance = ds["excitation_power"].values - ds["radiated_power"].values
     assert np.all(absorbed > 0)
     assert np.max(np.abs(balance - absorbed) / absorbed) < 1e-8
+
+
+@pytest.mark.parametrize("name", ["U", "M", "L"])
+def test_response_rows_predict_the_change_of_every_output(name):
+    """`response_sensitivity` against a second derivation: solving again with K + dK.
+
+    dK = i w dA + dB with dA, dB random symmetric, 1e-5 of |A|, |B| (small enough that the
+    change is linear: the second-order part is ~1e-5 of the first). Each row's
+    left^T dK right must equal (output(K + dK) - output(K)) / peak of that output, the power
+    row bounding |dP| / peak x 2/3 from above. Checked for the case's PTO, the optimal one and
+    the PTO shut, on a synthetic database."""
+    model = frequency.linear_model(solve_equilibrium(name))
+    coeffs = frequency.hydro_coefficients(synthetic_database(model), model.mode_names)
+    w = coeffs.omega[(coeffs.omega > 2.0) & (coeffs.omega < 9.0)][::3]
+    omega, left, right, labels = frequency.response_sensitivity(model, coeffs, w)
+    assert omega.shape == w.shape and left.shape == right.shape
+    assert left.shape[:2] == (w.size, len(labels))
+    gen = np.random.default_rng(3)
+    a, b, x = coeffs.at(w)
+    sym = lambda m: 0.5 * (m + np.swapaxes(m, 1, 2))  # noqa: E731
+    da = sym(gen.normal(size=a.shape)) * 1e-5 * np.abs(a).max()
+    db = sym(gen.normal(size=b.shape)) * 1e-5 * np.abs(b).max()
+    dk = db + 1j * w[:, None, None] * da
+    predicted = np.einsum("woi,wij,woj->wo", left, dk, right)
+    base = dataclasses_replace(coeffs, omega=w, added_mass=a, damping=b, excitation=x)
+    moved = dataclasses_replace(base, added_mass=a + da, damping=b + db)
+    g_opt = frequency.optimal_pto_conductance(model, coeffs, w)
+    settings = [model.pto_conductance, g_opt, 0.0] if model.has_air else [0.0]
+    checked = 0
+    for k, g in enumerate(settings):
+        s0 = frequency.solve(model, base, w, conductance=g)
+        s1 = frequency.solve(model, moved, w, conductance=g)
+        for j, label in enumerate(labels):
+            out, setting = label.split("@")
+            if int(setting) != k:
+                continue
+            if out == "power":
+                change = (s1["power"] - s0["power"]) / np.max(s0["power"]) * (2 / 3)
+                assert np.all(np.abs(change) <= np.abs(predicted[:, j]) * (1 + 1e-3)
+                              + 1e-12), label
+                checked += 1
+                continue
+            fixed = {"z_top": ("xi", 0), "z_bottom": ("xi", 1), "p1": ("p1", None),
+                     "p2": ("p2", None)}
+            key, col = fixed[out] if out in fixed else ("tension", int(out[-2:]) - 1)
+            v0, v1 = (np.asarray(s[key]) if col is None else np.asarray(s[key])[:, col]
+                      for s in (s0, s1))
+            change = (v1 - v0) / np.max(np.abs(v0))
+            scale = np.max(np.abs(change))
+            assert scale > 0, label
+            np.testing.assert_allclose(predicted[:, j], change, rtol=0, atol=1e-3 * scale,
+                                       err_msg=label)
+            checked += 1
+    assert checked == len(labels)
 
 
 @pytest.mark.parametrize("name", ["U", "M", "L"])

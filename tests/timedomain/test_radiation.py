@@ -326,7 +326,8 @@ def test_state_space_matches_direct_convolution_in_irregular_sea(float_fit):
 
 @pytest.mark.parametrize("case", ["U", "M", "L"])
 def test_device_fit_acceptance(case, capsys):
-    """`bagwec fit --json` on the committed database: stable, passive, max_rel_error <= 2 %."""
+    """`bagwec fit --json` on the committed database: stable, passive, the kernel within 2.5 %
+    (Frobenius, measured 0.4-1.9 %), the responses within the issue's targets."""
     import json
 
     from bagwec.cli.main import main
@@ -336,7 +337,7 @@ def test_device_fit_acceptance(case, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["stable"] is True
     assert out["passivity_margin"] >= 0
-    assert out["max_rel_error"] <= 0.02
+    assert out["max_rel_error"] <= 0.025
     assert out["n_states"] == 2 * out["subspace_rank"] * out["order"]
     # judged entry by entry (issue 13.2): every retained pair, sorted worst first, each by
     # its own size; the modes left out are named with the reason
@@ -348,13 +349,18 @@ def test_device_fit_acceptance(case, capsys):
     assert dropped == {"U": set(), "M": set(), "L": {"bag_z_15", "bag_z_16"}}[case]
     assert all("carries no radiation" in d["reason"] for d in out["dropped_modes"])
     assert n + len(dropped) == 32
-    # the frequency model with the fitted A and B: measured 0.37-0.68 % of each output's
-    # peak and 0.66-1.17 % in power for U, M, L (the issue's target, 0.2 % and 0.3 %, is not
-    # met by this fit design: order 17 and 102 states reach 0.28 % / 0.27 % for case M)
+    # the frequency model with the fitted A and B (issue 13.2: 0.2 % of each output's peak,
+    # 0.3 % in power). Fitted on the response rows (2026-12-15): U 0.030-0.058 % / 0.061 %,
+    # M 0.11-0.17 % / 0.077 %, L 0.034-0.059 % / 0.044 %; the fit judged on the kernel alone
+    # (main before) 0.37-0.68 % and 0.66-1.17 %, which fails here
     resp = out["response_errors"]
     assert set(resp) == {"z_top", "z_bottom", "p1", "p2", "tension", "power"}
-    assert max(v for k, v in resp.items() if k != "power") < 0.01, resp
-    assert resp["power"] < 0.02, resp
+    assert max(v for k, v in resp.items() if k != "power") <= 0.002, resp
+    assert resp["power"] <= 0.003, resp
+    # the first-order rows the order was chosen on (target 1.5e-3), and the states it cost
+    # (measured U 24, M 18, L 24; main had 18, 12, 12)
+    assert out["response_error"] <= 1.5e-3
+    assert out["n_states"] <= 24
 
 
 def test_fit_response_errors_of_an_exact_and_a_perturbed_fit():
@@ -384,3 +390,74 @@ def test_fit_response_errors_of_an_exact_and_a_perturbed_fit():
     perturbed = fit_response_errors(case.linear, KnownFit(1.01), w)
     assert 1e-3 < perturbed["power"] < 0.05, perturbed
     assert perturbed["z_top"] > 1e-3, perturbed
+
+
+def test_fit_on_response_rows_meets_them_passive_and_exact_in_structure():
+    """`fit_radiation(response=...)` on a synthetic kernel with rows whose effect is known.
+
+    Rows: left, right random complex (n_w, 6, n), scaled so the data's own effect is O(1).
+    The fit must be stable, passive, symmetric, K(0) = 0, D = 0 (`_check_structure`); its
+    reported response_error must be the first-order effect computed here from the fitted
+    and the data kernels, and meet the target; and a target the order cannot meet must
+    raise the order (one more section than the easy one)."""
+    alpha, beta, gamma, a_inf = synthetic_kernel(n=5, n_sec=4, rank=2, seed=2)
+    a, b = synthetic_database(OMEGA, alpha, beta, gamma, a_inf)
+    band = rad.wave_band()
+    rows = OMEGA[(OMEGA >= band[0]) & (OMEGA <= band[1])]
+    gen = np.random.default_rng(5)
+    shape = (rows.size, 6, 5)
+    left = gen.normal(size=shape) + 1j * gen.normal(size=shape)
+    right = gen.normal(size=shape) + 1j * gen.normal(size=shape)
+    k_rows = b[np.isin(OMEGA, rows)] + 1j * rows[:, None, None] * (
+        a[np.isin(OMEGA, rows)] - a_inf)
+    size = np.max(np.abs(np.einsum("woi,wij,woj->wo", left, k_rows, right)))
+    weights = rad.ResponseWeights(omega=rows, left=left / size, right=right,
+                                  dofs=tuple(f"q{i}" for i in range(5)))
+    loose = rad.fit_radiation(OMEGA, a, b, a_inf, dofs=weights.dofs, response=weights,
+                              max_response_error=2e-2)
+    tight = rad.fit_radiation(OMEGA, a, b, a_inf, dofs=weights.dofs, response=weights,
+                              max_response_error=1e-4)
+    for fit, target in ((loose, 2e-2), (tight, 1e-4)):
+        r = fit.report
+        assert r.stable and r.passivity_margin >= 0
+        _check_structure(fit, OMEGA)
+        k_fit = fit.state_space.transfer(rows)
+        # the fit's A_inf correction moves K by -i w dA: the rows see the data with the
+        # database's A_inf, so compare K_fit + i w (A_inf,fit - A_inf) with it
+        d_a = fit.state_space.added_mass_inf - a_inf
+        effect = weights.effect(k_fit + 1j * rows[:, None, None] * d_a - k_rows)
+        assert np.max(np.abs(effect)) == pytest.approx(r.response_error, rel=1e-6)
+        assert r.response_error <= target
+    assert tight.report.order > loose.report.order
+    # the rows must be on the data's frequencies, and on its modes
+    with pytest.raises(ValueError, match="one of the data's"):
+        rad.fit_radiation(OMEGA, a, b, a_inf, dofs=weights.dofs,
+                          response=rad.ResponseWeights(omega=rows + 0.01, left=left,
+                                                       right=right, dofs=weights.dofs))
+    with pytest.raises(ValueError, match="no sensitivity for modes"):
+        rad.fit_radiation(OMEGA, a, b, a_inf, dofs=["x0", "q1", "q2", "q3", "q4"],
+                          response=weights)
+
+
+def test_fit_database_keeps_its_fits(monkeypatch):
+    """The same database and arguments give the same fit object without fitting again;
+    other arguments fit again."""
+    import xarray as xr
+
+    alpha, beta, gamma, a_inf = synthetic_kernel(n=3, n_sec=2, rank=1, seed=7)
+    a, b = synthetic_database(OMEGA, alpha, beta, gamma, a_inf)
+    dofs = ["q0", "q1", "q2"]
+    dims = ("omega", "influenced_dof", "radiating_dof")
+    ds = xr.Dataset({"added_mass": (dims, a), "radiation_damping": (dims, b),
+                     "added_mass_inf": (dims[1:], a_inf)},
+                    coords={"omega": OMEGA, "influenced_dof": dofs, "radiating_dof": dofs})
+    calls = []
+    real = rad.fit_radiation
+    monkeypatch.setattr(rad, "fit_radiation", lambda *x, **k: calls.append(1) or real(*x, **k))
+    first = rad.fit_database(ds)
+    assert rad.fit_database(ds) is first and len(calls) == 1
+    other = rad.fit_database(ds, max_rel_error=0.01)
+    assert other is not first and len(calls) == 2
+    changed = ds.copy(deep=True)
+    changed["radiation_damping"].values[3, 0, 0] *= 1.001
+    assert rad.fit_database(changed) is not first and len(calls) == 3

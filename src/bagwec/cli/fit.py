@@ -37,9 +37,10 @@ def fit_summary(fit, linear=None) -> dict:
     dofs = list(fit.state_space.dofs)
     out["dofs"] = dofs
     judged = fit.entry_errors()
-    size, error = judged["size"], judged["error"]
+    size, error, effect = judged["size"], judged["error"], judged["effect"]
     entries = [{"influenced_dof": dofs[i], "radiating_dof": dofs[j],
-                "size_kg_s": float(size[i, j]), "max_rel_error": float(error[i, j])}
+                "size_kg_s": float(size[i, j]), "max_rel_error": float(error[i, j]),
+                "response_effect": None if effect is None else float(effect[i, j])}
                for i in range(len(dofs)) for j in range(i, len(dofs))]
     entries.sort(key=lambda e: -e["max_rel_error"])
     out["entry_tolerance"] = ENTRY_TOLERANCE
@@ -113,6 +114,10 @@ def _run(args) -> int:
           f"(subspace rank {r.subspace_rank}), max rel error {r.max_rel_error:.4f}, mean "
           f"{r.mean_rel_error:.4f} over {r.band[0]:.3f}-{r.band[1]:.3f} rad/s, passivity margin "
           f"{r.passivity_margin:.3g}, stable {r.stable}")
+    if r.response_error is not None:
+        print(f"fitted on the responses: largest first-order change of an output "
+              f"{r.response_error:.3%} of its peak (power rows x 2/3), subspace of "
+              f"{r.subspace_rank} kernel modes")
     for d in summary["dropped_modes"]:
         print(f"dropped {d['mode']}: {d['reason']}")
     n_entries = len(summary["entry_errors"])
@@ -133,7 +138,8 @@ def _run(args) -> int:
 def register(subparsers) -> None:
     p = subparsers.add_parser("fit", help="MIMO radiation state-space fit (Cummins)",
                               description="Common-pole MIMO state-space fit of the radiation "
-                              "kernel K(s) = B + i w (A - A_inf): stable, passive, K(0) = 0.")
+                              "kernel K(s) = B + i w (A - A_inf): stable, passive, K(0) = 0, "
+                              "fitted on what the frequency model's outputs see of it.")
     p.add_argument("scenario", type=Path, metavar="SCENARIO",
                    help="case file, e.g. scenarios/case_M.toml")
     p.add_argument("--json", action="store_true", help="print the fit report as JSON")

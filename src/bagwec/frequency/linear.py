@@ -57,6 +57,7 @@ __all__ = [
     "hydro_coefficients",
     "solve",
     "optimal_pto_conductance",
+    "response_sensitivity",
     "clamp_float",
 ]
 
@@ -652,3 +653,83 @@ def optimal_pto_conductance(model: LinearModel, coeffs: HydroCoefficients, omega
         raise ValueError("optimal_pto_conductance: the PTO sees no pressure difference")
     z = (d0 / dt - 1.0) / g_t
     return 1.0 / np.abs(z)
+
+
+def response_sensitivity(model: LinearModel, coeffs: HydroCoefficients, omegas,
+                         conductances=None, *, power_weight: float = 2.0 / 3.0):
+    """First-order change of every output when the radiation kernel K(iw) changes.
+
+    With Y x = F (`solve`) and K(iw) = B(w) + i w (A(w) - A_inf), the xi block of Y is
+    -w^2 (M + A_inf) + i w K(iw) + K_s, so a change dK changes Y by i w dK there and, Y being
+    complex symmetric, the solution by dx = -Y^-1 dY x. An output y_o = c_o^T x then moves by
+
+        dy_o(w) = -i w lambda_o^T dK(iw) xi,     lambda_o = (Y^-1 c_o) restricted to xi,
+
+    (the adjoint lambda_o of the output, xi the basis-mode response). Each row returned is
+    that pair scaled by the output's own peak over ``omegas``: left = -i w lambda_o / peak_o,
+    right = xi, so left^T dK right is the change relative to the peak. Outputs: ``z_top``,
+    ``z_bottom`` (xi_0, xi_1), ``p1``, ``p2``, every element tension, and the power through
+    dp = p1 - p2 (dP = g Re(conj(dp) d dp), bounded by g |dp| |d dp|, scaled by
+    ``power_weight`` / peak_P: with the default 2/3 one tolerance means 0.2 % of the peak for
+    the outputs and 0.3 % for power). Outputs whose peak is 0 (p2 with the PTO shut) are left
+    out.
+
+    Parameters
+    ----------
+    model, coeffs : LinearModel, HydroCoefficients
+    omegas : array_like (n_w,)
+        [rad/s], within the database frequencies.
+    conductances : sequence, optional
+        PTO conductances [m3/(Pa s)], each a float or an array (n_w,) (e.g.
+        `optimal_pto_conductance`); default the model's, the optimal one and 0 (shut,
+        latched), which span what `bagwec rao`, `simulate` and `control` use.
+    power_weight : float
+        Scale of the power rows relative to the others [-].
+
+    Returns
+    -------
+    omega : ndarray (n_w,)
+    left, right : ndarray (n_w, n_rows, 2N) complex
+    labels : list of str
+        ``output@setting`` per row.
+    """
+    w = np.atleast_1d(np.asarray(omegas, dtype=float))
+    if conductances is None:
+        conductances = ([model.pto_conductance, optimal_pto_conductance(model, coeffs, w), 0.0]
+                        if model.has_air else [0.0])
+    a, b, x = coeffs.at(w)
+    n_xi, n_c = model.mass.shape[0], model.constraints.shape[0]
+    lefts, rights, labels = [], [], []
+    for k, g in enumerate(conductances):
+        g = np.broadcast_to(np.asarray(g, dtype=float), w.shape)
+        y, f = _assemble(model, w, a, b, x, g)
+        sol = np.linalg.solve(y, f[..., None])[..., 0]
+        xi = sol[:, :n_xi]
+        size = y.shape[1]
+        selectors = [("z_top", {0: 1.0}), ("z_bottom", {1: 1.0})]
+        if model.has_air:
+            i1, i2 = n_xi + n_c, n_xi + n_c + 1
+            selectors += [("p1", {i1: 1.0}), ("p2", {i2: 1.0})]
+        selectors += [(f"tension_{n + 1:02d}", {n_xi + n: 1.0})
+                      for n in range(model.n_elements)]
+        if model.has_air:
+            selectors.append(("power", {i1: 1.0, i2: -1.0}))
+        for name, sel in selectors:
+            c = np.zeros((w.size, size), dtype=complex)
+            for i, v in sel.items():
+                c[:, i] = v
+            value = np.einsum("wi,wi->w", c, sol)
+            if name == "power":
+                p = 0.5 * g * np.abs(value) ** 2
+                peak = float(np.max(p))
+                scale = power_weight * g * np.abs(value) / peak if peak > 0 else None
+            else:
+                peak = float(np.max(np.abs(value)))
+                scale = np.full(w.size, 1.0 / peak) if peak > 0 else None
+            if scale is None:
+                continue
+            lam = np.linalg.solve(y, c[..., None])[..., 0][:, :n_xi]
+            lefts.append(-1j * w[:, None] * lam * scale[:, None])
+            rights.append(xi)
+            labels.append(f"{name}@{k}")
+    return w, np.stack(lefts, axis=1), np.stack(rights, axis=1), labels

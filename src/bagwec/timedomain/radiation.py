@@ -52,7 +52,7 @@ __all__ = [
     "fourier_integral_linear", "impulse_response", "damping_from_impulse_response",
     "added_mass_from_impulse_response", "StateSpace", "RadiationStateSpace", "FitReport",
     "RadiationFit", "fit_radiation", "fit_database", "froude_scale_fit", "relative_error",
-    "passivity_check", "wave_band", "tail_coefficients",
+    "passivity_check", "wave_band", "tail_coefficients", "ResponseWeights",
 ]
 
 
@@ -222,6 +222,63 @@ def added_mass_from_impulse_response(t, kernel, omega) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class ResponseWeights:
+    """What the device's responses see of the kernel: rows left^T dK(iw) right.
+
+    Row o at frequency w is the first-order change of one output (relative to its own peak)
+    when K(iw) changes by dK (`bagwec.frequency.linear.response_sensitivity`): the radiation
+    fit is made and judged on these rows (`fit_radiation`).
+
+    Attributes
+    ----------
+    omega : numpy.ndarray, shape (n_w,)
+        [rad/s]; every one a frequency of the data the fit is made on.
+    left, right : numpy.ndarray, shape (n_w, n_o, n)
+        [1/(kg/s)] and [-] so that left^T dK right is dimensionless.
+    dofs : tuple of str
+        The n modes of the columns.
+    labels : tuple of str
+        Name of each row (``output@setting``).
+    """
+
+    omega: np.ndarray = field(repr=False)
+    left: np.ndarray = field(repr=False)
+    right: np.ndarray = field(repr=False)
+    dofs: tuple = ()
+    labels: tuple = ()
+
+    def __post_init__(self):
+        n_w, n_o, n = np.shape(self.left)
+        if np.shape(self.right) != (n_w, n_o, n) or np.shape(self.omega) != (n_w,):
+            raise ValueError(f"ResponseWeights: left {np.shape(self.left)}, right "
+                             f"{np.shape(self.right)} and omega {np.shape(self.omega)} do not "
+                             "match")
+        if len(self.dofs) != n:
+            raise ValueError(f"ResponseWeights: {len(self.dofs)} dofs for {n} columns")
+        if not (np.all(np.isfinite(self.left)) and np.all(np.isfinite(self.right))):
+            raise ValueError("ResponseWeights: non-finite sensitivities")
+
+    def on(self, dofs) -> ResponseWeights:
+        """The rows restricted to ``dofs`` (modes the fit keeps)."""
+        names = list(self.dofs)
+        missing = [d for d in dofs if d not in names]
+        if missing:
+            raise ValueError(f"ResponseWeights: no sensitivity for modes {missing}")
+        idx = [names.index(d) for d in dofs]
+        return replace(self, left=self.left[:, :, idx], right=self.right[:, :, idx],
+                       dofs=tuple(dofs))
+
+    def froude_to_model(self, length_ratio: float, density_ratio: float) -> ResponseWeights:
+        """The same rows for the model-scale kernel: w_m = w S^0.5, K_p = r S^2.5 K_m."""
+        s, r = float(length_ratio), float(density_ratio)
+        return replace(self, omega=self.omega * s**0.5, left=self.left * r * s**2.5)
+
+    def effect(self, delta_k) -> np.ndarray:
+        """left^T dK right, shape (n_w, n_o), for dK (n_w, n, n) at ``omega``."""
+        return vf.response_effect(self.left, self.right, delta_k)
+
+
+@dataclass(frozen=True)
 class StateSpace:
     """A radiation memory model x' = a x + b q', mu = c x on named modes.
 
@@ -335,6 +392,10 @@ class FitReport:
         (omega_min, omega_max) of the error measure [rad/s].
     a_inf_correction : float
         ||A_inf_fit - A_inf_db||_F / ||A_inf_db||_F [-].
+    response_error : float or None
+        With `ResponseWeights`: the largest first-order change of any output row (relative
+        to its peak; power rows scaled so 2/3 of the value is 0.2 %) over the rows'
+        frequencies [-]; None for a fit made on the kernel alone.
     """
 
     order: int
@@ -349,6 +410,7 @@ class FitReport:
     band: tuple
     a_inf_correction: float
     dofs: tuple = ()
+    response_error: float | None = None
 
     def as_dict(self) -> dict:
         """Plain types for JSON."""
@@ -357,7 +419,8 @@ class FitReport:
                 "passivity_margin": self.passivity_margin, "stable": self.stable,
                 "passivity_enforced": self.passivity_enforced,
                 "states_per_mode": self.states_per_mode, "subspace_rank": self.subspace_rank,
-                "band_rad_s": list(self.band), "a_inf_correction": self.a_inf_correction}
+                "band_rad_s": list(self.band), "a_inf_correction": self.a_inf_correction,
+                "response_error": self.response_error}
 
 
 @dataclass(frozen=True)
@@ -371,6 +434,8 @@ class RadiationFit:
     damping: np.ndarray
     #: Modes of the database left out of the fit, each (name, reason).
     dropped: tuple = ()
+    #: The rows the fit was made on (`ResponseWeights`, fit modes), or None.
+    response: ResponseWeights | None = None
 
     def fitted_coefficients(self, omega) -> tuple[np.ndarray, np.ndarray]:
         """A_fit(w) = A_inf,fit - Im K_fit(iw) / w... precisely: from K(iw) = B(w) + i w (A(w)
@@ -387,7 +452,11 @@ class RadiationFit:
 
         For every mode pair (i, j): size_ij = max_w |K_ij(iw)| of the data (with the fit's
         A_inf) and error_ij = max_w |K_fit,ij - K_ij| / size_ij, each entry by its own size,
-        not the matrix's. Returns ``size`` and ``error`` (n, n) arrays and ``dofs``.
+        not the matrix's. With the fit's `ResponseWeights` also effect_ij: the largest
+        first-order change of any output row (relative to its peak) that the error of the
+        pair (i, j), (j, i) alone causes, max over the rows' frequencies of
+        |(l_i r_j + l_j r_i) dK_ij| (i != j; l_i r_i on the diagonal); else None.
+        Returns ``size``, ``error``, ``effect`` ((n, n) arrays or None) and ``dofs``.
         """
         lo, hi = self.report.band if band is None else band
         sel = (self.omega >= lo * (1 - 1e-9)) & (self.omega <= hi * (1 + 1e-9))
@@ -398,7 +467,29 @@ class RadiationFit:
         size = np.max(np.abs(k_ref), axis=0)
         diff = np.max(np.abs(k_fit - k_ref), axis=0)
         error = np.divide(diff, size, out=np.zeros_like(diff), where=size > 0)
-        return {"size": size, "error": error, "dofs": tuple(self.state_space.dofs)}
+        effect = None
+        if self.response is not None:
+            rw = self.response
+            idx = _frequency_index(self.omega, rw.omega)
+            wr = self.omega[idx]
+            dk = self.state_space.transfer(wr) - (
+                self.damping[idx] + 1j * wr[:, None, None] * (self.added_mass[idx] - a_inf))
+            pair = np.einsum("woi,woj->woij", rw.left, rw.right)
+            pair = pair + np.swapaxes(pair, 2, 3)
+            n = dk.shape[1]
+            pair[:, :, np.arange(n), np.arange(n)] *= 0.5
+            effect = np.max(np.abs(pair * dk[:, None]), axis=(0, 1))
+        return {"size": size, "error": error, "effect": effect,
+                "dofs": tuple(self.state_space.dofs)}
+
+
+def _frequency_index(omega, wanted) -> np.ndarray:
+    """Indices of ``wanted`` in ``omega`` (to 1e-9 relative)."""
+    idx = np.searchsorted(omega, np.asarray(wanted) * (1 - 1e-9))
+    idx = np.minimum(idx, omega.size - 1)
+    if not np.allclose(omega[idx], wanted, rtol=1e-9, atol=0):
+        raise ValueError("ResponseWeights.omega: every frequency must be one of the data's")
+    return idx
 
 
 def relative_error(k_fit: np.ndarray, k_ref: np.ndarray) -> np.ndarray:
@@ -449,7 +540,8 @@ def _check_matrices(omega, added_mass, damping, added_mass_inf):
 
 def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=None,
                   dofs=None, band=None, max_rel_error: float = 0.02, max_order: int = 30,
-                  fit_added_mass_inf: bool = True) -> RadiationFit:
+                  fit_added_mass_inf: bool = True, response: ResponseWeights | None = None,
+                  max_response_error: float = 1.5e-3) -> RadiationFit:
     """Fit the MIMO state space of K(s) = B(w) + i w (A(w) - A_inf), order chosen automatically.
 
     The mode subspace V is the smallest meeting max_rel_error / 4; then orders 1, 2, ...
@@ -478,6 +570,17 @@ def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=
         Largest number of sections tried.
     fit_added_mass_inf : bool
         Fit a correction of A_inf (term s dA) with the kernel.
+    response : ResponseWeights, optional
+        The fit judged where it matters. Then the subspace V is the smallest whose
+        projection moves no response row by more than max_response_error / 4, the
+        coefficients are fitted to the rows and the kernel together, passive by construction
+        (`vectorfit.fit_order_response`), and the order is the first whose largest
+        first-order row change is <= ``max_response_error`` (``max_rel_error`` is then only
+        reported). Its modes must include ``dofs``.
+    max_response_error : float
+        Target of the response rows [-] (default 1.5e-3: below the 0.2 % of the peak the
+        exact frequency-model check `bagwec.validation.analysis.fit_response_errors`
+        accepts, which differs from the first-order rows by up to 20 %).
 
     Returns
     -------
@@ -503,6 +606,13 @@ def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=
     if not 1 <= max_order <= 200:
         raise ValueError(f"max_order must be in [1, 200], got {max_order}")
     k_data = b + 1j * omega[:, None, None] * (a - a_inf[None])
+    if response is not None:
+        if transform is not None:
+            raise ValueError("response: the rows are on the database modes; not with transform")
+        if not 0 < max_response_error < 1:
+            raise ValueError(f"max_response_error must be in (0, 1), got {max_response_error}")
+        return _fit_on_responses(omega, a, b, a_inf, k_data, response.on(dofs), dofs, band,
+                                 max_order, fit_added_mass_inf, max_response_error)
     v = vf.output_subspace(omega, k_data, band, 0.25 * max_rel_error)
     k_sub = np.einsum("ia,wij,jb->wab", v, k_data, v)
     in_band = (omega >= band[0] * (1 - 1e-9)) & (omega <= band[1] * (1 + 1e-9))
@@ -548,6 +658,47 @@ def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=
     ss = _realise(best, v, dofs)
     report = _report(best, ss, a_inf, band, dofs, v.shape[1])
     return RadiationFit(state_space=ss, report=report, omega=omega, added_mass=a, damping=b)
+
+
+def _fit_on_responses(omega, a, b, a_inf, k_data, response, dofs, band, max_order,
+                      fit_a_inf, target) -> RadiationFit:
+    """The `fit_radiation` path with `ResponseWeights` (see there)."""
+    idx = _frequency_index(omega, response.omega)
+    left, right = response.left, response.right
+    v = vf.subspace_by_response(omega, k_data, band, left, right, idx, 0.25 * target)
+    k_sub = np.einsum("ia,wij,jb->wab", v, k_data, v)
+    lt = np.einsum("woi,ia->woa", left, v)
+    rt = np.einsum("woi,ia->woa", right, v)
+    rhs = response.effect(k_data[idx])
+    in_band = (omega >= band[0] * (1 - 1e-9)) & (omega <= band[1] * (1 + 1e-9))
+    scale_b = float(np.max(np.linalg.norm(b, ord=2, axis=(1, 2))))
+    best = None
+    for order in range(1, max_order + 1):
+        cand = vf.fit_order_response(omega, k_sub, order, band=band, fit_a_inf=fit_a_inf,
+                                     left=lt, right=rt, rhs=rhs, rows_at=idx,
+                                     scale_b=scale_b,
+                                     screen=None if order == max_order else target)
+        if cand is None or cand["passivity_margin"] < 0:
+            continue
+        a_inf_fit = a_inf + v @ cand["d_a_inf"] @ v.T
+        k_ref = b + 1j * omega[:, None, None] * (a - a_inf_fit[None])
+        k_fit = np.einsum("ia,wab,jb->wij", v, vf.transfer(
+            omega, cand["alpha"], cand["beta"], cand["gamma"], cand["dc"]), v)
+        err = vf.rel_error(k_fit[in_band], k_ref[in_band])
+        cand.update(a_inf=a_inf_fit, max_rel_error=float(err.max()),
+                    mean_rel_error=float(err.mean()))
+        if best is None or cand["response_error"] < best["response_error"]:
+            best = cand
+        if cand["response_error"] <= target:
+            best = cand
+            break
+    if best is None:
+        raise RuntimeError("fit_radiation: no passive fit at any order")
+    ss = _realise(best, v, dofs)
+    report = replace(_report(best, ss, a_inf, band, dofs, v.shape[1]),
+                     response_error=float(best["response_error"]))
+    return RadiationFit(state_space=ss, report=report, omega=omega, added_mass=a, damping=b,
+                        response=response)
 
 
 def _realise(cand: dict, v: np.ndarray, dofs: tuple) -> RadiationStateSpace:
@@ -615,7 +766,59 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
     absolute tolerances, so a direct fit of the scaled numbers differs from the model's by
     about 1e-5 of K, and the prototype's time-domain model would not be the exact Froude
     image of the model's.
+
+    Fits are kept in this process (up to 32, by a hash of the database's arrays and of the
+    arguments): the same database and arguments give the same `RadiationFit` object.
     """
+    key = _fit_key(ds, transform, dofs, drop_negligible, kwargs)
+    if key in _FITS:
+        return _FITS[key]
+    fit = _fit_database(ds, transform=transform, dofs=dofs, drop_negligible=drop_negligible,
+                        **kwargs)
+    if len(_FITS) >= _FITS_MAX:
+        _FITS.pop(next(iter(_FITS)))
+    _FITS[key] = fit
+    return fit
+
+
+#: Fits made in this process, by a hash of everything they depend on (`_fit_key`): a fit
+#: costs seconds, and every command, batch run and test assembles the same cases again.
+_FITS: dict = {}
+_FITS_MAX = 32
+
+
+def _fit_key(ds, transform, dofs, drop_negligible, kwargs) -> str:
+    """sha256 of the database arrays, the attributes that change the fit and the arguments."""
+    import hashlib
+
+    h = hashlib.sha256()
+    names = ["added_mass", "radiation_damping", "added_mass_inf"]
+    for name in names:
+        if name in ds:
+            h.update(name.encode())
+            h.update(np.ascontiguousarray(ds[name].transpose(*sorted(ds[name].dims)).values,
+                                          dtype=float).tobytes())
+    h.update(np.ascontiguousarray(ds["omega"].values, dtype=float).tobytes())
+    h.update(repr([str(v) for v in ds["radiating_dof"].values]).encode())
+    h.update(repr([ds.attrs.get(k) for k in ("froude_length_ratio",
+                                             "froude_density_ratio")]).encode())
+    if transform is not None:
+        h.update(np.ascontiguousarray(transform, dtype=float).tobytes())
+    h.update(repr((None if dofs is None else list(dofs), drop_negligible)).encode())
+    for k in sorted(kwargs):
+        v = kwargs[k]
+        if isinstance(v, ResponseWeights):
+            for arr in (v.omega, v.left, v.right):
+                h.update(np.ascontiguousarray(arr).tobytes())
+            h.update(repr((v.dofs, v.labels)).encode())
+        else:
+            h.update(repr((k, v)).encode())
+    return h.hexdigest()
+
+
+def _fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6,
+                  **kwargs) -> RadiationFit:
+    """`fit_database` without the memo."""
     a = ds["added_mass"].transpose("omega", "influenced_dof", "radiating_dof").values
     b = ds["radiation_damping"].transpose("omega", "influenced_dof", "radiating_dof").values
     a_inf = None
@@ -636,15 +839,21 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
         a_inf = None if a_inf is None else a_inf[np.ix_(keep, keep)]
         dofs = [names[i] for i in keep]
     omega = ds["omega"].values
+    response = kwargs.get("response")
+    if response is not None and transform is None:
+        response = kwargs["response"] = response.on(dofs)
     if transform is None and "froude_length_ratio" in ds.attrs:
         s_len = float(ds.attrs["froude_length_ratio"])
         r_rho = float(ds.attrs.get("froude_density_ratio", 1.0))
         mass, damp = r_rho * s_len**3, r_rho * s_len**2.5
         if kwargs.get("band") is not None:
             kwargs["band"] = tuple(float(w) * s_len**0.5 for w in kwargs["band"])
+        if response is not None:
+            kwargs["response"] = response.froude_to_model(s_len, r_rho)
         fit = fit_radiation(omega * s_len**0.5, a / mass, b / damp,
                             None if a_inf is None else a_inf / mass, dofs=dofs, **kwargs)
-        fit = froude_scale_fit(fit, length_ratio=s_len, density_ratio=r_rho)
+        fit = replace(froude_scale_fit(fit, length_ratio=s_len, density_ratio=r_rho),
+                      response=response)
     else:
         fit = fit_radiation(omega, a, b, a_inf, transform=transform, dofs=dofs, **kwargs)
     return replace(fit, dropped=dropped) if dropped else fit

@@ -335,3 +335,174 @@ def enforce_passivity(alpha, beta, gamma, dc, omega, weight, scale_b, max_iter: 
         if per.min() >= -zero:
             break
     return rebuild(delta), True, float(per.min())
+
+
+# --------------------------------------------------------------------------------------------
+# The fit judged on the responses (rows left^T dK right, `radiation.ResponseWeights`)
+# --------------------------------------------------------------------------------------------
+
+#: Weight of the entry rows (the kernel's own least squares) against the response rows.
+ENTRY_WEIGHT = 0.1
+#: Re-weighting passes of the response rows towards their largest error (a minimax fit).
+IRLS_PASSES = 4
+
+
+def response_effect(left, right, k):
+    """left^T K right per row: (n_w, n_o) from left, right (n_w, n_o, r), k (n_w, r, r)."""
+    return np.einsum("woa,wab,wob->wo", left, k, right)
+
+
+def subspace_by_response(omega, k_data, band, left, right, rows_at, allowed):
+    """Smallest POD subspace V (`output_subspace` order) whose projection error moves no
+    response row by more than ``allowed``: max |left^T (K - P K P) right|, P = V V^T."""
+    n = k_data.shape[1]
+    u = output_subspace(omega, k_data, band, 0.0)
+    kb = k_data[rows_at]
+    for r in range(1, n + 1):
+        p = u[:, :r] @ u[:, :r].T
+        proj = np.einsum("ij,wjk,kl->wil", p, kb, p)
+        if np.max(np.abs(response_effect(left, right, kb - proj))) <= allowed:
+            return u[:, :r]
+    return u
+
+
+def _limits_design(grid, alpha, beta, n_cols):
+    """Re of the design columns on the passivity grid (ends: the w -> 0, inf limits)."""
+    w0, w1 = grid[0], grid[-1]
+    h = np.vstack([(alpha / beta**2) * w0**2, section_response(grid, alpha, beta).real,
+                   alpha / w1**2])
+    g = np.vstack([(beta - alpha**2) / beta**2 * w0**2,
+                   section_response_dc(grid, alpha, beta).real, -beta / w1**2])
+    cols = [h, g[:, :-1] - g[:, -1:]]
+    extra = n_cols - h.shape[1] - (g.shape[1] - 1)
+    if extra:
+        cols.append(np.zeros((h.shape[0], extra)))  # s dA: no real part
+    return np.column_stack(cols)
+
+
+def fit_order_response(omega, k_sub, n_sec, *, band, fit_a_inf, left, right, rhs, rows_at,
+                       scale_b, screen: float | None = None, max_iter: int = 40):
+    """Sections of one order fitted to what the responses see, passive by construction.
+
+    Poles: as `fit_order` (vector fitting of the compressed kernel). Coefficients theta
+    (Gamma_k, M_k with sum M_k = 0, dA; upper triangles) minimise
+
+        ENTRY_WEIGHT^2 ||W (K_fit - K)||^2 / ||W K||^2 + sum_rows |left^T (K_fit - K) right|^2
+        / ||rhs||^2,
+
+    the first term the kernel's own weighted least squares (it keeps the entries the
+    responses do not see bounded), the second the first-order change of every output
+    (`bagwec.frequency.linear.response_sensitivity`), re-weighted IRLS_PASSES times per row
+    towards the worst one; then, subject to z_j^T Re K_fit(i w_j) z_j >= floor at the local
+    minima w_j of the smallest eigenvalue (eigenvector z_j) on the dense passivity grid, the
+    same quadratic is minimised again by SLSQP, adding cuts until no eigenvalue on the grid
+    is below -ZERO_EIG max ||B|| (Re K_fit >= 0 is convex in theta: the cuts converge).
+
+    Returns a dict as `fit_order` plus ``passivity_margin`` (min eigenvalue / scale_b),
+    ``passivity_enforced`` and ``response_error`` (max over rows and frequencies of the
+    first-order change), or None if vector fitting fails, or if ``screen`` is given and the
+    fit before the passivity cuts already misses it (the cuts only add error).
+    """
+    from scipy.optimize import minimize
+
+    r = k_sub.shape[1]
+    iu = np.triu_indices(r)
+    n_el = iu[0].size
+    h = k_sub[:, iu[0], iu[1]]
+    weight, _ = fit_weights(omega, k_sub, band)
+    hw = weight[:, None] * h
+    u, sv, _ = np.linalg.svd(_real_stack(hw), full_matrices=False)
+    keep = max(1, min(int(np.sum(sv > 1e-7 * sv[0])), 3 * n_sec + 2, h.shape[1]))
+    comp = u[:, :keep] * sv[:keep]
+    columns = (comp[:omega.size] + 1j * comp[omega.size:]) / weight[:, None]
+    try:
+        poles = identify_poles(omega, columns, weight, n_sec, fit_e=fit_a_inf)
+    except np.linalg.LinAlgError:
+        return None
+    alpha, beta = poles_to_sections(poles)
+    if not (np.all(alpha > 0) and np.all(beta > 0)):
+        return None
+    m = alpha.size
+    g_s = section_response(omega, alpha, beta)
+    g_p = section_response_dc(omega, alpha, beta)
+    cols = [g_s, g_p[:, :-1] - g_p[:, -1:]]
+    if fit_a_inf:
+        cols.append(1j * omega[:, None])
+    design = np.column_stack(cols)
+    n_co = design.shape[1]
+    # theta flattened as theta[c * n_el + e]; entry e of K_fit = sum_c design[:, c] theta[c, e]
+    ent = np.kron(weight[:, None] * design, np.eye(n_el))
+    ent_rhs = hw.reshape(-1)
+    mult = np.where(iu[0] != iu[1], 1.0, 0.0)
+    pair = (left[:, :, iu[0]] * right[:, :, iu[1]]
+            + mult * left[:, :, iu[1]] * right[:, :, iu[0]])  # (n_w, n_o, n_el)
+    resp = np.einsum("wc,woe->woce", design[rows_at], pair).reshape(-1, n_co * n_el)
+    resp_rhs = rhs.reshape(-1)
+    n_ent, n_resp = np.linalg.norm(ent_rhs), np.linalg.norm(resp_rhs)
+    ent_r = _real_stack(ENTRY_WEIGHT * ent / n_ent)
+    ent_b = _real_stack(ENTRY_WEIGHT * ent_rhs / n_ent)
+    resp_r, resp_b = _real_stack(resp / n_resp), _real_stack(resp_rhs / n_resp)
+    n_rows = rhs.shape[1]
+    row_w = np.ones(n_rows)
+
+    def normal(row_w):
+        ww = np.tile(np.tile(row_w, rhs.shape[0]), 2)
+        mat = np.vstack([ent_r, resp_r * ww[:, None]])
+        vec = np.concatenate([ent_b, resp_b * ww])
+        gram = mat.T @ mat
+        gram += 1e-14 * np.trace(gram) / gram.shape[0] * np.eye(gram.shape[0])
+        return gram, mat.T @ vec
+
+    def row_errors(th):
+        return np.abs(resp @ th - resp_rhs).reshape(rhs.shape)
+
+    for k in range(IRLS_PASSES + 1):
+        gram, lin = normal(row_w)
+        theta = np.linalg.solve(gram, lin)
+        if k < IRLS_PASSES:
+            err = row_errors(theta).max(axis=0)
+            row_w = row_w * np.sqrt(err / max(float(np.median(err)), 1e-300))
+    if screen is not None and row_errors(theta).max() > screen:
+        return None
+    # passivity: cutting planes on the dense grid
+    grid = passivity_grid(omega)
+    dg = _limits_design(grid, alpha, beta, n_co)
+    floor, zero = PASSIVITY_FLOOR * scale_b, ZERO_EIG * scale_b
+    two = np.where(iu[0] != iu[1], 2.0, 1.0)
+
+    def smallest(th):
+        vals, vecs = np.linalg.eigh(_triu_to_matrix(dg @ th.reshape(n_co, n_el), r))
+        return vals[:, 0], vecs[:, :, 0]
+
+    per, vecs = smallest(theta)
+    enforced = bool(per.min() < -zero)
+    cuts = []
+    for _ in range(max_iter):
+        bad = np.nonzero(per < -zero)[0]
+        if bad.size == 0:
+            break
+        padded = np.concatenate([[np.inf], per, [np.inf]])
+        local = (padded[1:-1] <= padded[:-2]) & (padded[1:-1] <= padded[2:])
+        bad = bad[local[bad]]
+        bad = bad[np.argsort(per[bad])][:50]
+        for j in bad:
+            z = vecs[j]
+            cuts.append(np.kron(dg[j], two * z[iu[0]] * z[iu[1]]))
+        con = np.array(cuts)
+        res = minimize(lambda t: 0.5 * t @ gram @ t - lin @ t, theta,
+                       jac=lambda t: gram @ t - lin,
+                       constraints=[{"type": "ineq", "fun": lambda t: con @ t - 2 * floor,
+                                     "jac": lambda t: con}],
+                       method="SLSQP", options={"maxiter": 1000, "ftol": 1e-16})
+        theta = res.x
+        per, vecs = smallest(theta)
+    coef = theta.reshape(n_co, n_el)
+    gamma = _triu_to_matrix(coef[:m], r)
+    dc = _triu_to_matrix(coef[m:2 * m - 1], r)
+    dc = np.concatenate([dc, -dc.sum(axis=0, keepdims=True)])
+    d_a_inf = _triu_to_matrix(coef[2 * m - 1], r) if fit_a_inf else np.zeros((r, r))
+    margin = float(per.min()) / scale_b
+    return {"alpha": alpha, "beta": beta, "gamma": gamma, "dc": dc, "d_a_inf": d_a_inf,
+            "passivity_enforced": enforced,
+            "passivity_margin": 0.0 if abs(margin) < ZERO_EIG else margin,
+            "response_error": float(row_errors(theta).max())}

@@ -259,9 +259,61 @@ class CaseAssembly:
         """The MIMO radiation state space of the database (None without one)."""
         if self.database is None:
             return None
-        from bagwec.timedomain.radiation import fit_database
+        from dataclasses import replace
 
-        return fit_database(self.database.dataset, max_rel_error=self.max_rel_error)
+        from bagwec.timedomain.radiation import fit_database, froude_scale_fit
+
+        if self.database.scaled_from is not None:
+            # a prototype: the Froude image of the model's fit (exactly; a fit of the scaled
+            # numbers differs by the least squares' and cuts' round-off, ~1e-4 of K)
+            model = self._model_assembly.radiation_fit
+            scenario = self.scenario
+            fit = froude_scale_fit(model, length_ratio=scenario.scale.factor,
+                                   density_ratio=scenario.device.water.rho
+                                   / scenario.model.device.water.rho)
+            return replace(fit, dropped=model.dropped, response=self.response_weights)
+        return fit_database(self.database.dataset, max_rel_error=self.max_rel_error,
+                            response=self.response_weights)
+
+    @functools.cached_property
+    def _model_assembly(self) -> CaseAssembly:
+        """The model-scale case a ``[scale]`` scenario's database was scaled from."""
+        return CaseAssembly(scenario=self.scenario.model, hydro="bem",
+                            database_file=self.database.scaled_from.path,
+                            max_rel_error=self.max_rel_error, progress=self.progress)
+
+    @functools.cached_property
+    def response_weights(self):
+        """What the responses see of the radiation kernel (`ResponseWeights`, or None).
+
+        The first-order change of every output of the linear model per change of K(iw)
+        (`bagwec.frequency.linear.response_sensitivity`: the case's PTO, the optimal one
+        and the PTO shut), at the database frequencies of the fit's band: the radiation
+        fit is made and judged on them.
+        """
+        if self.linear is None:
+            return None
+        from dataclasses import replace
+
+        from bagwec.frequency.linear import response_sensitivity
+        from bagwec.timedomain.radiation import ResponseWeights, wave_band
+
+        if self.database.scaled_from is not None:
+            # a prototype: its responses are the Froude image of the model's, and so are
+            # its rows; taking the model's keeps the prototype's fit its exact image
+            scenario = self.scenario
+            model = self._model_assembly.response_weights
+            s_len = scenario.scale.factor
+            r_rho = scenario.device.water.rho / scenario.model.device.water.rho
+            return replace(model, omega=model.omega / s_len**0.5,
+                           left=model.left / (r_rho * s_len**2.5))
+        omega = self.linear.coefficients.omega
+        lo, hi = wave_band()
+        band = omega[(omega >= lo * (1 - 1e-9)) & (omega <= hi * (1 + 1e-9))]
+        w, left, right, labels = response_sensitivity(self.linear.model,
+                                                      self.linear.coefficients, band)
+        return ResponseWeights(omega=w, left=left, right=right,
+                               dofs=tuple(self.linear.model.mode_names), labels=tuple(labels))
 
     @functools.cached_property
     def hydrodynamics(self):

@@ -74,7 +74,10 @@ def _model_lines(outcome) -> list[str]:
         lines.append(f"- radiation fit: {r.n_states} states (order {r.order}, subspace rank "
                      f"{r.subspace_rank}), max relative error {r.max_rel_error:.3g} over "
                      f"{r.band[0]:.3g}-{r.band[1]:.3g} rad/s, stable {r.stable}, passivity "
-                     f"margin {r.passivity_margin:.2g}")
+                     f"margin {r.passivity_margin:.2g}"
+                     + ("" if r.response_error is None else
+                        f", fitted on the responses: largest first-order output change "
+                        f"{r.response_error:.2%} of its peak"))
     m = outcome.model
     if m is not None:
         lines.append(f"- nonlinear model: {m.n_x} states ({m.n_r} radiation), PTO law "
