@@ -1,51 +1,72 @@
-"""Benchmark: MIMO radiation state-space fit of all modes of case M (target < 10 s).
+"""Benchmark: the radiation state-space fit of cases U, M, L (target < 10 s each).
 
-Prints the fit time, the order, the state count (total, per mode, subspace rank) and the
-frequency-domain errors. The BEM database is the cached one of case M's mean equilibrium
-(computed on the first run, several minutes), or the file given as the first argument.
+For each case (its committed BEM database, `tests/data` reference or the package's): the
+fit made on the response rows (what `bagwec fit`, `simulate` and the FMU use) and, for
+comparison, the fit judged on the kernel alone (``response=None``). Prints CPU and wall
+time (best of --repeat fits, the in-process cache off), order, subspace rank, states,
+Frobenius error, the first-order response error the order was chosen on, and the exact
+frequency-model errors with the fitted A and B (`fit_response_errors`, 200 periods).
 
-Run:  .venv/bin/python benchmarks/bench_fit.py [DATABASE.nc]
+Run:  .venv/bin/python benchmarks/bench_fit.py [--cases U,M,L] [--repeat 2]
 """
 
-import sys
+import argparse
 import time
 from pathlib import Path
 
-from bagwec.hydro import bem as hydro
+import numpy as np
+
 from bagwec.timedomain.radiation import fit_database
+from bagwec.validation.analysis import fit_response_errors
+from bagwec.workflow.case import assemble
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def load_case_m(path=None):
-    if path is not None:
-        return hydro.load_database(path)
-    from bagwec.config.scenario import load_scenario
-    from bagwec.statics.trajectory import solve_case
+def database_for(case: str) -> Path:
+    """The committed reference database of a case."""
+    for folder in (ROOT / "src" / "bagwec" / "hydro" / "data", ROOT / "tests" / "data"):
+        path = folder / f"hydro_{case}.nc"
+        if path.is_file():
+            return path
+    raise SystemExit(f"no committed database hydro_{case}.nc")
 
-    scenario = load_scenario(ROOT / "scenarios" / "case_M.toml")
-    return hydro.load_or_compute(solve_case(scenario.device, scenario.case), progress=False)
+
+def timed(fn, repeat):
+    best_cpu = best_wall = float("inf")
+    for _ in range(repeat):
+        c0, w0 = time.process_time(), time.perf_counter()
+        out = fn()
+        best_cpu = min(best_cpu, time.process_time() - c0)
+        best_wall = min(best_wall, time.perf_counter() - w0)
+    return out, best_cpu, best_wall
 
 
 def main() -> None:
-    ds = load_case_m(sys.argv[1] if len(sys.argv) > 1 else None)
-    n_modes = ds.sizes["radiating_dof"]
-    times = []
-    for _ in range(3):
-        start = time.perf_counter()
-        fit = fit_database(ds)
-        times.append(time.perf_counter() - start)
-    r = fit.report
-    print(f"case M: {n_modes} basis modes in the database, {len(r.dofs)} fitted, "
-          f"{ds.sizes['omega']} frequencies")
-    print(f"fit time: best {min(times):.2f} s, runs {', '.join(f'{t:.2f}' for t in times)} s "
-          "(target < 10 s)")
-    print(f"order {r.order} sections, subspace rank {r.subspace_rank}, {r.n_states} states "
-          f"({r.states_per_mode:.3f} per mode, {2 * r.subspace_rank} per section)")
-    print(f"max rel error {r.max_rel_error:.4f}, mean {r.mean_rel_error:.4f} over "
-          f"{r.band[0]:.3f}-{r.band[1]:.3f} rad/s; passivity margin {r.passivity_margin:.3g} "
-          f"(enforced: {r.passivity_enforced}); stable {r.stable}; "
-          f"A_inf correction {r.a_inf_correction:.4f}")
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--cases", default="U,M,L")
+    parser.add_argument("--repeat", type=int, default=2)
+    args = parser.parse_args()
+    for case in args.cases.split(","):
+        assembly = assemble(ROOT / "scenarios" / f"case_{case}.toml", hydro="bem",
+                            database=database_for(case))
+        ds = assembly.database.dataset
+        rows = assembly.response_weights
+        for label, response in (("on the responses", rows), ("on the kernel alone", None)):
+            fit, cpu, wall = timed(lambda response=response: fit_database(
+                ds, response=response, cache=False), args.repeat)
+            r = fit.report
+            lo, hi = r.band
+            errors = fit_response_errors(assembly.linear, fit, np.linspace(lo, hi, 200))
+            outputs = max(v for k, v in errors.items() if k != "power")
+            first = "" if r.response_error is None else (
+                f", first-order rows {r.response_error:.3%}")
+            print(f"case {case}, fit {label}: CPU {cpu:.2f} s, wall {wall:.2f} s (target "
+                  f"< 10 s); order {r.order}, subspace rank {r.subspace_rank}, "
+                  f"{r.n_states} states; Frobenius max {r.max_rel_error:.4f}{first}; "
+                  f"frequency model with the fitted A, B: outputs {outputs:.3%} of their "
+                  f"peaks (target 0.2 %), power {errors['power']:.3%} (0.3 %); passivity "
+                  f"margin {r.passivity_margin:.2g}", flush=True)
 
 
 if __name__ == "__main__":

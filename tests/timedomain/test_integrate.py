@@ -67,10 +67,12 @@ def _check_regular(model, ref, k, period):
        three U at 1.48 s, where they double at 2 mm: nonlinearity); bounds 2e-3, 4e-3 rad,
        4e-3;
     2. against the frequency model on the BEM data, which adds the radiation fit's error:
-       measured amplitudes <= 9.0e-3, phases <= 0.012 rad, power <= 1.8e-2 (U at 1.14 s);
-       bounds 2 %, 0.05 rad, and for the power twice the amplitude bound, 4 % (P ~ |x|^2;
-       the former 2 % was set after the 1.8 % was measured). The fit's error itself is
-       bounded in tests/timedomain/test_model.py (2 x its max_rel_error).
+       with the fit made on the responses (issue 13.2) measured amplitudes <= 5.6e-3 (M
+       z_top at 0.8 s, where the response is small), phases <= 3.9e-3 rad, power <= 4.8e-3
+       (M at 2.5 s); bounds 1.2 %, 0.01 rad, 1 %. With the fit judged on the kernel alone
+       they were 9.0e-3, 0.012 rad and 1.8e-2 (U at 1.14 s), which these bounds reject. The
+       fit's error itself is bounded in tests/timedomain/test_model.py (2 x its
+       max_rel_error).
 
     And the energy balance (excitation - radiation - fabric damping = PTO) to 1 %.
     """
@@ -92,9 +94,9 @@ def _check_regular(model, ref, k, period):
     assert power == pytest.approx(own["power"] * AMPLITUDE**2, rel=4e-3)
     for name, z in harm.items():
         fd = ref[name][k] * AMPLITUDE
-        assert abs(abs(z) / abs(fd) - 1) < 0.02, (name, period)
-        assert abs(np.angle(z / fd)) < 0.05, (name, period)
-    assert power == pytest.approx(ref["power"][k] * AMPLITUDE**2, rel=0.04)
+        assert abs(abs(z) / abs(fd) - 1) < 0.012, (name, period)
+        assert abs(np.angle(z / fd)) < 0.01, (name, period)
+    assert power == pytest.approx(ref["power"][k] * AMPLITUDE**2, rel=0.01)
     absorbed = (ds["excitation_power"].values[sel].mean() - ds["radiation_power"].values[sel].mean()
                 - ds["damping_power"].values[sel].mean())
     assert absorbed == pytest.approx(power, rel=0.01)

@@ -93,14 +93,13 @@ def test_radau_coefficients_integrate_polynomials():
 @pytest.mark.slow
 @pytest.mark.parametrize("period", PERIODS)
 def test_constant_reproduces_the_best_constant_conductance(case_m, g_max, period):
-    """constant=True against the linear optimum. Measured (5 mm): P / P_own - 1 = +8.7e-4
-    (1.4 s), +5.4e-4 (2.0 s) against the model's own linearisation (same fitted radiation: what
-    is left is the nonlinearity at 5 mm and the collocation); against the frequency model on
-    the BEM data (``bagwec rao --optimal-pto``) -1.30 % at 1.4 s and +0.95 % at 2.0 s, of
-    which the radiation fit takes -1.38 % and +0.90 % (P_own / P_bem - 1, independent of the
-    amplitude; README: up to 1.8 %), so the issue's 1 % is not met at 1.4 s: the bound is the
-    fit's measured share + 3e-3. Conductance: g / g_bem - 1 = +1.9e-4 (1.4 s), +1.0e-3
-    (2.0 s); g / g_own - 1 = +2.8e-3, +1.2e-4 (the power is flat at the optimum:
+    """constant=True against the linear optimum. Measured (5 mm, the fit made on the
+    responses): P / P_own - 1 = +8.7e-4 (1.4 s), +5.4e-4 (2.0 s) against the model's own
+    linearisation (same fitted radiation: what is left is the nonlinearity at 5 mm and the
+    collocation); against the frequency model on the BEM data (``bagwec rao --optimal-pto``,
+    the issue's 1 %) -2.5e-3 and +2.9e-5 (with the fit judged on the kernel alone -1.30 % and
+    +0.95 %, which fails the 1 %). Conductance: g / g_bem - 1 = +1.0e-3 (1.4 s), +7.9e-4
+    (2.0 s); g / g_own - 1 = +2.9e-3, +1.2e-4 (the power is flat at the optimum:
     P(g (1 + e)) = P (1 - e^2 / 2 + ...), so a 1e-3 power error moves the argmax by ~4 %;
     bound 1e-2)."""
     res = _solve(case_m, g_max, period, constant=True)
@@ -108,8 +107,8 @@ def test_constant_reproduces_the_best_constant_conductance(case_m, g_max, period
     g_bem, p_bem, g_own, p_own = _linear_optimum(case_m, period)
     assert np.all(res.g == res.g[0])
     assert res.mean_power_W == pytest.approx(p_own, rel=3e-3)
-    fit_share = abs(p_own / p_bem - 1)
-    assert abs(res.mean_power_W / p_bem - 1) < fit_share + 3e-3
+    # the issue's 1 % against `bagwec rao --optimal-pto` (BEM data)
+    assert abs(res.mean_power_W / p_bem - 1) < 1e-2
     assert res.g[0] == pytest.approx(g_bem, rel=1e-2)
     assert res.g[0] == pytest.approx(g_own, rel=1e-2)
     # the constant solution closes its energy balance (measured 1.0e-5, 2.5e-6)

@@ -739,7 +739,7 @@ def _report(cand, ss, a_inf_db, band, dofs, rank) -> FitReport:
 
 
 def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6,
-                 **kwargs) -> RadiationFit:
+                 cache: bool = True, **kwargs) -> RadiationFit:
     """`fit_radiation` on an xarray database (paper convention, see `bagwec.hydro.bem`).
 
     Without ``transform``, modes whose added-mass diagonal max_w |A_ii| is below
@@ -756,6 +756,8 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
         Names of the model coordinates (with ``transform``).
     drop_negligible : float
         Relative threshold for dropping modes [-].
+    cache : bool
+        Return a fit of the same inputs made earlier in this process.
     **kwargs
         Passed to `fit_radiation`.
 
@@ -768,10 +770,11 @@ def fit_database(ds, *, transform=None, dofs=None, drop_negligible: float = 1e-6
     image of the model's.
 
     Fits are kept in this process (up to 32, by a hash of the database's arrays and of the
-    arguments): the same database and arguments give the same `RadiationFit` object.
+    arguments): the same database and arguments give the same `RadiationFit` object
+    (``cache=False``: fit again, e.g. to time it).
     """
     key = _fit_key(ds, transform, dofs, drop_negligible, kwargs)
-    if key in _FITS:
+    if cache and key in _FITS:
         return _FITS[key]
     fit = _fit_database(ds, transform=transform, dofs=dofs, drop_negligible=drop_negligible,
                         **kwargs)
