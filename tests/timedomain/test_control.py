@@ -127,7 +127,9 @@ def test_linear_sine_and_quintic_discretisations_agree(model_m):
 def test_linear_constant_run_matches_the_frequency_domain_power(case_m, model_m):
     """Constant g: the periodic mean power of the linearised time-domain model (radiation
     state space) against 1/2 g |dp|^2 A^2 of `bagwec.frequency.linear` (BEM A(w), B(w)),
-    independent code; they differ by the radiation fit (README: up to 1.1 % at A = 5 mm)."""
+    independent code; they differ by the radiation fit: measured -0.24 % (1.4 s), -0.04 %
+    (2.0 s) with the fit made on the responses, -1.31 % and +0.91 % with the fit judged on
+    the kernel alone (which fails the bound)."""
     from bagwec.frequency.linear import solve
 
     lin = case_m.linear
@@ -138,7 +140,7 @@ def test_linear_constant_run_matches_the_frequency_domain_power(case_m, model_m)
                                strategy=Strategy.constant(g, 0.01), duration=30 * period,
                                record=False)
         p_td = window_mean_power(ds, 10 * period, period)["mean_power_W"]
-        assert abs(p_td / p_fd - 1) < 0.03, (period, p_td, p_fd)  # measured 1.3 % at 1.4 s
+        assert abs(p_td / p_fd - 1) < 6e-3, (period, p_td, p_fd)
 
 
 def test_schedule_replays_the_controller_history(model_m):

@@ -63,9 +63,9 @@ def _check_regular(model, ref, k, period):
 
     1. against the model's own linearisation with the fitted memory (`_fitted_reference`),
        which leaves only the time integration, the harmonic estimate and the nonlinearity
-       at 1 mm: measured amplitudes <= 4.8e-4, phases <= 1.0e-3 rad, power <= 1.1e-3 (all
-       three U at 1.48 s, where they double at 2 mm: nonlinearity); bounds 2e-3, 4e-3 rad,
-       4e-3;
+       at 1 mm: measured amplitudes <= 5.1e-4, phases <= 1.0e-3 rad, power <= 1.2e-3 (all
+       three case U; the power at 1.48 s, where it doubled at 2 mm: nonlinearity); bounds
+       2e-3, 4e-3 rad, 4e-3;
     2. against the frequency model on the BEM data, which adds the radiation fit's error:
        with the fit made on the responses (issue 13.2) measured amplitudes <= 5.6e-3 (M
        z_top at 0.8 s, where the response is small), phases <= 3.9e-3 rad, power <= 4.8e-3

@@ -179,8 +179,11 @@ def test_fabric_damping_spares_the_wave_frequency_modes(model):
 @pytest.mark.parametrize("name", CASES)
 def test_linearisation_with_fitted_memory_within_fit_error(name):
     """With A(w), B(w) of the fitted state space (what the time-domain model integrates),
-    the linear response differs from bagwec.frequency.linear on the BEM data by no more than about
-    the fit's own error: 2 x max_rel_error of the peak, over 20 periods in 0.8-2.5 s."""
+    the linear response differs from bagwec.frequency.linear on the BEM data by no more than
+    the fit's response targets (issue 13.2): 0.2 % of the peak for p1, p2, z_top, z_bottom,
+    0.3 % for the power, over 20 periods in 0.8-2.5 s. Measured with the fit made on the
+    responses: U 0.027-0.046 % / 0.047 %, M 0.059-0.108 % / 0.077 %, L 0.035-0.043 % /
+    0.041 %; with the fit judged on the kernel alone 0.37-0.60 % / 0.77-1.09 %, which fails."""
 
     from bagwec.frequency import linear as frequency
     from bagwec.hydro import bem as hydro
@@ -199,11 +202,10 @@ def test_linearisation_with_fitted_memory_within_fit_error(name):
     a, b = model.hydro.frequency_coefficients(omegas)
     x = coeffs.at(omegas)[2]
     mine = linearised_response(model, omegas, a, b, x, model.parameters(fabric_damping=0.0))
-    bound = 2 * case.radiation_fit.report.max_rel_error
-    for key in ("p1", "p2", "power"):
+    for key, bound in (("p1", 2e-3), ("p2", 2e-3), ("power", 3e-3)):
         assert np.max(np.abs(mine[key] - ref[key])) < bound * np.max(np.abs(ref[key])), key
     err = np.max(np.abs(mine["xi"] - ref["xi"]), axis=0) / np.max(np.abs(ref["xi"]), axis=0)
-    assert np.all(err[:2] < bound)
+    assert np.all(err[:2] < 2e-3), err[:2]
 
 
 def test_pto_conductance_is_a_parameter(model):

@@ -7,6 +7,10 @@ upper-triangle pairs, n_sec sections (Gamma s + beta M) / (s^2 + alpha s + beta)
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+
 import numpy as np
 
 #: Target of the enforcement at violating points: lambda_min >= PASSIVITY_FLOOR * max ||B||.
@@ -403,8 +407,6 @@ def fit_order_response(omega, k_sub, n_sec, *, band, fit_a_inf, left, right, rhs
     first-order change), or None if vector fitting fails, or if ``screen`` is given and the
     fit before the passivity cuts already misses it (the cuts only add error).
     """
-    from scipy.optimize import minimize
-
     r = k_sub.shape[1]
     iu = np.triu_indices(r)
     n_el = iu[0].size
@@ -488,13 +490,7 @@ def fit_order_response(omega, k_sub, n_sec, *, band, fit_a_inf, left, right, rhs
         for j in bad:
             z = vecs[j]
             cuts.append(np.kron(dg[j], two * z[iu[0]] * z[iu[1]]))
-        con = np.array(cuts)
-        res = minimize(lambda t: 0.5 * t @ gram @ t - lin @ t, theta,
-                       jac=lambda t: gram @ t - lin,
-                       constraints=[{"type": "ineq", "fun": lambda t: con @ t - 2 * floor,
-                                     "jac": lambda t: con}],
-                       method="SLSQP", options={"maxiter": 1000, "ftol": 1e-16})
-        theta = res.x
+        theta = _convex_qp(gram, lin, np.array(cuts), 2 * floor)
         per, vecs = smallest(theta)
     coef = theta.reshape(n_co, n_el)
     gamma = _triu_to_matrix(coef[:m], r)
@@ -506,3 +502,45 @@ def fit_order_response(omega, k_sub, n_sec, *, band, fit_a_inf, left, right, rhs
             "passivity_enforced": enforced,
             "passivity_margin": 0.0 if abs(margin) < ZERO_EIG else margin,
             "response_error": float(row_errors(theta).max())}
+
+
+def _convex_qp(gram, lin, con, lower):
+    """argmin 1/2 t^T gram t - lin^T t subject to con t >= lower: qpOASES (CasADi), an
+    active-set method exact to round-off (a strictly convex QP has one solution, so the fit
+    does not depend on the solver's path or on the BLAS threads)."""
+    import casadi as ca
+
+    n = gram.shape[0]
+    scale = float(np.max(np.abs(np.diag(gram))))
+    h = ca.DM(0.5 * (gram + gram.T) / scale)
+    a = ca.DM(con)
+    with _stdout_silenced():  # qpOASES prints its licence notice on every construction
+        solver = ca.conic("fit_qp", "qpoases", {"h": h.sparsity(), "a": a.sparsity()},
+                          {"printLevel": "none", "error_on_fail": True,
+                           "enableRegularisation": False, "terminationTolerance": 1e-12})
+        sol = solver(h=h, g=ca.DM(-lin / scale), a=a, lba=ca.DM.ones(con.shape[0]) * lower,
+                     uba=ca.DM.inf(con.shape[0]), lbx=-ca.DM.inf(n), ubx=ca.DM.inf(n))
+    return np.asarray(sol["x"]).ravel()
+
+
+@contextlib.contextmanager
+def _stdout_silenced():
+    """Python's sys.stdout (where CasADi sends its plugins' messages) and file descriptor 1
+    to the null device for the block: printed there, they would break ``--json`` output.
+    Where fd 1 cannot be duplicated only sys.stdout is redirected."""
+    import io
+
+    sys.stdout.flush()
+    with contextlib.redirect_stdout(io.StringIO()):
+        try:
+            saved = os.dup(1)
+        except OSError:
+            yield
+            return
+        try:
+            with open(os.devnull, "w") as null:
+                os.dup2(null.fileno(), 1)
+            yield
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
