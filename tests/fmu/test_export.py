@@ -403,8 +403,11 @@ def test_jonswap_equals_simulate(built):
 
 
 def test_small_regular_waves_reproduce_raos(built):
-    """Steady-state harmonics at 6 periods (a = 1 mm) within 2 % of bagwec.frequency.linear with
-    the same BEM database (its tabulated A, B, X; the FMU carries the fitted memory model)."""
+    """Steady-state harmonics at 6 periods (a = 1 mm) against bagwec.frequency.linear with
+    the same BEM database (its tabulated A, B, X; the FMU carries the fitted memory model).
+    Measured with the radiation fit made on the responses (2026-12-15): amplitudes <= 0.74 %
+    (z_top at 0.8 s, where the FMU's step adds most), phases <= 2.2e-3 rad, mean power
+    <= 0.79 % (0.8 s); bounds 1.5 %, 0.01 rad, 1.6 % (before: 2 %, 0.05 rad, 2 %)."""
     from bagwec.frequency import linear as frequency
 
     model = built["model"]
@@ -431,10 +434,10 @@ def test_small_regular_waves_reproduce_raos(built):
         for name, expected in (("z_top", ref["xi"][k, 0]), ("z_bottom", ref["xi"][k, 1]),
                                ("p1", ref["p1"][k]), ("p2", ref["p2"][k])):
             z = harmonic(name)
-            assert abs(z) == pytest.approx(abs(expected), rel=0.02), (name, period)
-            assert abs(np.angle(z / expected)) < 0.05, (name, period)
+            assert abs(z) == pytest.approx(abs(expected), rel=0.015), (name, period)
+            assert abs(np.angle(z / expected)) < 0.01, (name, period)
         power = np.mean(res["pto_power"][sel]) / amp**2
-        assert power == pytest.approx(ref["power"][k], rel=0.02), ("power", period)
+        assert power == pytest.approx(ref["power"][k], rel=0.016), ("power", period)
 
 
 def _slave(built, name="a"):

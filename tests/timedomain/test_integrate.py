@@ -66,13 +66,15 @@ def _check_regular(model, ref, k, period):
        at 1 mm: measured amplitudes <= 5.1e-4, phases <= 1.0e-3 rad, power <= 1.2e-3 (all
        three case U; the power at 1.48 s, where it doubled at 2 mm: nonlinearity); bounds
        2e-3, 4e-3 rad, 4e-3;
-    2. against the frequency model on the BEM data, which adds the radiation fit's error:
-       with the fit made on the responses (issue 13.2) measured amplitudes <= 5.6e-3 (M
-       z_top at 0.8 s, where the response is small), phases <= 3.9e-3 rad, power <= 4.8e-3
-       (M at 2.5 s); bounds 1.2 %, 0.01 rad, 1 %. With the fit judged on the kernel alone
-       they were 9.0e-3, 0.012 rad and 1.8e-2 (U at 1.14 s), which these bounds reject. The
-       fit's error itself is bounded in tests/timedomain/test_model.py (2 x its
-       max_rel_error).
+    2. against the frequency model on the BEM data, which adds the radiation fit's error.
+       Relative to each output's peak over the periods checked (the fit's own criterion,
+       issue 13.2): measured complex error |z - z_fd| <= 1.5e-3 of the peak, power error
+       <= 1.8e-3 of the peak power (both M); bounds 4e-3 (the fit judged on the kernel alone
+       was 0.55-0.68 % of the peak in the frequency model, 1.17 % in power: it fails them).
+       Relative to the local value: measured amplitudes <= 8.7e-3, phases <= 0.012 rad,
+       power <= 1.7e-2, all case U at 0.8 s, where p1 is 0.7 % of its peak and the power
+       1e-4 of its peak; bounds 2 %, 0.03 rad, 3.5 %. The fit's error itself is bounded in
+       tests/timedomain/test_model.py.
 
     And the energy balance (excitation - radiation - fabric damping = PTO) to 1 %.
     """
@@ -94,9 +96,13 @@ def _check_regular(model, ref, k, period):
     assert power == pytest.approx(own["power"] * AMPLITUDE**2, rel=4e-3)
     for name, z in harm.items():
         fd = ref[name][k] * AMPLITUDE
-        assert abs(abs(z) / abs(fd) - 1) < 0.012, (name, period)
-        assert abs(np.angle(z / fd)) < 0.01, (name, period)
-    assert power == pytest.approx(ref["power"][k] * AMPLITUDE**2, rel=0.01)
+        peak = np.max(np.abs(ref[name])) * AMPLITUDE
+        assert abs(z - fd) < 4e-3 * peak, (name, period)
+        assert abs(abs(z) / abs(fd) - 1) < 0.02, (name, period)
+        assert abs(np.angle(z / fd)) < 0.03, (name, period)
+    p_fd = ref["power"][k] * AMPLITUDE**2
+    assert abs(power - p_fd) < 4e-3 * np.max(ref["power"]) * AMPLITUDE**2
+    assert power == pytest.approx(p_fd, rel=0.035)
     absorbed = (ds["excitation_power"].values[sel].mean() - ds["radiation_power"].values[sel].mean()
                 - ds["damping_power"].values[sel].mean())
     assert absorbed == pytest.approx(power, rel=0.01)

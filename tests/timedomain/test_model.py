@@ -182,8 +182,8 @@ def test_linearisation_with_fitted_memory_within_fit_error(name):
     the linear response differs from bagwec.frequency.linear on the BEM data by no more than
     the fit's response targets (issue 13.2): 0.2 % of the peak for p1, p2, z_top, z_bottom,
     0.3 % for the power, over 20 periods in 0.8-2.5 s. Measured with the fit made on the
-    responses: U 0.027-0.046 % / 0.047 %, M 0.059-0.108 % / 0.077 %, L 0.035-0.043 % /
-    0.041 %; with the fit judged on the kernel alone 0.37-0.60 % / 0.77-1.09 %, which fails."""
+    responses: U 0.031-0.041 % / 0.052 %, M 0.058-0.112 % / 0.077 %, L 0.035-0.044 % /
+    0.038 %; with the fit judged on the kernel alone 0.37-0.60 % / 0.77-1.09 %, which fails."""
 
     from bagwec.frequency import linear as frequency
     from bagwec.hydro import bem as hydro

@@ -97,8 +97,8 @@ def test_constant_reproduces_the_best_constant_conductance(case_m, g_max, period
     responses): P / P_own - 1 = +8.7e-4 (1.4 s), +5.4e-4 (2.0 s) against the model's own
     linearisation (same fitted radiation: what is left is the nonlinearity at 5 mm and the
     collocation); against the frequency model on the BEM data (``bagwec rao --optimal-pto``,
-    the issue's 1 %) -2.5e-3 and +2.9e-5 (with the fit judged on the kernel alone -1.30 % and
-    +0.95 %, which fails the 1 %). Conductance: g / g_bem - 1 = +1.0e-3 (1.4 s), +7.9e-4
+    the issue's 1 %) -2.6e-3 and +1.3e-5 (with the fit judged on the kernel alone -1.30 % and
+    +0.95 %, which fails the 1 %). Conductance: g / g_bem - 1 = +1.0e-3 (1.4 s), +7.7e-4
     (2.0 s); g / g_own - 1 = +2.9e-3, +1.2e-4 (the power is flat at the optimum:
     P(g (1 + e)) = P (1 - e^2 / 2 + ...), so a 1e-3 power error moves the argmax by ~4 %;
     bound 1e-2)."""

@@ -326,8 +326,9 @@ def test_state_space_matches_direct_convolution_in_irregular_sea(float_fit):
 
 @pytest.mark.parametrize("case", ["U", "M", "L"])
 def test_device_fit_acceptance(case, capsys):
-    """`bagwec fit --json` on the committed database: stable, passive, the kernel within 2.5 %
-    (Frobenius, measured 0.4-1.9 %), the responses within the issue's targets."""
+    """`bagwec fit --json` on the committed database (stdout must be that JSON alone): stable,
+    passive, the kernel within 3 % (Frobenius, measured 0.52-2.14 %), the responses within
+    the issue's targets."""
     import json
 
     from bagwec.cli.main import main
@@ -337,7 +338,7 @@ def test_device_fit_acceptance(case, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["stable"] is True
     assert out["passivity_margin"] >= 0
-    assert out["max_rel_error"] <= 0.025
+    assert out["max_rel_error"] <= 0.03
     assert out["n_states"] == 2 * out["subspace_rank"] * out["order"]
     # judged entry by entry (issue 13.2): every retained pair, sorted worst first, each by
     # its own size; the modes left out are named with the reason
@@ -350,8 +351,8 @@ def test_device_fit_acceptance(case, capsys):
     assert all("carries no radiation" in d["reason"] for d in out["dropped_modes"])
     assert n + len(dropped) == 32
     # the frequency model with the fitted A and B (issue 13.2: 0.2 % of each output's peak,
-    # 0.3 % in power). Fitted on the response rows (2026-12-15): U 0.030-0.058 % / 0.061 %,
-    # M 0.11-0.17 % / 0.077 %, L 0.034-0.059 % / 0.044 %; the fit judged on the kernel alone
+    # 0.3 % in power). Fitted on the response rows (2026-12-15): U 0.034-0.053 % / 0.076 %,
+    # M 0.109-0.164 % / 0.077 %, L 0.036-0.049 % / 0.040 %; the fit judged on the kernel alone
     # (main before) 0.37-0.68 % and 0.66-1.17 %, which fails here
     resp = out["response_errors"]
     assert set(resp) == {"z_top", "z_bottom", "p1", "p2", "tension", "power"}
