@@ -73,11 +73,12 @@ def test_default_irregular_power_matches_spectral_prediction(tmp_path):
     """Case M, Hs 2 cm, 60 s window: time-domain mean power = sum_k a_k^2 P(w_k), the
     response variances, amplitudes and phases at the peak against the linear model.
 
-    Measured (2026-12-15, this shortened run with seeds 1, 2, 3 of sweep_M_seeds.toml):
-    mean power -0.015 %, -0.19 %, -0.041 %; variances of top and bottom heave 0.24-0.48 %;
-    amplitudes at most 0.28 %, phases at most 0.0084 rad (the radiation fit and the model's
-    nonlinearity). Bounds a few times that: 0.6 %, 1.5 %, 1 %, 0.025 rad (the report's own
-    tolerances, 5 % and 0.05 rad, are for every case and sea; the former test used them).
+    Measured (2026-12-15, this shortened run with seeds 1, 2, 3 of sweep_M_seeds.toml, the
+    radiation fit made on the responses): mean power +0.30 %, +0.13 %, +0.28 %; variances
+    of top and bottom heave 0.14-0.20 %; amplitudes at most 0.09 %, phases at most
+    0.0053 rad (with the fit judged on the kernel alone -0.015 to -0.19 %, 0.24-0.48 %,
+    0.28 %, 0.0084 rad). Bounds a few times that: 0.6 %, 0.6 %, 0.3 %, 0.015 rad (the
+    report's own tolerances, 5 % and 0.05 rad, are for every case and sea).
     """
     outcome = run(SCENARIOS / "default.toml", tmp_path, shorten=True,
                   overrides={"fmu": False, "window": 60.0}, stream=None, plots=False)
@@ -86,12 +87,12 @@ def test_default_irregular_power_matches_spectral_prediction(tmp_path):
     assert abs(mp["nonlinear"] / mp["linear"] - 1) < 0.006
     rows = {r.quantity: r for r in a["rows"]}
     for name in ("top heave (float)", "bottom heave (cylinder)"):
-        assert rows[f"{name}: variance m0 over the wave band"].error_nonlinear < 0.015
+        assert rows[f"{name}: variance m0 over the wave band"].error_nonlinear < 0.006
     for quantity, row in rows.items():
         if "|H| at the peak" in quantity:
-            assert row.error_nonlinear < 0.01, quantity
+            assert row.error_nonlinear < 0.003, quantity
         elif "phase at the peak" in quantity:
-            assert row.error_nonlinear < 0.025, quantity
+            assert row.error_nonlinear < 0.015, quantity
     _check_fabric_energy(outcome, tmp_path)
 
 
