@@ -346,6 +346,9 @@ def test_device_fit_acceptance(case, capsys):
     errors = [e["max_rel_error"] for e in out["entry_errors"]]
     assert len(errors) == n * (n + 1) // 2 and errors == sorted(errors, reverse=True)
     assert out["entries_over_tolerance"] == sum(e > out["entry_tolerance"] for e in errors)
+    assert max(e["size_relative"] for e in out["entry_errors"]) == 1.0
+    # each entry's own effect on the outputs is reported (first order, relative to the peak)
+    assert all(e["response_effect"] >= 0 for e in out["entry_errors"])
     dropped = {d["mode"] for d in out["dropped_modes"]}
     assert dropped == {"U": set(), "M": set(), "L": {"bag_z_15", "bag_z_16"}}[case]
     assert all("carries no radiation" in d["reason"] for d in out["dropped_modes"])

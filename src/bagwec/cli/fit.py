@@ -39,7 +39,9 @@ def fit_summary(fit, linear=None) -> dict:
     judged = fit.entry_errors()
     size, error, effect = judged["size"], judged["error"], judged["effect"]
     entries = [{"influenced_dof": dofs[i], "radiating_dof": dofs[j],
-                "size_kg_s": float(size[i, j]), "max_rel_error": float(error[i, j]),
+                "size_kg_s": float(size[i, j]),
+                "size_relative": float(size[i, j] / size.max()) if size.max() > 0 else 0.0,
+                "max_rel_error": float(error[i, j]),
                 "response_effect": None if effect is None else float(effect[i, j])}
                for i in range(len(dofs)) for j in range(i, len(dofs))]
     entries.sort(key=lambda e: -e["max_rel_error"])
