@@ -30,8 +30,16 @@ with real symmetric r x r matrices Gamma_k, M_k and an orthonormal V (n x r).  W
   K(0) = 0 holds) with the smallest weighted change of K_fit: a small quadratic programme.
   A pure s / d_k form (M_k = 0) would make passivity trivial but cannot fit the float kernel
   (5 % error at any order, against 0.5 % with M_k).
-The fit is judged in the frequency domain: rel(w) = ||K_fit(iw) - K(iw)||_F / ||K(iw)||_F over
-the wave band (default periods 0.6-4 s), not by R^2 on K(t).
+The fit is judged in the frequency domain, not by R^2 on K(t). On the kernel alone
+(``response=None``): rel(w) = ||K_fit(iw) - K(iw)||_F / ||K(iw)||_F over the wave band
+(default periods 0.6-4 s). With `ResponseWeights` (what `bagwec.workflow.case` uses): on
+what the device's outputs see of K, the first-order changes left^T dK right of every output
+of the linear model (`bagwec.frequency.linear.response_sensitivity`, Y x = F's adjoint):
+the Frobenius error is dominated by float heave, and a fit within 1 % of it moved the
+outputs by up to 0.68 % of their peaks and the power by 1.17 %; on the rows they are within
+0.17 % and 0.08 % (README, Radiation). The subspace, the coefficients (with the kernel's
+least squares as a regulariser, passive by cutting planes, `vectorfit.fit_order_response`)
+and the order are then chosen on the rows.
 
 A_inf: by default (``fit_added_mass_inf=True``) a correction dA to the database's A_inf is
 fitted with the poles (a term s dA), because A_inf from a different solve (deep water, or

@@ -399,7 +399,8 @@ def fit_order_response(omega, k_sub, n_sec, *, band, fit_a_inf, left, right, rhs
     (`bagwec.frequency.linear.response_sensitivity`), re-weighted IRLS_PASSES times per row
     towards the worst one; then, subject to z_j^T Re K_fit(i w_j) z_j >= floor at the local
     minima w_j of the smallest eigenvalue (eigenvector z_j) on the dense passivity grid, the
-    same quadratic is minimised again by SLSQP, adding cuts until no eigenvalue on the grid
+    same quadratic is minimised again (`_convex_qp`: qpOASES, exact), adding cuts until no
+    eigenvalue on the grid
     is below -ZERO_EIG max ||B|| (Re K_fit >= 0 is convex in theta: the cuts converge).
 
     Returns a dict as `fit_order` plus ``passivity_margin`` (min eigenvalue / scale_b),
