@@ -204,16 +204,15 @@ def output_subspace(omega, k_data, band, allowed):
     return u[:, :n]
 
 
-def fit_order(omega, k_data, n_sec, *, band, fit_a_inf):
-    """Sections of one order fitted to k_data (n_w, r, r); dict or None if VF fails.
-
-    K(s) = sum_k (Gamma_k s + beta_k M_k) / (s^2 + alpha_k s + beta_k) [+ s dA], with
-    sum_k M_k = 0 (K(0) = 0) imposed by eliminating M_last.
-    """
+def _poles_and_design(omega, k_data, n_sec, band, fit_a_inf):
+    """Common poles of one order (vector fitting of the compressed weighted kernel) and the
+    least-squares design: columns G_k (Gamma_k), P_k - P_last (M_k, k < last: sum M = 0) and
+    i w (dA, with ``fit_a_inf``). Returns (alpha, beta, design, weight, h) with h the upper
+    triangle of k_data (n_w, n_el), or None if vector fitting fails."""
     r = k_data.shape[1]
     iu = np.triu_indices(r)
     h = k_data[:, iu[0], iu[1]]  # (n_w, n_el)
-    weight, in_band = fit_weights(omega, k_data, band)
+    weight, _ = fit_weights(omega, k_data, band)
     hw = weight[:, None] * h
     u, sv, _ = np.linalg.svd(_real_stack(hw), full_matrices=False)
     keep = max(1, min(int(np.sum(sv > 1e-7 * sv[0])), 3 * n_sec + 2, h.shape[1]))
@@ -229,17 +228,34 @@ def fit_order(omega, k_data, n_sec, *, band, fit_a_inf):
         return None
     g_s = section_response(omega, alpha, beta)
     g_p = section_response_dc(omega, alpha, beta)
-    m = alpha.size
     cols = [g_s, g_p[:, :-1] - g_p[:, -1:]]  # sum M = 0: M_last = -sum of the others
     if fit_a_inf:
         cols.append(1j * omega[:, None])
-    design = np.column_stack(cols)
-    coef = np.linalg.lstsq(_real_stack(weight[:, None] * design),
-                           _real_stack(weight[:, None] * h), rcond=None)[0]
+    return alpha, beta, np.column_stack(cols), weight, h
+
+
+def _sections(coef, m, r, fit_a_inf):
+    """gamma, dc (sum 0), d_a_inf (r, r each) from the coefficient rows (n_co, n_el)."""
     gamma = _triu_to_matrix(coef[:m], r)
     dc = _triu_to_matrix(coef[m:2 * m - 1], r)
     dc = np.concatenate([dc, -dc.sum(axis=0, keepdims=True)])
     d_a_inf = _triu_to_matrix(coef[2 * m - 1], r) if fit_a_inf else np.zeros((r, r))
+    return gamma, dc, d_a_inf
+
+
+def fit_order(omega, k_data, n_sec, *, band, fit_a_inf):
+    """Sections of one order fitted to k_data (n_w, r, r); dict or None if VF fails.
+
+    K(s) = sum_k (Gamma_k s + beta_k M_k) / (s^2 + alpha_k s + beta_k) [+ s dA], with
+    sum_k M_k = 0 (K(0) = 0) imposed by eliminating M_last.
+    """
+    found = _poles_and_design(omega, k_data, n_sec, band, fit_a_inf)
+    if found is None:
+        return None
+    alpha, beta, design, weight, h = found
+    coef = np.linalg.lstsq(_real_stack(weight[:, None] * design),
+                           _real_stack(weight[:, None] * h), rcond=None)[0]
+    gamma, dc, d_a_inf = _sections(coef, alpha.size, k_data.shape[1], fit_a_inf)
     return {"alpha": alpha, "beta": beta, "gamma": gamma, "dc": dc, "d_a_inf": d_a_inf}
 
 
@@ -408,30 +424,15 @@ def fit_order_response(omega, k_sub, n_sec, *, band, fit_a_inf, left, right, rhs
     first-order change), or None if vector fitting fails, or if ``screen`` is given and the
     fit before the passivity cuts already misses it (the cuts only add error).
     """
+    found = _poles_and_design(omega, k_sub, n_sec, band, fit_a_inf)
+    if found is None:
+        return None
+    alpha, beta, design, weight, h = found
     r = k_sub.shape[1]
     iu = np.triu_indices(r)
     n_el = iu[0].size
-    h = k_sub[:, iu[0], iu[1]]
-    weight, _ = fit_weights(omega, k_sub, band)
-    hw = weight[:, None] * h
-    u, sv, _ = np.linalg.svd(_real_stack(hw), full_matrices=False)
-    keep = max(1, min(int(np.sum(sv > 1e-7 * sv[0])), 3 * n_sec + 2, h.shape[1]))
-    comp = u[:, :keep] * sv[:keep]
-    columns = (comp[:omega.size] + 1j * comp[omega.size:]) / weight[:, None]
-    try:
-        poles = identify_poles(omega, columns, weight, n_sec, fit_e=fit_a_inf)
-    except np.linalg.LinAlgError:
-        return None
-    alpha, beta = poles_to_sections(poles)
-    if not (np.all(alpha > 0) and np.all(beta > 0)):
-        return None
     m = alpha.size
-    g_s = section_response(omega, alpha, beta)
-    g_p = section_response_dc(omega, alpha, beta)
-    cols = [g_s, g_p[:, :-1] - g_p[:, -1:]]
-    if fit_a_inf:
-        cols.append(1j * omega[:, None])
-    design = np.column_stack(cols)
+    hw = weight[:, None] * h
     n_co = design.shape[1]
     # theta flattened as theta[c * n_el + e]; entry e of K_fit = sum_c design[:, c] theta[c, e]
     ent = np.kron(weight[:, None] * design, np.eye(n_el))
@@ -493,11 +494,7 @@ def fit_order_response(omega, k_sub, n_sec, *, band, fit_a_inf, left, right, rhs
             cuts.append(np.kron(dg[j], two * z[iu[0]] * z[iu[1]]))
         theta = _convex_qp(gram, lin, np.array(cuts), 2 * floor)
         per, vecs = smallest(theta)
-    coef = theta.reshape(n_co, n_el)
-    gamma = _triu_to_matrix(coef[:m], r)
-    dc = _triu_to_matrix(coef[m:2 * m - 1], r)
-    dc = np.concatenate([dc, -dc.sum(axis=0, keepdims=True)])
-    d_a_inf = _triu_to_matrix(coef[2 * m - 1], r) if fit_a_inf else np.zeros((r, r))
+    gamma, dc, d_a_inf = _sections(theta.reshape(n_co, n_el), m, r, fit_a_inf)
     margin = float(per.min()) / scale_b
     return {"alpha": alpha, "beta": beta, "gamma": gamma, "dc": dc, "d_a_inf": d_a_inf,
             "passivity_enforced": enforced,
