@@ -252,6 +252,9 @@ ROWS = {
         lambda tmp, ro: ["fit", str(write_case(tmp, replace={"bag_volume_L": "11.0"})),
                          "--plot", str(ro / "fit.png")], 2,
         ("--plot", "{ro}", "cannot write in folder")),
+    "fit --max-response-error 0": Row(
+        lambda tmp, ro: ["fit", str(write_case(tmp)), "--max-response-error", "0"], 2,
+        ("--max-response-error", "0.0", "must be in (0, 1)")),
     "read-only BEM cache": Row(
         lambda tmp, ro: ["hydro", str(write_case(tmp, replace={"bag_volume_L": "11.0"}))], 2,
         ("cache folder", "BAGWEC_CACHE_DIR", "not writable"),

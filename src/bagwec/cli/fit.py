@@ -57,7 +57,8 @@ def fit_summary(fit, linear=None) -> dict:
     return out
 
 
-def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error: float = 0.02):
+def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error: float = 0.02,
+                 max_response_error: float = 1.5e-3):
     """The radiation fit of a case's database and the case's linear model.
 
     Parameters
@@ -70,7 +71,10 @@ def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error:
         Jacobian (n_basis, n_q) of the basis modes w.r.t. the model coordinates (then the fit
         is made here in those coordinates, not the case's basis-mode fit).
     max_rel_error : float
-        Error target over periods 0.6-4 s [-].
+        Kernel error target (Frobenius) over periods 0.6-4 s of a fit on the kernel alone
+        (``transform``) [-]; reported for the others.
+    max_response_error : float
+        Target of the response rows the case's fit is made on [-].
 
     Returns
     -------
@@ -82,7 +86,7 @@ def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error:
     from bagwec.workflow.case import assemble
 
     case = assemble(scenario_path, hydro="bem", database=database,
-                    max_rel_error=max_rel_error)
+                    max_rel_error=max_rel_error, max_response_error=max_response_error)
     if transform is None:
         return case.radiation_fit, case.linear
     from bagwec.timedomain.radiation import fit_database
@@ -97,11 +101,15 @@ def _run(args) -> int:
         transform = np.load(args.transform)
     if not 0 < args.max_rel_error < 1:
         raise ValueError(f"--max-rel-error = {args.max_rel_error}: must be in (0, 1)")
+    if not 0 < args.max_response_error < 1:
+        raise ValueError(f"--max-response-error = {args.max_response_error}: must be in "
+                         "(0, 1)")
     plot = None if args.plot is None else plot_path(args.plot)
     if plot is not None:
         writable_file(plot, "--plot")  # before a BEM the database may need
     fit, linear = fit_scenario(args.scenario, database=args.database, transform=transform,
-                               max_rel_error=args.max_rel_error)
+                               max_rel_error=args.max_rel_error,
+                               max_response_error=args.max_response_error)
     written = None
     if plot is not None:
         from bagwec.plotting.radiation import plot_fit
@@ -153,5 +161,10 @@ def register(subparsers) -> None:
     p.add_argument("--transform", type=Path, default=None, metavar="T.npy",
                    help="Jacobian (n_basis, n_q) of the basis modes w.r.t. model coordinates")
     p.add_argument("--max-rel-error", type=float, default=0.02,
-                   help="error target over periods 0.6-4 s (default 0.02)")
+                   help="kernel error target (Frobenius) over periods 0.6-4 s of the fit on "
+                   "the kernel alone, i.e. with --transform (default 0.02; otherwise only "
+                   "reported)")
+    p.add_argument("--max-response-error", type=float, default=1.5e-3,
+                   help="target of the response rows the fit is made on: the first-order "
+                   "change of each output relative to its peak (default 0.0015)")
     p.set_defaults(func=_run)

@@ -680,14 +680,20 @@ def _fit_on_responses(omega, a, b, a_inf, k_data, response, dofs, band, max_orde
     rhs = response.effect(k_data[idx])
     in_band = (omega >= band[0] * (1 - 1e-9)) & (omega <= band[1] * (1 + 1e-9))
     scale_b = float(np.max(np.linalg.norm(b, ord=2, axis=(1, 2))))
-    best = None
+    best, closest = None, None
     for order in range(1, max_order + 1):
         cand = vf.fit_order_response(omega, k_sub, order, band=band, fit_a_inf=fit_a_inf,
                                      left=lt, right=rt, rhs=rhs, rows_at=idx,
                                      scale_b=scale_b,
                                      screen=None if order == max_order else target)
-        if cand is None or cand["passivity_margin"] < 0:
+        if cand is None:
             continue
+        if cand["passivity_margin"] < 0:
+            # an order that meets the rows only by leaving the passive set: higher orders
+            # have more of that freedom and cost more (measured: case M at a target of
+            # 5e-4 reached it at order 9, 90 states, non-passive after 40 cuts in 74 s)
+            closest = (order, cand["response_error"])
+            break
         a_inf_fit = a_inf + v @ cand["d_a_inf"] @ v.T
         k_ref = b + 1j * omega[:, None, None] * (a - a_inf_fit[None])
         k_fit = np.einsum("ia,wab,jb->wij", v, vf.transfer(
@@ -701,7 +707,11 @@ def _fit_on_responses(omega, a, b, a_inf, k_data, response, dofs, band, max_orde
             best = cand
             break
     if best is None:
-        raise RuntimeError("fit_radiation: no passive fit at any order")
+        detail = ("" if closest is None else f" (order {closest[0]} reaches "
+                  f"{closest[1]:.3g} but is not passive)")
+        raise ValueError(f"max_response_error = {target:g}: no passive radiation fit meets "
+                         f"it{detail}; the default 1.5e-3 is met by the reference cases "
+                         "with 18-24 states")
     ss = _realise(best, v, dofs)
     report = replace(_report(best, ss, a_inf, band, dofs, v.shape[1]),
                      response_error=float(best["response_error"]))

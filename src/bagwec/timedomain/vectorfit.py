@@ -493,6 +493,8 @@ def fit_order_response(omega, k_sub, n_sec, *, band, fit_a_inf, left, right, rhs
             z = vecs[j]
             cuts.append(np.kron(dg[j], two * z[iu[0]] * z[iu[1]]))
         theta = _convex_qp(gram, lin, np.array(cuts), 2 * floor)
+        if theta is None:
+            return None  # the QP failed at this order: the caller tries the next one
         per, vecs = smallest(theta)
     gamma, dc, d_a_inf = _sections(theta.reshape(n_co, n_el), m, r, fit_a_inf)
     margin = float(per.min()) / scale_b
@@ -505,20 +507,28 @@ def fit_order_response(omega, k_sub, n_sec, *, band, fit_a_inf, left, right, rhs
 def _convex_qp(gram, lin, con, lower):
     """argmin 1/2 t^T gram t - lin^T t subject to con t >= lower: qpOASES (CasADi), an
     active-set method exact to round-off (a strictly convex QP has one solution, so the fit
-    does not depend on the solver's path or on the BLAS threads)."""
+    does not depend on the solver's path or on the BLAS threads). The Hessian is scaled to
+    a unit largest diagonal. High orders reach condition numbers of 2e14, where qpOASES can
+    run out of working-set changes: then the QP is solved again with a ridge of 1e-12, and
+    then with qpOASES's own regularisation as well. Returns None if all three fail."""
     import casadi as ca
 
     n = gram.shape[0]
     scale = float(np.max(np.abs(np.diag(gram))))
-    h = ca.DM(0.5 * (gram + gram.T) / scale)
     a = ca.DM(con)
-    with _stdout_silenced():  # qpOASES prints its licence notice on every construction
-        solver = ca.conic("fit_qp", "qpoases", {"h": h.sparsity(), "a": a.sparsity()},
-                          {"printLevel": "none", "error_on_fail": True,
-                           "enableRegularisation": False, "terminationTolerance": 1e-12})
-        sol = solver(h=h, g=ca.DM(-lin / scale), a=a, lba=ca.DM.ones(con.shape[0]) * lower,
-                     uba=ca.DM.inf(con.shape[0]), lbx=-ca.DM.inf(n), ubx=ca.DM.inf(n))
-    return np.asarray(sol["x"]).ravel()
+    for ridge, regularise in ((0.0, False), (1e-12, False), (1e-12, True)):
+        h = ca.DM(0.5 * (gram + gram.T) / scale + ridge * np.eye(n))
+        with _stdout_silenced():  # qpOASES prints its licence notice on every construction
+            solver = ca.conic("fit_qp", "qpoases", {"h": h.sparsity(), "a": a.sparsity()},
+                              {"printLevel": "none", "error_on_fail": False,
+                               "enableRegularisation": regularise,
+                               "terminationTolerance": 1e-12})
+            sol = solver(h=h, g=ca.DM(-lin / scale), a=a,
+                         lba=ca.DM.ones(con.shape[0]) * lower, uba=ca.DM.inf(con.shape[0]),
+                         lbx=-ca.DM.inf(n), ubx=ca.DM.inf(n))
+        if solver.stats()["success"]:
+            return np.asarray(sol["x"]).ravel()
+    return None
 
 
 @contextlib.contextmanager

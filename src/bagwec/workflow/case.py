@@ -126,7 +126,12 @@ class CaseAssembly:
     database_file : Path or None
         A database file to use instead of the cache / reference lookup (hydro "bem").
     max_rel_error : float
-        Error target of the radiation fit over the wave band [-].
+        Kernel error target (Frobenius, over the wave band) of a radiation fit made on the
+        kernel alone (a case without a linear model) [-]; with the response rows it is only
+        reported (`FitReport.max_rel_error`).
+    max_response_error : float
+        Target of the radiation fit's response rows (`response_weights`: the first-order
+        change of each output relative to its peak) [-].
     pto_law : str or None
         "linear" or "quadratic" (None: the device's).
     pto_quadratic : float
@@ -139,6 +144,7 @@ class CaseAssembly:
     hydro: str = "bem"
     database_file: Path | None = None
     max_rel_error: float = 0.02
+    max_response_error: float = 1.5e-3
     pto_law: str | None = None
     pto_quadratic: float = 0.0
     progress: bool = False
@@ -158,6 +164,9 @@ class CaseAssembly:
                 raise ValueError(f"database = {str(self.database_file)!r}: no such file")
         if not 0 < self.max_rel_error < 1:
             raise ValueError(f"max_rel_error = {self.max_rel_error!r}: must be in (0, 1)")
+        if not 0 < self.max_response_error < 1:
+            raise ValueError(f"max_response_error = {self.max_response_error!r}: must be in "
+                             "(0, 1)")
 
     # --- identity ----------------------------------------------------------------------
     @property
@@ -273,14 +282,17 @@ class CaseAssembly:
                                    / scenario.model.device.water.rho)
             return replace(fit, dropped=model.dropped, response=self.response_weights)
         return fit_database(self.database.dataset, max_rel_error=self.max_rel_error,
-                            response=self.response_weights)
+                            response=self.response_weights,
+                            max_response_error=self.max_response_error)
 
     @functools.cached_property
     def _model_assembly(self) -> CaseAssembly:
         """The model-scale case a ``[scale]`` scenario's database was scaled from."""
         return CaseAssembly(scenario=self.scenario.model, hydro="bem",
                             database_file=self.database.scaled_from.path,
-                            max_rel_error=self.max_rel_error, progress=self.progress)
+                            max_rel_error=self.max_rel_error,
+                            max_response_error=self.max_response_error,
+                            progress=self.progress)
 
     @functools.cached_property
     def response_weights(self):
@@ -364,7 +376,8 @@ def settings_database(scenario: Scenario, settings) -> Path | None:
 
 
 def assemble(scenario, *, hydro: str | None = None, database=None,
-             max_rel_error: float = 0.02, pto_law: str | None = None,
+             max_rel_error: float = 0.02, max_response_error: float = 1.5e-3,
+             pto_law: str | None = None,
              pto_quadratic: float = 0.0, progress: bool = False) -> CaseAssembly:
     """The case of a scenario, every stage computed on first use (`CaseAssembly`).
 
@@ -377,8 +390,8 @@ def assemble(scenario, *, hydro: str | None = None, database=None,
     database : path, optional
         A BEM database file; default the scenario's ``[run] database`` (relative to the
         scenario file), else the cache / the reference databases / the BEM.
-    max_rel_error : float
-        Error target of the radiation fit [-].
+    max_rel_error, max_response_error : float
+        Targets of the radiation fit (`CaseAssembly`) [-].
     pto_law, pto_quadratic
         PTO law of the nonlinear model (`bagwec.timedomain.model.build_model`).
     progress : bool
@@ -395,5 +408,6 @@ def assemble(scenario, *, hydro: str | None = None, database=None,
         database = settings_database(scenario, settings)
     return CaseAssembly(scenario=scenario, hydro=hydro,
                         database_file=None if database is None else Path(database),
-                        max_rel_error=max_rel_error, pto_law=pto_law,
+                        max_rel_error=max_rel_error, max_response_error=max_response_error,
+                        pto_law=pto_law,
                         pto_quadratic=pto_quadratic, progress=progress)
