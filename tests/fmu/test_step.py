@@ -303,10 +303,13 @@ def test_accuracy_at_amplitude_against_model_exchange(built):  # noqa: F811
 #: largest regular-wave amplitude [m] at which Model Exchange runs valid to the end
 #: (benchmarks/fmu_accuracy.py, bisection to 2 mm: valid at it, invalid 1.25 mm above),
 #: measured on the databases with the Haskind excitation (`bagwec.hydro.bem.haskind_excitation`;
-#: U 2.0 s, M and L moved by 1-4 mm against the BEM's own excitation)
-A_MAX = {("U", 1.0): 0.1175, ("U", 1.4): 0.0975, ("U", 2.0): 0.11625,
-         ("M", 1.0): 0.1125, ("M", 1.4): 0.0875, ("M", 2.0): 0.11875,
-         ("L", 1.0): 0.09375, ("L", 1.4): 0.04375, ("L", 2.0): 0.0725}
+#: U 2.0 s, M and L moved by 1-4 mm against the BEM's own excitation) and with the radiation
+#: fit made on the responses (issue 13: U 1.0 s -1.25 mm, U 1.4 s +1.25 mm, M 2.0 s +2.5 mm,
+#: L 1.0 s -3.75 mm, L 2.0 s +1.25 mm; U 1.4 s at the former value + 2 mm ran valid, which
+#: failed the check above it)
+A_MAX = {("U", 1.0): 0.11625, ("U", 1.4): 0.09875, ("U", 2.0): 0.11625,
+         ("M", 1.0): 0.1125, ("M", 1.4): 0.0875, ("M", 2.0): 0.12125,
+         ("L", 1.0): 0.09, ("L", 1.4): 0.04375, ("L", 2.0): 0.07375}
 
 
 def _accuracy_module():
