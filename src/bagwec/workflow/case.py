@@ -273,8 +273,9 @@ class CaseAssembly:
         from bagwec.timedomain.radiation import fit_database, froude_scale_fit
 
         if self.database.scaled_from is not None:
-            # a prototype: the Froude image of the model's fit (exactly; a fit of the scaled
-            # numbers differs by the least squares' and cuts' round-off, ~1e-4 of K)
+            # a prototype: the Froude image of the model's fit, exact by construction and
+            # without a second fit (a refit of the scaled numbers agreed to 1e-4 of K only
+            # while the QP was solved by SLSQP; to round-off since it is exact)
             model = self._model_assembly.radiation_fit
             scenario = self.scenario
             fit = froude_scale_fit(model, length_ratio=scenario.scale.factor,
