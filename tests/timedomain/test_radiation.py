@@ -465,3 +465,19 @@ def test_fit_database_keeps_its_fits(monkeypatch):
     changed = ds.copy(deep=True)
     changed["radiation_damping"].values[3, 0, 0] *= 1.001
     assert rad.fit_database(changed) is not first and len(calls) == 3
+
+
+def test_max_response_error_option_sets_the_target(capsys):
+    """`bagwec fit --max-response-error 0.005`: the first order whose rows meet 0.5 % (case
+    M, measured: order 2, 12 states, 0.35 %), fewer states than the default 1.5e-3 (18)."""
+    import json
+
+    from bagwec.cli.main import main
+
+    argv = ["fit", str(scenario_path("M")), "--database", str(reference_path("M")), "--json"]
+    assert main(argv + ["--max-response-error", "0.005"]) == 0
+    loose = json.loads(capsys.readouterr().out)
+    assert main(argv) == 0
+    default = json.loads(capsys.readouterr().out)
+    assert default["response_error"] <= 1.5e-3 < loose["response_error"] <= 0.005
+    assert loose["n_states"] < default["n_states"]
