@@ -66,3 +66,19 @@ def plot_path(value, option: str = "--plot") -> Path:
         raise ValueError(f"{option} = {text!r}: {path} is an existing folder; give the figure "
                          "file to write")
     return path
+
+
+def export_platforms(args) -> tuple:
+    """The ``--platforms`` of ``export-fmu`` / ``export-ssp``, checked before any expensive
+    work: ``--database`` only with ``--hydro bem``, every platform known and its compiler
+    present. Raises ValueError naming the option."""
+    if args.hydro not in (None, "bem") and args.database is not None:
+        raise ValueError(f"--database: only with --hydro bem, got --hydro {args.hydro}")
+    from bagwec.fmu.export import PLATFORMS, platform_compiler
+
+    platforms = tuple(p.strip() for p in args.platforms.split(",") if p.strip())
+    for p in platforms:
+        if p not in PLATFORMS:
+            raise ValueError(f"--platforms: {p!r} is not one of {', '.join(PLATFORMS)}")
+        platform_compiler(p)  # a missing cross-compiler fails before the assembly
+    return platforms

@@ -19,7 +19,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from bagwec.cli.common import add_scenario_argument, print_json
+from bagwec.cli.common import add_scenario_argument, export_platforms, print_json
 
 __all__ = ["register"]
 
@@ -30,15 +30,7 @@ def _run(args) -> int:
 
     if args.fmi not in (2, 3):
         raise ValueError(f"--fmi = {args.fmi}: must be 2 or 3")
-    if args.hydro not in (None, "bem") and args.database is not None:
-        raise ValueError(f"--database: only with --hydro bem, got --hydro {args.hydro}")
-    platforms = tuple(p.strip() for p in args.platforms.split(",") if p.strip())
-    from bagwec.fmu.export import PLATFORMS, platform_compiler
-
-    for p in platforms:
-        if p not in PLATFORMS:
-            raise ValueError(f"--platforms: {p!r} is not one of {', '.join(PLATFORMS)}")
-        platform_compiler(p)  # a missing cross-compiler fails before the assembly
+    platforms = export_platforms(args)
     case = assemble(args.scenario, hydro=args.hydro, database=args.database)
     try:
         result = export_case(case, args.output, fmi_version=args.fmi,

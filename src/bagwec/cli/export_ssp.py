@@ -20,7 +20,7 @@ import math
 import sys
 from pathlib import Path
 
-from bagwec.cli.common import add_scenario_argument, print_json
+from bagwec.cli.common import add_scenario_argument, export_platforms, print_json
 
 __all__ = ["register", "DEFAULT_DURATION"]
 
@@ -37,15 +37,7 @@ def _run(args) -> int:
 
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise ValueError(f"--duration = {args.duration!r}: must be > 0 [s]")
-    if args.hydro not in (None, "bem") and args.database is not None:
-        raise ValueError(f"--database: only with --hydro bem, got --hydro {args.hydro}")
-    platforms = tuple(p.strip() for p in args.platforms.split(",") if p.strip())
-    from bagwec.fmu.export import PLATFORMS, platform_compiler
-
-    for p in platforms:
-        if p not in PLATFORMS:
-            raise ValueError(f"--platforms: {p!r} is not one of {', '.join(PLATFORMS)}")
-        platform_compiler(p)
+    platforms = export_platforms(args)
     case = assemble(args.scenario, hydro=args.hydro, database=args.database)
     sea, source, _ = sea_of(args, case.scenario)
     if sea.kind == "calm":
