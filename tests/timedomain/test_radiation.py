@@ -71,6 +71,47 @@ def test_ogilvie_relations_round_trip():
     assert np.abs(a_back - (a - a_inf)).max() < 0.02 * np.abs(a - a_inf).max()
 
 
+def test_causality_deviation_of_a_causal_and_a_non_causal_kernel():
+    """`causality_deviation` (Kramers-Kronig): ~0 on a causal kernel sampled like the
+    databases (to 14 rad/s, the w^-2, w^-4 tail beyond), and the deviation of an added-mass
+    bump no causal kernel has (A_01 + d g(w), B unchanged) where it is put, to its
+    closed-form value max_band w |d g - mean_band(d g)|."""
+    omega = OMEGA[OMEGA <= 14.0]
+    alpha, beta, gamma, a_inf = synthetic_kernel()
+    a, b = synthetic_database(omega, alpha, beta, gamma, a_inf)
+    band = rad.wave_band()
+    sel = (omega >= band[0]) & (omega <= band[1])
+    dev, c = rad.causality_deviation(omega, a, b, band)
+    size = np.max(np.abs(b[sel] + 1j * omega[sel, None, None] * (a[sel] - c)), axis=0)
+    # measured: 0.52 % of the entry's size at most (the tail model), c within 0.083 % of A_inf
+    assert np.max(dev / size) < 0.01
+    np.testing.assert_allclose(c, a_inf, atol=3e-3 * np.abs(a_inf).max())
+    bump = 0.01 * size[0, 1] * np.exp(-((omega - 5.0) / 0.6) ** 2)
+    a_bad = a.copy()
+    a_bad[:, 0, 1] += bump
+    a_bad[:, 1, 0] += bump
+    dev_bad, _ = rad.causality_deviation(omega, a_bad, b, band)
+    g = bump[sel]
+    expected = np.max(np.abs(omega[sel] * (g - g.mean())))  # 4.4 % of the entry's size
+    # measured 1.1 % above it (the entry's own causal residual, 0.13 % of its size)
+    assert abs(dev_bad[0, 1] - expected) < 0.03 * expected
+    assert dev_bad[0, 1] / size[0, 1] > 0.04
+    np.testing.assert_allclose(dev_bad[2:, 2:], dev[2:, 2:], rtol=1e-9, atol=1e-12)
+
+
+def test_entry_judgement_reasons():
+    """An entry is left out for non-causal data (deviation > 5 % of its size) or for a
+    whole value below 1e-4 of every output's peak; the others are retained."""
+    size = np.array([[1.0, 0.1], [0.1, 0.01]])
+    whole = np.array([[0.5, 2e-3], [2e-3, 5e-5]])
+    deviation = np.array([[0.01, 0.008], [0.008, 1e-4]])
+    judged = rad.EntryJudgement(size=size, whole=whole, deviation=deviation)
+    np.testing.assert_array_equal(judged.retained, [[True, False], [False, False]])
+    assert judged.reason(0, 0) is None
+    assert judged.reason(0, 1).startswith("not causal to 5%") and "8.0%" in judged.reason(0, 1)
+    assert judged.reason(1, 1).startswith("negligible") and "5e-05" in judged.reason(1, 1)
+
+
 def _check_structure(fit, omega):
     ss = fit.state_space
     assert np.all(ss.poles().real < 0)
@@ -349,6 +390,22 @@ def test_device_fit_acceptance(case, capsys):
     assert max(e["size_relative"] for e in out["entry_errors"]) == 1.0
     # each entry's own effect on the outputs is reported (first order, relative to the peak)
     assert all(e["response_effect"] >= 0 for e in out["entry_errors"])
+    # every entry is retained (the 5 % goal applies) or left out with its reason printed:
+    # non-causal data or a whole value below 1e-4 of every output's peak
+    left = [e for e in out["entry_errors"] if not e["retained"]]
+    assert all(e["left_out_because"] is None for e in out["entry_errors"] if e["retained"])
+    for e in left:
+        causal = e["causality_deviation"] > out["entry_tolerance"]
+        assert e["left_out_because"].startswith("not causal" if causal else "negligible")
+        assert causal or e["whole_effect"] <= 1e-4
+    assert out["entries_retained"] == len(out["entry_errors"]) - len(left)
+    assert out["retained_over_tolerance"] == sum(
+        e["max_rel_error"] > out["entry_tolerance"] for e in out["entry_errors"]
+        if e["retained"])
+    # float heave, the entry every output depends on, is retained and within the goal
+    float_entry = next(e for e in out["entry_errors"]
+                       if e["influenced_dof"] == e["radiating_dof"] == "float_heave")
+    assert float_entry["retained"] and float_entry["max_rel_error"] <= 0.05
     dropped = {d["mode"] for d in out["dropped_modes"]}
     assert dropped == {"U": set(), "M": set(), "L": {"bag_z_15", "bag_z_16"}}[case]
     assert all("carries no radiation" in d["reason"] for d in out["dropped_modes"])

@@ -16,15 +16,12 @@ import numpy as np
 
 from bagwec.cli.common import plot_path, print_json
 from bagwec.config.paths import writable_file
+from bagwec.timedomain.radiation import ENTRY_TOLERANCE
 
 __all__ = ["register", "fit_summary", "fit_scenario"]
 
 JSON_KEYS = ("order", "n_states", "max_rel_error", "mean_rel_error", "passivity_margin",
              "stable")
-
-
-#: An entry of K fitted worse than this fraction of its own size is reported as such.
-ENTRY_TOLERANCE = 0.05
 
 
 def fit_summary(fit, linear=None) -> dict:
@@ -38,15 +35,29 @@ def fit_summary(fit, linear=None) -> dict:
     out["dofs"] = dofs
     judged = fit.entry_errors()
     size, error, effect = judged["size"], judged["error"], judged["effect"]
-    entries = [{"influenced_dof": dofs[i], "radiating_dof": dofs[j],
-                "size_kg_s": float(size[i, j]),
-                "size_relative": float(size[i, j] / size.max()) if size.max() > 0 else 0.0,
-                "max_rel_error": float(error[i, j]),
-                "response_effect": None if effect is None else float(effect[i, j])}
-               for i in range(len(dofs)) for j in range(i, len(dofs))]
+    retained, reasons = judged["retained"], judged["reasons"]
+
+    def entry(i, j):
+        out = {"influenced_dof": dofs[i], "radiating_dof": dofs[j],
+               "size_kg_s": float(size[i, j]),
+               "size_relative": float(size[i, j] / size.max()) if size.max() > 0 else 0.0,
+               "max_rel_error": float(error[i, j]),
+               "response_effect": None if effect is None else float(effect[i, j]),
+               "retained": None if retained is None else bool(retained[i, j])}
+        if retained is not None:
+            out.update(whole_effect=float(judged["judgement"].whole[i, j]),
+                       causality_deviation=float(judged["judgement"].causality[i, j]),
+                       left_out_because=reasons.get((i, j)))
+        return out
+
+    entries = [entry(i, j) for i in range(len(dofs)) for j in range(i, len(dofs))]
     entries.sort(key=lambda e: -e["max_rel_error"])
     out["entry_tolerance"] = ENTRY_TOLERANCE
     out["entries_over_tolerance"] = sum(e["max_rel_error"] > ENTRY_TOLERANCE for e in entries)
+    kept = [e for e in entries if e["retained"]]
+    out["entries_retained"] = None if retained is None else len(kept)
+    out["retained_over_tolerance"] = None if retained is None else sum(
+        e["max_rel_error"] > ENTRY_TOLERANCE for e in kept)
     out["entry_errors"] = entries
     out["dropped_modes"] = [{"mode": name, "reason": reason} for name, reason in fit.dropped]
     if linear is not None:
@@ -132,8 +143,25 @@ def _run(args) -> int:
         print(f"dropped {d['mode']}: {d['reason']}")
     n_entries = len(summary["entry_errors"])
     print(f"entries of K fitted worse than {ENTRY_TOLERANCE:.0%} of their own size: "
-          f"{summary['entries_over_tolerance']} of {n_entries}; worst:")
-    for e in summary["entry_errors"][:5]:
+          f"{summary['entries_over_tolerance']} of {n_entries}")
+    shown = summary["entry_errors"]
+    if summary["entries_retained"] is not None:
+        left = [e for e in shown if not e["retained"]]
+        kinds = {}
+        for e in left:
+            kinds.setdefault(e["left_out_because"].split(":")[0], []).append(e)
+        print(f"retained (the {ENTRY_TOLERANCE:.0%} goal applies): "
+              f"{summary['entries_retained']} of {n_entries}, "
+              f"{summary['retained_over_tolerance']} of them worse than "
+              f"{ENTRY_TOLERANCE:.0%}; left out: "
+              + ", ".join(f"{len(v)} {k}" for k, v in kinds.items()))
+        for e in left:
+            if not e["left_out_because"].startswith("negligible"):
+                print(f"  left out {e['influenced_dof']} / {e['radiating_dof']}: "
+                      f"{e['left_out_because']}")
+        shown = [e for e in shown if e["retained"]]
+    print("worst retained entries:" if summary["entries_retained"] is not None else "worst:")
+    for e in shown[:5]:
         print(f"  {e['influenced_dof']} / {e['radiating_dof']}: {e['max_rel_error']:.1%} of "
               f"max |K| = {e['size_kg_s']:.3g} kg/s")
     if "response_errors" in summary:

@@ -61,7 +61,16 @@ __all__ = [
     "added_mass_from_impulse_response", "StateSpace", "RadiationStateSpace", "FitReport",
     "RadiationFit", "fit_radiation", "fit_database", "froude_scale_fit", "relative_error",
     "passivity_check", "wave_band", "tail_coefficients", "ResponseWeights",
+    "EntryJudgement", "causality_deviation", "ENTRY_TOLERANCE", "NEGLIGIBLE_EFFECT",
 ]
+
+#: The goal for every entry of K a fit retains: max_band |K_fit,ij - K_ij| <=
+#: ENTRY_TOLERANCE max_band |K_ij|, its own size (`EntryJudgement`; reported, not enforced).
+ENTRY_TOLERANCE = 0.05
+#: An entry whose whole value moves no output row by more than this (relative to the
+#: output's peak) is left out of that judgement: even a 100 % error of it would stay 20
+#: times below the 0.2 % the responses are accepted at.
+NEGLIGIBLE_EFFECT = 1e-4
 
 
 def wave_band(period_min: float = 0.6, period_max: float = 4.0) -> tuple[float, float]:
@@ -227,6 +236,90 @@ def added_mass_from_impulse_response(t, kernel, omega) -> np.ndarray:
         raise ValueError("omega must be > 0")
     s = fourier_integral_linear(t, kernel, omega, "sin")
     return -s / omega.reshape((-1,) + (1,) * (s.ndim - 1))
+
+
+def causality_deviation(omega, added_mass, damping, band) -> tuple[np.ndarray, np.ndarray]:
+    """How far each entry's BEM data is from any causal kernel (Kramers-Kronig, Ogilvie).
+
+    A causal K(t) ties A(w) to B(w): with K(t) = (2/pi) int B cos (`impulse_response`, the
+    w^-2, w^-4 tail beyond the data) and a(w) = -(1/w) int K(t) sin(w t) dt
+    (`added_mass_from_impulse_response`), A(w) - a(w) must be a constant, A_inf. With c_ij
+    the mean of A_ij - a_ij over the band (the Ogilvie A_inf), the deviation is
+
+        dev_ij = max_band w |A_ij(w) - a_ij(w) - c_ij|   [kg/s, as K],
+
+    the part of K_ij(iw) = B + i w (A - A_inf) no causal kernel (of any order, with any
+    A_inf) has: a fit cannot match the entry better than about this. K(t) is sampled over
+    4 pi / omega[0] with steps 0.14 / omega[-1] (case M: the same figures to 1e-3 with twice
+    the length or half the step).
+
+    Returns (dev, c): (n, n) each, c the Ogilvie A_inf.
+    """
+    omega = np.asarray(omega, dtype=float)
+    a = np.asarray(added_mass, dtype=float)
+    b = np.asarray(damping, dtype=float)
+    t_end, dt = 4 * np.pi / omega[0], 0.14 / omega[-1]
+    t = np.linspace(0.0, t_end, int(np.ceil(t_end / dt)) + 1)
+    kernel, _ = impulse_response(omega, b, t)
+    a_kk = added_mass_from_impulse_response(t, kernel, omega)
+    sel = (omega >= band[0] * (1 - 1e-9)) & (omega <= band[1] * (1 + 1e-9))
+    shift = a[sel] - a_kk[sel]
+    c = shift.mean(axis=0)
+    return np.max(np.abs(omega[sel][:, None, None] * (shift - c)), axis=0), c
+
+
+@dataclass(frozen=True)
+class EntryJudgement:
+    """Which entries of K the ENTRY_TOLERANCE goal applies to, and why the others are left out.
+
+    Each entry's size is that of the data's causal kernel, size_ij = max_band |B_ij + i w
+    (A_ij - c_ij)| with c the Ogilvie A_inf (`causality_deviation`): a property of the
+    data, not of the A_inf a fit chose (the database's deep-water A_inf makes the entries
+    of the deep cylinder up to 6 times larger than that, all of it i w dA_inf). Entry
+    (i, j) (K is symmetric) is left out when
+    - its data is not causal to the tolerance: ``deviation`` > tolerance x size; no causal
+      fit can come within it; or
+    - its whole value moves no output row by more than ``negligible`` of the output's peak
+      (``whole``: max over the rows' frequencies and outputs of |(l_i r_j + l_j r_i) K_ij|,
+      `ResponseWeights`): even a 100 % error of it is 20 times below the response target.
+    The other entries are retained and reported against ``tolerance`` (`bagwec fit`). The
+    fit is not made on them: a fit weighted by them as well meets them before passivity is
+    imposed (case M, subspace 4, 5 sections: retained entries within 2.5 %, rows 7e-4), but
+    the passive fit closest to it is 64-73 % off (orders 4-8). B(w) of these axisymmetric
+    bodies is close to rank 1 (one propagating wave), on the edge of the positive
+    semi-definite cone, and a passive fit must keep Re K_fit >= 0 off b(w)'s direction,
+    which relative accuracy in the entries of the weakly radiating modes leaves no room for.
+    """
+
+    size: np.ndarray = field(repr=False)
+    whole: np.ndarray = field(repr=False)
+    deviation: np.ndarray = field(repr=False)
+    tolerance: float = ENTRY_TOLERANCE
+    negligible: float = NEGLIGIBLE_EFFECT
+
+    @property
+    def causality(self) -> np.ndarray:
+        """deviation / size [-] (0 where the size is 0)."""
+        return np.divide(self.deviation, self.size, out=np.zeros_like(self.size),
+                         where=self.size > 0)
+
+    @property
+    def retained(self) -> np.ndarray:
+        """(n, n) bool, symmetric."""
+        return (self.whole > self.negligible) & (self.causality <= self.tolerance)
+
+    def reason(self, i: int, j: int) -> str | None:
+        """Why entry (i, j) is left out, or None if it is retained."""
+        res = self.causality[i, j]
+        if res > self.tolerance:
+            return (f"not causal to {self.tolerance:.0%}: its A(w) and the A(w) "
+                    f"Kramers-Kronig gives from its B(w) differ by {res:.1%} of its size, "
+                    "so no causal fit can come within the tolerance")
+        if self.whole[i, j] <= self.negligible:
+            return (f"negligible: its whole value moves no output by more than "
+                    f"{self.whole[i, j]:.2g} of the output's peak (limit "
+                    f"{self.negligible:g})")
+        return None
 
 
 @dataclass(frozen=True)
@@ -458,13 +551,19 @@ class RadiationFit:
     def entry_errors(self, band=None) -> dict:
         """The fit judged entry by entry over the band (default `report.band`).
 
-        For every mode pair (i, j): size_ij = max_w |K_ij(iw)| of the data (with the fit's
-        A_inf) and error_ij = max_w |K_fit,ij - K_ij| / size_ij, each entry by its own size,
-        not the matrix's. With the fit's `ResponseWeights` also effect_ij: the largest
-        first-order change of any output row (relative to its peak) that the error of the
-        pair (i, j), (j, i) alone causes, max over the rows' frequencies of
-        |(l_i r_j + l_j r_i) dK_ij| (i != j; l_i r_i on the diagonal); else None.
-        Returns ``size``, ``error``, ``effect`` ((n, n) arrays or None) and ``dofs``.
+        For every mode pair (i, j): size_ij = max_w |K_ij(iw)| of the data's causal kernel
+        (K = B + i w (A - c), c the Ogilvie A_inf, `EntryJudgement`) and error_ij = max_w
+        |K_fit,ij(iw) + i w A_inf,fit,ij - B_ij - i w A_ij| / size_ij, each entry by its own
+        size, not the matrix's (the difference does not depend on how the fit split A into
+        A_inf and K). With the fit's `ResponseWeights` also
+        - effect_ij: the largest first-order change of any output row (relative to its peak)
+          that the error of the pair (i, j), (j, i) alone causes, max over the rows'
+          frequencies of |(l_i r_j + l_j r_i) dK_ij| (i != j; l_i r_i on the diagonal);
+        - the `EntryJudgement` (``judgement``): which entries the ENTRY_TOLERANCE goal
+          applies to (``retained``) and why the others are left out (``reasons``,
+          {(i, j): text}).
+        Without rows these are None. Returns ``size``, ``error``, ``effect``,
+        ``judgement``, ``retained``, ``reasons`` and ``dofs``.
         """
         lo, hi = self.report.band if band is None else band
         sel = (self.omega >= lo * (1 - 1e-9)) & (self.omega <= hi * (1 + 1e-9))
@@ -472,22 +571,33 @@ class RadiationFit:
         a_inf = np.asarray(self.state_space.added_mass_inf, dtype=float)
         k_ref = self.damping[sel] + 1j * w[:, None, None] * (self.added_mass[sel] - a_inf)
         k_fit = self.state_space.transfer(w)
-        size = np.max(np.abs(k_ref), axis=0)
+        deviation, c = causality_deviation(self.omega, self.added_mass, self.damping,
+                                           (lo, hi))
+        size = np.max(np.abs(self.damping[sel]
+                             + 1j * w[:, None, None] * (self.added_mass[sel] - c)), axis=0)
         diff = np.max(np.abs(k_fit - k_ref), axis=0)
         error = np.divide(diff, size, out=np.zeros_like(diff), where=size > 0)
-        effect = None
+        effect = judgement = retained = reasons = None
         if self.response is not None:
             rw = self.response
             idx = _frequency_index(self.omega, rw.omega)
             wr = self.omega[idx]
-            dk = self.state_space.transfer(wr) - (
-                self.damping[idx] + 1j * wr[:, None, None] * (self.added_mass[idx] - a_inf))
             pair = np.einsum("woi,woj->woij", rw.left, rw.right)
             pair = pair + np.swapaxes(pair, 2, 3)
-            n = dk.shape[1]
+            n = pair.shape[2]
             pair[:, :, np.arange(n), np.arange(n)] *= 0.5
+            dk = self.state_space.transfer(wr) - (
+                self.damping[idx] + 1j * wr[:, None, None] * (self.added_mass[idx] - a_inf))
             effect = np.max(np.abs(pair * dk[:, None]), axis=(0, 1))
-        return {"size": size, "error": error, "effect": effect,
+            k_c = self.damping[idx] + 1j * wr[:, None, None] * (self.added_mass[idx] - c)
+            whole = np.max(np.abs(pair * k_c[:, None]), axis=(0, 1))
+            judgement = EntryJudgement(size=size, whole=np.maximum(whole, whole.T),
+                                       deviation=np.maximum(deviation, deviation.T))
+            retained = judgement.retained
+            reasons = {(int(i), int(j)): judgement.reason(i, j)
+                       for i, j in zip(*np.nonzero(~retained))}
+        return {"size": size, "error": error, "effect": effect, "judgement": judgement,
+                "retained": retained, "reasons": reasons,
                 "dofs": tuple(self.state_space.dofs)}
 
 
@@ -584,7 +694,8 @@ def fit_radiation(omega, added_mass, damping, added_mass_inf=None, *, transform=
         coefficients are fitted to the rows and the kernel together, passive by construction
         (`vectorfit.fit_order_response`), and the order is the first whose largest
         first-order row change is <= ``max_response_error`` (``max_rel_error`` is then only
-        reported). Its modes must include ``dofs``.
+        reported). Every entry is judged against its own size (`RadiationFit.entry_errors`,
+        `EntryJudgement`), not fitted to it. Its modes must include ``dofs``.
     max_response_error : float
         Target of the response rows [-] (default 1.5e-3: below the 0.2 % of the peak the
         exact frequency-model check `bagwec.validation.analysis.fit_response_errors`
