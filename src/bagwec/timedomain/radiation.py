@@ -283,12 +283,13 @@ class EntryJudgement:
       (``whole``: max over the rows' frequencies and outputs of |(l_i r_j + l_j r_i) K_ij|,
       `ResponseWeights`): even a 100 % error of it is 20 times below the response target.
     The other entries are retained and reported against ``tolerance`` (`bagwec fit`). The
-    fit is not made on them: a fit weighted by them as well meets them before passivity is
-    imposed (case M, subspace 4, 5 sections: retained entries within 2.5 %, rows 7e-4), but
-    the passive fit closest to it is 64-73 % off (orders 4-8). B(w) of these axisymmetric
-    bodies is close to rank 1 (one propagating wave), on the edge of the positive
-    semi-definite cone, and a passive fit must keep Re K_fit >= 0 off b(w)'s direction,
-    which relative accuracy in the entries of the weakly radiating modes leaves no room for.
+    fit is not made on them: weighted by them as well (case M, subspace 4), the
+    unconstrained fit meets them (5 sections: within 2.9 %, rows 7.4e-4), but the passive
+    fit closest to it is 42-77 % off (4-8 sections). B(w) of these axisymmetric bodies is
+    nearly rank 1 (one propagating wave), on the edge of the positive semi-definite cone: a
+    passive fit must keep Re K_fit >= 0 in every direction off b(w), and the unconstrained
+    fits dip below by 1e-5 to 4e-4 of the largest B within the data, as much as the whole
+    entries of the weakly radiating modes (README, Radiation).
     """
 
     size: np.ndarray = field(repr=False)
