@@ -6,6 +6,13 @@ computed if missing) unless ``--database`` names one. Without ``--transform`` th
 fitted on the database's own basis modes, after dropping modes whose added-mass diagonal is
 negligible; ``--transform T.npy`` (array (n_basis, n_q)) fits it on model coordinates
 A_q = T^T A T.
+
+The report judges every entry K_ij by its own size (the data's causal kernel, Ogilvie A_inf)
+and marks it retained (the 5 % goal applies) or left out with the reason: data not causal to
+5 % (Kramers-Kronig), or a whole value moving no output by more than 1e-4 of its peak
+(`bagwec.timedomain.radiation.EntryJudgement`). JSON per entry: ``max_rel_error``,
+``size_kg_s``, ``response_effect``, ``retained``, ``whole_effect``,
+``causality_deviation``, ``left_out_because``.
 """
 
 from __future__ import annotations
