@@ -285,11 +285,13 @@ class EntryJudgement:
     The other entries are retained and reported against ``tolerance`` (`bagwec fit`). The
     fit is not made on them: weighted by them as well (case M, subspace 4), the
     unconstrained fit meets them (5 sections: within 2.9 %, rows 7.4e-4), but the passive
-    fit closest to it is 42-77 % off (4-8 sections). B(w) of these axisymmetric bodies is
-    nearly rank 1 (one propagating wave), on the edge of the positive semi-definite cone: a
-    passive fit must keep Re K_fit >= 0 in every direction off b(w), and the unconstrained
-    fits dip below by 1e-5 to 4e-4 of the largest B within the data, as much as the whole
-    entries of the weakly radiating modes (README, Radiation).
+    fit closest to it by the cutting planes of `vectorfit.fit_order_response` is 42-77 %
+    off (4-8 sections). B(w) of these axisymmetric bodies is nearly rank 1 (one propagating
+    wave), on the edge of the positive semi-definite cone: a passive fit must keep
+    Re K_fit >= 0 in every direction off b(w), and the unconstrained fits dip below by 1e-5
+    to 4e-4 of the largest B within the data, as much as the whole entries of the weakly
+    radiating modes. The variants that came closer (4.6-8.5 % with 32-48 states, erratic)
+    are in the README (Radiation).
     """
 
     size: np.ndarray = field(repr=False)
