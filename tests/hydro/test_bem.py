@@ -116,6 +116,18 @@ def test_damping_positive_semidefinite(case):
     assert np.all(eig.min(axis=1) >= -1e-4 * eig.max(axis=1))
 
 
+@pytest.mark.parametrize("case", REFERENCE_CASES)
+def test_damping_is_rank_one(case):
+    """Every basis mode of the axisymmetric device radiates the one propagating wave of
+    finite depth with the same (axisymmetric) angular shape, so B(w) = b(w) b(w)^T: its
+    second singular value is BEM noise. Measured at most 1.7e-5 of the first (U at
+    13 rad/s; M 3.5e-6, L 1.3e-6). This is what makes a passive fit hard to hold to
+    every entry (README, Radiation): B sits on the edge of the semi-definite cone."""
+    b = _matrices(reference_database(case), "radiation_damping")
+    sv = np.linalg.svd(0.5 * (b + b.transpose(0, 2, 1)), compute_uv=False)
+    assert np.all(sv[:, 1] <= 5e-5 * sv[:, 0])
+
+
 def _haskind_factor(ds, case):
     eq = solve_equilibrium(case)
     rho, g, h = eq.device.water.rho, eq.device.water.g, eq.device.water.depth
