@@ -116,18 +116,6 @@ def test_damping_positive_semidefinite(case):
     assert np.all(eig.min(axis=1) >= -1e-4 * eig.max(axis=1))
 
 
-@pytest.mark.parametrize("case", REFERENCE_CASES)
-def test_damping_is_rank_one(case):
-    """Every basis mode of the axisymmetric device radiates the one propagating wave of
-    finite depth with the same (axisymmetric) angular shape, so B(w) = b(w) b(w)^T: its
-    second singular value is BEM noise. Measured at most 1.7e-5 of the first (U at
-    13 rad/s; M 3.5e-6, L 1.3e-6). This is what makes a passive fit hard to hold to
-    every entry (README, Radiation): B sits on the edge of the semi-definite cone."""
-    b = _matrices(reference_database(case), "radiation_damping")
-    sv = np.linalg.svd(0.5 * (b + b.transpose(0, 2, 1)), compute_uv=False)
-    assert np.all(sv[:, 1] <= 5e-5 * sv[:, 0])
-
-
 def _haskind_factor(ds, case):
     eq = solve_equilibrium(case)
     rho, g, h = eq.device.water.rho, eq.device.water.g, eq.device.water.depth
@@ -156,7 +144,8 @@ def test_energy_relation_float_heave(case):
 @pytest.mark.parametrize("case", REFERENCE_CASES)
 def test_haskind_excitation_is_consistent_with_the_damping(case):
     """`haskind_excitation`: the BEM damping is of rank one, as axisymmetric radiation must
-    be (|lambda_2| / lambda_1 < 2e-4; measured at most 1.7e-5 for U, 3.5e-6 for M), c Re(X_i
+    be (|lambda_2| / lambda_1 < 5e-5; measured at most 1.7e-5 for U at 13 rad/s, 3.5e-6 for
+    M, 1.3e-6 for L; it puts B on the edge of the semi-definite cone, README Radiation), c Re(X_i
     conj X_j) misses B by no more than the rest of its spectrum, and the correction is a
     mesh error: |X| of the float within 3 % below 12 rad/s (measured 2.1 %), the phase of
     every mode whose damping is above the BEM's noise (B_ii > 10 max |lambda_n>=2|) moved by
@@ -167,7 +156,7 @@ def test_haskind_excitation_is_consistent_with_the_damping(case):
     b = _matrices(ds, "radiation_damping")
     b = 0.5 * (b + b.transpose(0, 2, 1))
     lam = np.linalg.eigvalsh(b)
-    assert np.all(np.abs(lam[:, -2]) <= 2e-4 * lam[:, -1]), float(
+    assert np.all(np.abs(lam[:, -2]) <= 5e-5 * lam[:, -1]), float(
         (np.abs(lam[:, -2]) / lam[:, -1]).max())
     x = ds["excitation_force"].sel(wave_direction=0.0, influenced_dof=names).transpose(
         "omega", "influenced_dof").values
