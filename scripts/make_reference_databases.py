@@ -8,8 +8,13 @@ convention (`bagwec.hydro.save_database`; read back with `bagwec.hydro.load_data
 Usage::
 
     .venv/bin/python scripts/make_reference_databases.py [CASE ...]
+    .venv/bin/python scripts/make_reference_databases.py --rehash [CASE ...]
 
-About 1-3 minutes per case on 2 cores; about 1 MB per file.
+About 1-3 minutes per case on 2 cores; about 1 MB per file. ``--rehash`` computes no BEM:
+it gives each committed file the content hash of the current rule
+(`bagwec.hydro.bem.rehash_database`, which first checks that the file was made for the
+case's equilibrium), e.g. after the rule changed (2026-12-24: numbers rounded to
+`bagwec.hydro.bem.HASH_DIGITS` significant digits).
 """
 
 from __future__ import annotations
@@ -36,12 +41,19 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("cases", nargs="*", default=list(CASES), help="cases (default: all)")
     ap.add_argument("--out-dir", default=str(ROOT / "src" / "bagwec" / "hydro" / "data"))
+    ap.add_argument("--rehash", action="store_true",
+                    help="only rewrite the content hash of the existing files (no BEM)")
     args = ap.parse_args(argv)
     for case in args.cases:
         if case not in CASES:
             raise SystemExit(f"case {case!r}: must be one of {', '.join(CASES)}")
         scenario = load_scenario(scenario_path(case))
         eq = solve_case(scenario.device, scenario.case)
+        if args.rehash:
+            path = Path(args.out_dir) / f"hydro_{case}.nc"
+            print(f"case {case}: {path} content hash {hydro.rehash_database(path, eq)[:12]}",
+                  flush=True)
+            continue
         start = time.perf_counter()
         ds = hydro.compute_database(eq, progress=True)
         path = hydro.save_database(ds, Path(args.out_dir) / f"hydro_{case}.nc")

@@ -393,6 +393,68 @@ def test_hash_ignores_air_and_pto():
     assert hydro.content_hash(moved, omegas, res) != hydro.content_hash(eq, omegas, res)
 
 
+@pytest.mark.parametrize("case", REFERENCE_CASES)
+def test_every_reference_case_finds_its_committed_database(case):
+    """The equilibrium solved here (this machine's numpy and scipy) reaches the committed
+    database by its content hash. It failed on 2026-12-24: a fresh install moved the bag
+    nodes by 1e-16 m, the exact-bits hash missed every file and each command ran the BEM
+    again (95 s for case M) or, with a read-only home, stopped."""
+    eq = solve_equilibrium(case)
+    path = hydro.reference_database_for(eq)
+    assert path is not None and path.name == f"hydro_{case}.nc"
+
+
+def test_hash_ignores_round_off_and_sees_a_real_change():
+    """Nodes and draught moved by round-off (1e-15 of their size) keep the hash; 1e-9 m of
+    draught changes it (ten significant digits)."""
+    import dataclasses
+
+    eq = solve_equilibrium("M")
+    res = {"n_sectors": 48}
+    omegas = hydro.default_omegas()
+    key = hydro.content_hash(eq, omegas, res)
+    noisy = dataclasses.replace(eq, nodes_r=np.asarray(eq.nodes_r) * (1 + 1e-15),
+                                nodes_z=np.asarray(eq.nodes_z) * (1 - 1e-15),
+                                draught=eq.draught * (1 + 1e-15))
+    assert hydro.content_hash(noisy, omegas, res) == key
+    assert hydro.content_hash(noisy, omegas, res, digits=None) != hydro.content_hash(
+        eq, omegas, res, digits=None)  # the former rule, which the round-off broke
+    moved = dataclasses.replace(eq, draught=eq.draught + 1e-9)
+    assert hydro.content_hash(moved, omegas, res) != key
+
+
+def test_rehash_checks_the_geometry_before_it_writes(tmp_path):
+    """`rehash_database` gives a file made under the exact-bits rule today's hash, arrays
+    untouched, and refuses a file whose geometry is not the equilibrium's."""
+    import dataclasses
+    import shutil
+
+    import xarray as xr
+
+    eq = solve_equilibrium("M")
+    res = {"n_sectors": 48, "panel_size": 0.04, "panels_per_element": 2}
+    res = hydro._resolution(res["n_sectors"], res["panel_size"], res["panels_per_element"])
+    path = shutil.copy(reference_path("M"), tmp_path / "hydro_M.nc")
+    with xr.open_dataset(path) as raw:
+        old = raw.load()
+    own = dataclasses.replace(eq, nodes_r=old["bag_node_r"].values,
+                              nodes_z=old["bag_node_z"].values,
+                              draught=float(old.attrs["equilibrium_draught"]))
+    old.attrs["content_hash"] = hydro.content_hash(own, old["omega"].values, res, digits=None)
+    old.to_netcdf(tmp_path / "legacy.nc")
+    key = hydro.rehash_database(tmp_path / "legacy.nc", eq)
+    assert key == hydro.content_hash(eq, hydro.default_omegas(), res)
+    with xr.open_dataset(tmp_path / "legacy.nc") as new:
+        assert new.attrs["content_hash"] == key
+        np.testing.assert_array_equal(new["radiation_damping"].values,
+                                      old["radiation_damping"].values)
+    other = dataclasses.replace(eq, draught=eq.draught + 1e-6)
+    with pytest.raises(ValueError, match="differ from the equilibrium by 1e-06 m"):
+        hydro.rehash_database(path, other)
+    with pytest.raises(ValueError, match="not the exact-bits hash"):
+        hydro.rehash_database(path, eq)  # already rehashed: not a legacy file
+
+
 # --- corrupt databases: named, moved aside (cache) or refused (reference, file) ------------
 
 def _write_raw(ds, path):

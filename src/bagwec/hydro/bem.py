@@ -183,22 +183,44 @@ def _geometry_inputs(eq) -> dict:
     return out
 
 
-def content_hash(eq, omegas, resolution: dict) -> str:
+#: Significant digits of every number in the content hash. The statics solve moves the bag
+#: nodes and the draught by round-off (1e-16 m, measured between numpy / scipy releases),
+#: which must not make the committed databases unreachable; ten digits are far below any
+#: change the BEM sees (a node moved by 1e-10 of its size).
+HASH_DIGITS = 10
+
+
+def _hash_number(x, digits):
+    """The number as the hash sees it: ``digits`` significant digits (None: its exact bits)."""
+    x = float(x)
+    return x.hex() if digits is None else f"{x:.{digits - 1}e}"
+
+
+def content_hash(eq, omegas, resolution: dict, *, digits: int | None = HASH_DIGITS) -> str:
     """SHA-256 of everything that defines the database [hex].
 
     Water, float, bag and cylinder parameters, bag nodes, draught, frequency list, mesh
     resolution, the versions of the mode definition and of this module, and the capytaine
     version. The case (air tanks, PTO) and the air/PTO parameters do not enter: cases with
-    the same mean equilibrium share one database.
+    the same mean equilibrium share one database. Every number enters with HASH_DIGITS
+    significant digits, so that round-off in the equilibrium does not change the hash
+    (``digits=None``: the exact bits, the rule of the databases made before 2026-12-24,
+    which `rehash_database` checks before it writes the new hash).
     """
     cpt = bmesh.import_capytaine()
 
+    def num(x):
+        return _hash_number(x, digits)
+
+    inputs = _geometry_inputs(eq)
+    if digits is not None:
+        inputs = {k: num(v) if isinstance(v, float) else v for k, v in inputs.items()}
     payload = {
-        "inputs": _geometry_inputs(eq),
-        "nodes_r": [float(x).hex() for x in np.asarray(eq.nodes_r, dtype=float)],
-        "nodes_z": [float(x).hex() for x in np.asarray(eq.nodes_z, dtype=float)],
-        "draught": float(eq.draught).hex(),
-        "omegas": [float(x).hex() for x in np.asarray(omegas, dtype=float)],
+        "inputs": inputs,
+        "nodes_r": [num(x) for x in np.asarray(eq.nodes_r, dtype=float)],
+        "nodes_z": [num(x) for x in np.asarray(eq.nodes_z, dtype=float)],
+        "draught": num(eq.draught),
+        "omegas": [num(x) for x in np.asarray(omegas, dtype=float)],
         "resolution": {k: resolution[k] for k in sorted(resolution)},
         "modes": bmodes.MODE_DEFINITION_VERSION,
         "code": HYDRO_CODE_VERSION,
@@ -206,6 +228,44 @@ def content_hash(eq, omegas, resolution: dict) -> str:
     }
     text = json.dumps(payload, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def rehash_database(path, eq) -> str:
+    """Give a database file made before 2026-12-24 the content hash of today's rule.
+
+    The file's stored hash must be the exact-bits hash of ``eq`` with the file's own bag
+    nodes and draught (``bag_node_r``, ``bag_node_z``, ``equilibrium_draught``): then the
+    database was computed for this geometry and ``eq`` differs from it by round-off only
+    (checked: nodes and draught within 1e-12 m). Its frequencies and mesh resolution are
+    the file's own. Rewrites the file (`save_database`, arrays untouched) with the new
+    ``content_hash`` and returns it. Raises ValueError naming what does not match.
+    """
+    import xarray as xr
+
+    path = Path(path)
+    with xr.open_dataset(path) as ds:
+        ds = ds.load()
+    nodes_r, nodes_z = ds["bag_node_r"].values, ds["bag_node_z"].values
+    draught = float(ds.attrs["equilibrium_draught"])
+    shift = max(float(np.abs(nodes_r - np.asarray(eq.nodes_r)).max()),
+                float(np.abs(nodes_z - np.asarray(eq.nodes_z)).max()),
+                abs(draught - float(eq.draught)))
+    if shift > 1e-12:
+        raise ValueError(f"{path}: its bag nodes or draught differ from the equilibrium by "
+                         f"{shift:.3g} m (more than round-off, 1e-12 m): compute it again")
+    omegas = ds["omega"].values
+    res = _resolution(int(ds.attrs["mesh_n_sectors"]), float(ds.attrs["mesh_panel_size"]),
+                      int(ds.attrs["mesh_panels_per_element"]))
+    own = dataclasses.replace(eq, nodes_r=nodes_r, nodes_z=nodes_z, draught=draught)
+    if content_hash(own, omegas, res, digits=None) != ds.attrs.get("content_hash"):
+        raise ValueError(f"{path}: its content hash is not the exact-bits hash of this "
+                         "equilibrium with its own nodes: it was not made for this geometry")
+    key = content_hash(eq, omegas, res)
+    ds.attrs["content_hash"] = key
+    tmp = path.with_name(path.name + ".tmp")
+    ds.to_netcdf(tmp)
+    tmp.replace(path)
+    return key
 
 
 def _set_variable_attrs(ds):
