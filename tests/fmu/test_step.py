@@ -365,15 +365,25 @@ def _assert_accurate_under(acc, path, amplitude, history, period=1.4, dt=0.025):
     # M 2.0 s (90 % = 10.68 cm): tension 2.15 % before the two-sided output envelopes, 1.37 %
     ("M", 2.0), ("L", 1.0), ("L", 1.4), ("L", 2.0)])
 def test_accuracy_at_90_percent_of_the_largest_valid_amplitude(case_fmus, case, period):
-    """Regular waves at 90 % of the largest amplitude at which Model Exchange runs valid
-    (checked: invalid 2 mm above it). These passed before the output error test as well
-    (689f398, except M T 1.4 s); the misses reported then (M 11 cm T 1.0 s, M 12 cm T 2.0 s,
-    L 7 cm T 2.0 s) lie above 90 % of the largest valid amplitude (10.1, 10.6, 6.5 cm)."""
+    """Regular waves at 90 % of the largest amplitude at which Model Exchange runs valid.
+    The table is checked to be within 2 mm of this machine's limit: of the amplitudes
+    1.25 mm above it (the bisection's invalid bracket) and 2 mm above it, not both run
+    valid. The limit is ragged, so no single point above it is invalid everywhere: on a
+    fresh install (numpy 2.4.6, scipy 1.17.1, 2026-12-24) U T 1.0 s ran valid at +1.25 mm and
+    invalid at +2 mm, L T 1.0 s the reverse (a former check at +2 mm alone failed there),
+    and validity at the edge also depends on the output interval (L T 1.0 s at +2 mm:
+    valid with 0.05 s, invalid with 0.025 s). These passed before the output error test as
+    well (689f398, except M T 1.4 s); the misses reported then (M 11 cm T 1.0 s, M 12 cm
+    T 2.0 s, L 7 cm T 2.0 s) lie above 90 % of the largest valid amplitude (10.1, 10.6,
+    6.5 cm)."""
     acc = _accuracy_module()
     a_max = A_MAX[case, period]
     stop = acc.duration(period)
-    above = {"wave_amplitude": a_max + 0.002, "wave_period": period, "ramp_time": acc.RAMP}
-    assert acc.model_exchange(case_fmus[case], above, stop, 0.05) is None
+    above = [acc.model_exchange(case_fmus[case], {"wave_amplitude": a_max + d,
+                                                  "wave_period": period,
+                                                  "ramp_time": acc.RAMP}, stop, 0.05)
+             for d in (0.00125, 0.002)]
+    assert any(run is None for run in above), f"valid at {a_max} + 1.25 mm and + 2 mm"
     _assert_accurate(acc, case_fmus[case], acc._down(0.9 * a_max), period)
 
 
