@@ -62,6 +62,7 @@ __all__ = [
     "RadiationFit", "fit_radiation", "fit_database", "froude_scale_fit", "relative_error",
     "passivity_check", "wave_band", "tail_coefficients", "ResponseWeights",
     "EntryJudgement", "causality_deviation", "ENTRY_TOLERANCE", "NEGLIGIBLE_EFFECT",
+    "judge_entries",
 ]
 
 #: The goal for every entry of K a fit retains: max_band |K_fit,ij - K_ij| <=
@@ -574,34 +575,58 @@ class RadiationFit:
         a_inf = np.asarray(self.state_space.added_mass_inf, dtype=float)
         k_ref = self.damping[sel] + 1j * w[:, None, None] * (self.added_mass[sel] - a_inf)
         k_fit = self.state_space.transfer(w)
-        deviation, c = causality_deviation(self.omega, self.added_mass, self.damping,
-                                           (lo, hi))
-        size = np.max(np.abs(self.damping[sel]
-                             + 1j * w[:, None, None] * (self.added_mass[sel] - c)), axis=0)
+        judgement, size, _ = judge_entries(self.omega, self.added_mass, self.damping,
+                                           (lo, hi), self.response)
         diff = np.max(np.abs(k_fit - k_ref), axis=0)
         error = np.divide(diff, size, out=np.zeros_like(diff), where=size > 0)
-        effect = judgement = retained = reasons = None
+        effect = retained = reasons = None
         if self.response is not None:
             rw = self.response
             idx = _frequency_index(self.omega, rw.omega)
             wr = self.omega[idx]
-            pair = np.einsum("woi,woj->woij", rw.left, rw.right)
-            pair = pair + np.swapaxes(pair, 2, 3)
-            n = pair.shape[2]
-            pair[:, :, np.arange(n), np.arange(n)] *= 0.5
             dk = self.state_space.transfer(wr) - (
                 self.damping[idx] + 1j * wr[:, None, None] * (self.added_mass[idx] - a_inf))
-            effect = np.max(np.abs(pair * dk[:, None]), axis=(0, 1))
-            k_c = self.damping[idx] + 1j * wr[:, None, None] * (self.added_mass[idx] - c)
-            whole = np.max(np.abs(pair * k_c[:, None]), axis=(0, 1))
-            judgement = EntryJudgement(size=size, whole=np.maximum(whole, whole.T),
-                                       deviation=np.maximum(deviation, deviation.T))
+            effect = np.max(np.abs(_pair_weights(rw) * dk[:, None]), axis=(0, 1))
             retained = judgement.retained
             reasons = {(int(i), int(j)): judgement.reason(i, j)
                        for i, j in zip(*np.nonzero(~retained))}
         return {"size": size, "error": error, "effect": effect, "judgement": judgement,
                 "retained": retained, "reasons": reasons,
                 "dofs": tuple(self.state_space.dofs)}
+
+
+def _pair_weights(rw: ResponseWeights) -> np.ndarray:
+    """(n_w, n_o, n, n): |(l_i r_j + l_j r_i)| weights of entry (i, j) (l_i r_i on the diagonal)."""
+    pair = np.einsum("woi,woj->woij", rw.left, rw.right)
+    pair = pair + np.swapaxes(pair, 2, 3)
+    n = pair.shape[2]
+    pair[:, :, np.arange(n), np.arange(n)] *= 0.5
+    return pair
+
+
+def judge_entries(omega, added_mass, damping, band, response=None):
+    """Each entry's own size and its `EntryJudgement`, from the data alone.
+
+    size_ij = max_band |B_ij + i w (A_ij - c_ij)| (c the Ogilvie A_inf, `causality_deviation`);
+    with `ResponseWeights` the judgement's ``whole`` is max over the rows' frequencies and
+    outputs of |(l_i r_j + l_j r_i) K_ij| of that causal kernel. Returns (judgement or None
+    without rows, size (n, n), c (n, n)).
+    """
+    omega = np.asarray(omega, dtype=float)
+    lo, hi = band
+    sel = (omega >= lo * (1 - 1e-9)) & (omega <= hi * (1 + 1e-9))
+    w = omega[sel]
+    deviation, c = causality_deviation(omega, added_mass, damping, (lo, hi))
+    size = np.max(np.abs(damping[sel] + 1j * w[:, None, None] * (added_mass[sel] - c)), axis=0)
+    if response is None:
+        return None, size, c
+    idx = _frequency_index(omega, response.omega)
+    wr = omega[idx]
+    k_c = damping[idx] + 1j * wr[:, None, None] * (added_mass[idx] - c)
+    whole = np.max(np.abs(_pair_weights(response) * k_c[:, None]), axis=(0, 1))
+    judgement = EntryJudgement(size=size, whole=np.maximum(whole, whole.T),
+                               deviation=np.maximum(deviation, deviation.T))
+    return judgement, size, c
 
 
 def _frequency_index(omega, wanted) -> np.ndarray:
