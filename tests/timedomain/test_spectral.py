@@ -1,0 +1,149 @@
+"""Tests of bagwec.timedomain.spectral: the spectral-factor radiation fit.
+
+Tier 1: a kernel made from a known spectral factor g (so the data are rank one in B, as the
+device's are), which the fit must recover; its structure (passive, symmetric, causal,
+K(0) = 0) checked against the identity Re K = Re(g g^H) it is built on.
+Tier 3: the committed device databases: every retained entry within 5 % of its own size,
+and the frequency model's outputs with the fitted A and B within 0.2 % of their peaks
+(0.3 % in power), issue 13.
+"""
+
+import numpy as np
+import pytest
+from scipy.linalg import null_space
+
+from bagwec.timedomain import radiation as rad
+from bagwec.timedomain import spectral as sp
+from tests.conftest import reference_path, scenario_path
+
+OMEGA = np.concatenate([np.arange(0.3, 12.0, 0.15), np.arange(12.5, 25.01, 0.5)])
+DOFS = tuple(f"q{i}" for i in range(4))
+
+
+def known_factor(seed=3):
+    """A spectral factor with three sections, g(0) = 0, in its Gramian-I coordinates."""
+    alpha, beta = np.array([2.5, 4.0, 6.0]), np.array([16.0, 45.0, 110.0])
+    a_g, b_g = sp._sections_matrix(alpha, beta)
+    from scipy.linalg import solve_continuous_lyapunov
+
+    chol = np.linalg.cholesky(solve_continuous_lyapunov(a_g, -np.outer(b_g, b_g)))
+    a_g, b_g = np.linalg.solve(chol, a_g @ chol), np.linalg.solve(chol, b_g)
+    q = null_space(np.linalg.solve(a_g, b_g)[None, :])
+    gen = np.random.default_rng(seed)
+    c = 30.0 * gen.normal(size=(len(DOFS), q.shape[1])) @ q.T
+    return sp.SpectralFactor(a=a_g, b=b_g, c=c, alpha=alpha, beta=beta)
+
+
+def known_database():
+    factor = known_factor()
+    a_inf = 60.0 * np.eye(len(DOFS)) + 4.0
+    k = factor.kernel_state_space(a_inf, DOFS).transfer(OMEGA)
+    return factor, a_inf, a_inf[None] + k.imag / OMEGA[:, None, None], k.real
+
+
+def rows_for(a, b, a_inf, seed=5):
+    """Random response rows scaled so the data's own effect peaks at 1."""
+    band = rad.wave_band()
+    sel = (OMEGA >= band[0]) & (OMEGA <= band[1])
+    w = OMEGA[sel]
+    gen = np.random.default_rng(seed)
+    shape = (w.size, 3, len(DOFS))
+    left = gen.normal(size=shape) + 1j * gen.normal(size=shape)
+    right = gen.normal(size=shape) + 1j * gen.normal(size=shape)
+    k = b[sel] + 1j * w[:, None, None] * (a[sel] - a_inf)
+    size = np.max(np.abs(np.einsum("woi,wij,woj->wo", left, k, right)))
+    return band, rad.ResponseWeights(omega=w, left=left / size, right=right, dofs=DOFS)
+
+
+def test_realisation_is_the_spectral_identity():
+    """The 4-states-per-section realisation: K(iw) = C M(w) C^T with M = R + R^T, its real
+    part is Re(g g^H) >= 0 (the positive-real identity), it is symmetric, K(0) = 0 and it
+    decays like 1/w (no feed-through)."""
+    factor = known_factor()
+    ss = factor.kernel_state_space(np.eye(len(DOFS)), DOFS)
+    assert ss.n_states == 4 * factor.alpha.size
+    w = np.array([0.7, 3.0, 9.0, 20.0])
+    k = ss.transfer(w)
+    n_x = factor.a.shape[0]
+    for om, kk in zip(w, k):
+        r = np.linalg.inv(1j * om * np.eye(n_x) - factor.a)
+        np.testing.assert_allclose(kk, factor.c @ (r + r.T) @ factor.c.T, rtol=1e-10,
+                                   atol=1e-12 * np.abs(kk).max())
+    g = factor.response(w)
+    gg = np.einsum("wi,wj->wij", g, np.conj(g)).real
+    np.testing.assert_allclose(k.real, gg, rtol=1e-9, atol=1e-11 * np.abs(gg).max())
+    np.testing.assert_allclose(k, np.swapaxes(k, 1, 2), atol=1e-12 * np.abs(k).max())
+    k0 = ss.transfer(np.array([1e-7]))[0]
+    assert np.abs(k0).max() < 1e-5 * np.abs(k).max()
+    k_hi = ss.transfer(np.array([1e4, 1e5]))
+    assert np.abs(k_hi[1]).max() < 0.2 * np.abs(k_hi[0]).max()
+
+
+def test_fit_recovers_a_known_factor_passive_and_symmetric():
+    """Data made from a known g (three sections): the fit with three sections meets every
+    entry to 0.5 % of its own size (measured 0.20 %; one and two sections: 99 % and 130 %),
+    the rows to 5e-4 (1.4e-4), the poles and A_inf to 0.5 % (4e-4, 8e-4); it is stable,
+    passive to round-off, symmetric and K(0) = 0."""
+    _, a_inf, a, b = known_database()
+    band, rows = rows_for(a, b, a_inf)
+    factor, a_fit, judged = sp.fit_spectral_factor(OMEGA, a, b, band=band, response=rows,
+                                                   n_sections=3)
+    assert judged.retained.all()
+    ss = factor.kernel_state_space(a_fit, DOFS)
+    assert np.all(ss.poles().real < 0)
+    np.testing.assert_allclose(np.sort(factor.beta), [16.0, 45.0, 110.0], rtol=5e-3)
+    sel = (OMEGA >= band[0]) & (OMEGA <= band[1])
+    w = OMEGA[sel]
+    k_fit = ss.transfer(w) + 1j * w[:, None, None] * a_fit
+    k_data = b[sel] + 1j * w[:, None, None] * a[sel]
+    size = np.max(np.abs(b[sel] + 1j * w[:, None, None] * (a[sel] - a_inf)), axis=0)
+    worst = np.max(np.abs(k_fit - k_data), axis=0) / size
+    assert worst.max() < 5e-3, worst
+    effect = rows.effect(k_fit - k_data)
+    assert np.max(np.abs(effect)) < 5e-4
+    assert np.abs(a_fit - a_inf).max() < 5e-3 * np.abs(a_inf).max()
+    grid = np.geomspace(OMEGA[0] / 20, OMEGA[-1] * 20, 2000)
+    min_eig, _ = rad.passivity_check(ss, grid)
+    assert min_eig >= -1e-12 * np.abs(b).max()
+    k = ss.transfer(np.array([1e-7, 2.0]))
+    np.testing.assert_allclose(k, np.swapaxes(k, 1, 2), atol=1e-12 * np.abs(k).max())
+    assert np.abs(k[0]).max() < 1e-5 * np.abs(k[1]).max()
+    np.testing.assert_allclose(a_fit, a_fit.T)
+
+
+def test_bad_input_raises():
+    _, a_inf, a, b = known_database()
+    band, rows = rows_for(a, b, a_inf)
+    with pytest.raises(ValueError, match="n_sections = 0"):
+        sp.fit_spectral_factor(OMEGA, a, b, band=band, response=rows, n_sections=0)
+    with pytest.raises(ValueError, match="extend = 0.5"):
+        sp.fit_spectral_factor(OMEGA, a, b, band=band, response=rows, n_sections=2,
+                               extend=0.5)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["U", "M", "L"])
+def test_device_spectral_fit_acceptance(case, capsys):
+    """`bagwec fit --method spectral-factor --json` on the committed database: every
+    retained entry within 5 % of its own size (issue 13.2), the left-out ones named with the
+    reason, passive and stable by construction, and the frequency model with the fitted A
+    and B within 0.2 % of each output's peak and 0.3 % in power."""
+    import json
+
+    from bagwec.cli.main import main
+
+    assert main(["fit", str(scenario_path(case)), "--database", str(reference_path(case)),
+                 "--method", "spectral-factor", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["method"] == "spectral-factor"
+    assert out["stable"] is True and out["passivity_margin"] >= 0
+    assert out["n_states"] == 4 * out["order"]
+    kept = [e for e in out["entry_errors"] if e["retained"]]
+    worst = max(e["max_rel_error"] for e in kept)
+    assert worst <= out["entry_tolerance"] == 0.05, worst
+    assert out["retained_over_tolerance"] == 0
+    assert all(e["left_out_because"] for e in out["entry_errors"] if not e["retained"])
+    resp = out["response_errors"]
+    assert max(v for k, v in resp.items() if k != "power") <= 0.002, resp
+    assert resp["power"] <= 0.003, resp
+    assert out["response_error"] <= 1.5e-3
