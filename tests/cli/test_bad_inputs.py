@@ -105,6 +105,14 @@ class Row:
     builds: bool = False  # the error needs the nonlinear model (its compiled code)
 
 
+def _eye_npy(tmp):  # a transform file (its content is not read before the error)
+    import numpy as np
+
+    path = tmp / "eye.npy"
+    np.save(path, np.eye(2))
+    return path
+
+
 def _strip(tmp):  # cheap hydrodynamics for the time-domain rows (no BEM, no fit)
     return [str(write_case(tmp)), "--hydro", "strip", "--quiet"]
 
@@ -255,6 +263,10 @@ ROWS = {
     "fit --max-response-error 0": Row(
         lambda tmp, ro: ["fit", str(write_case(tmp)), "--max-response-error", "0"], 2,
         ("--max-response-error", "0.0", "must be in (0, 1)")),
+    "fit --method spectral-factor with --transform": Row(
+        lambda tmp, ro: ["fit", str(write_case(tmp)), "--method", "spectral-factor",
+                         "--transform", str(_eye_npy(tmp))], 2,
+        ("spectral-factor", "response rows", "not with a transform")),
     "read-only BEM cache": Row(
         lambda tmp, ro: ["hydro", str(write_case(tmp, replace={"bag_volume_L": "11.0"}))], 2,
         ("cache folder", "BAGWEC_CACHE_DIR", "not writable"),

@@ -1,4 +1,5 @@
-"""``bagwec fit SCENARIO [--json] [--plot FILE.png] [--database FILE.nc] [--transform T.npy]``.
+"""``bagwec fit SCENARIO [--json] [--plot FILE.png] [--database FILE.nc] [--transform T.npy]
+[--method common-pole|spectral-factor]``.
 
 The MIMO radiation state-space fit of the case's BEM database (`bagwec.timedomain.radiation`). The
 database is the cached one of the case's mean equilibrium (`bagwec.hydro.bem.load_or_compute`,
@@ -6,6 +7,11 @@ computed if missing) unless ``--database`` names one. Without ``--transform`` th
 fitted on the database's own basis modes, after dropping modes whose added-mass diagonal is
 negligible; ``--transform T.npy`` (array (n_basis, n_q)) fits it on model coordinates
 A_q = T^T A T.
+
+``--method spectral-factor`` refits the same data on the same response rows as K = Z + Z^T
+from a rank-one spectral factor (`bagwec.timedomain.spectral`): passive and symmetric by
+construction, every retained entry within 5 % of its own size. The default, common-pole, is
+the fit `simulate` and the FMU use.
 
 The report judges every entry K_ij by its own size (the data's causal kernel, Ogilvie A_inf)
 and marks it retained (the 5 % goal applies) or left out with the reason: data not causal to
@@ -75,8 +81,11 @@ def fit_summary(fit, linear=None) -> dict:
     return out
 
 
+METHODS = ("common-pole", "spectral-factor")
+
+
 def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error: float = 0.02,
-                 max_response_error: float = 1.5e-3):
+                 max_response_error: float = 1.5e-3, method: str = "common-pole"):
     """The radiation fit of a case's database and the case's linear model.
 
     Parameters
@@ -93,6 +102,11 @@ def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error:
         (``transform``) [-]; reported for the others.
     max_response_error : float
         Target of the response rows the case's fit is made on [-].
+    method : {"common-pole", "spectral-factor"}
+        The case's fit (common poles, passivity by cutting planes,
+        `bagwec.timedomain.radiation.fit_radiation`) or the spectral-factor fit of the same
+        data and rows, passive and symmetric by construction and judged entry by entry
+        (`bagwec.timedomain.spectral.spectral_factor_fit`); not with ``transform``.
 
     Returns
     -------
@@ -103,8 +117,18 @@ def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error:
     """
     from bagwec.workflow.case import assemble
 
+    if method not in METHODS:
+        raise ValueError(f"method = {method!r}: must be one of {', '.join(METHODS)}")
+    if method == "spectral-factor" and transform is not None:
+        raise ValueError("method = 'spectral-factor' is fitted on the case's response rows, "
+                         "which are on the basis modes: not with a transform")
     case = assemble(scenario_path, hydro="bem", database=database,
                     max_rel_error=max_rel_error, max_response_error=max_response_error)
+    if method == "spectral-factor":
+        from bagwec.timedomain.spectral import spectral_factor_fit
+
+        return spectral_factor_fit(case.radiation_fit,
+                                   max_response_error=max_response_error), case.linear
     if transform is None:
         return case.radiation_fit, case.linear
     from bagwec.timedomain.radiation import fit_database
@@ -127,18 +151,18 @@ def _run(args) -> int:
         writable_file(plot, "--plot")  # before a BEM the database may need
     fit, linear = fit_scenario(args.scenario, database=args.database, transform=transform,
                                max_rel_error=args.max_rel_error,
-                               max_response_error=args.max_response_error)
+                               max_response_error=args.max_response_error, method=args.method)
     written = None
     if plot is not None:
         from bagwec.plotting.radiation import plot_fit
 
         written = plot_fit(fit, plot)
-    summary = fit_summary(fit, linear)
+    summary = {"method": args.method, **fit_summary(fit, linear)}
     if args.json:
         print_json(summary)
         return 0
     r = fit.report
-    print(f"{len(summary['dofs'])} modes: order {r.order}, {r.n_states} states "
+    print(f"{args.method} fit, {len(summary['dofs'])} modes: order {r.order}, {r.n_states} states "
           f"(subspace rank {r.subspace_rank}), max rel error {r.max_rel_error:.4f}, mean "
           f"{r.mean_rel_error:.4f} over {r.band[0]:.3f}-{r.band[1]:.3f} rad/s, passivity margin "
           f"{r.passivity_margin:.3g}, stable {r.stable}")
@@ -199,6 +223,12 @@ def register(subparsers) -> None:
                    help="kernel error target (Frobenius) over periods 0.6-4 s of the fit on "
                    "the kernel alone, i.e. with --transform (default 0.02; otherwise only "
                    "reported)")
+    p.add_argument("--method", choices=METHODS, default="common-pole",
+                   help="common-pole: the case's fit (common poles, passivity by cutting "
+                   "planes; what simulate and the FMU use); spectral-factor: K = Z + Z^T "
+                   "from a rank-one spectral factor, passive and symmetric by construction, "
+                   "every retained entry fitted to 5 %% of its own size (default "
+                   "common-pole)")
     p.add_argument("--max-response-error", type=float, default=1.5e-3,
                    help="target of the response rows the fit is made on: the first-order "
                    "change of each output relative to its peak (default 0.0015)")
