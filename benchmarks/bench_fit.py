@@ -2,7 +2,9 @@
 
 For each case (its committed BEM database, `tests/data` reference or the package's): the
 fit made on the response rows (what `bagwec fit`, `simulate` and the FMU use) and, for
-comparison, the fit judged on the kernel alone (``response=None``). Prints CPU and wall
+comparison, the fit judged on the kernel alone (``response=None``) and the spectral-factor
+fit (`bagwec.timedomain.spectral.fit_database`; its time includes the
+common-pole fit whose data and rows it takes). Prints CPU and wall
 time (best of --repeat fits, the in-process cache off), order, subspace rank, states,
 Frobenius error, the first-order response error the order was chosen on, and the exact
 frequency-model errors with the fitted A and B (`fit_response_errors`, 200 periods).
@@ -17,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from bagwec.timedomain.radiation import fit_database
+from bagwec.timedomain.spectral import fit_database as spectral_fit
 from bagwec.validation.analysis import fit_response_errors
 from bagwec.workflow.case import assemble
 
@@ -52,17 +55,27 @@ def main() -> None:
                             database=database_for(case))
         ds = assembly.database.dataset
         rows = assembly.response_weights
-        for label, response in (("on the responses", rows), ("on the kernel alone", None)):
-            fit, cpu, wall = timed(lambda response=response: fit_database(
-                ds, response=response, cache=False), args.repeat)
+        for label, response, method in (
+                ("on the responses", rows, "common-pole"),
+                ("on the kernel alone", None, "common-pole"),
+                ("spectral factor", rows, "spectral-factor")):
+            fitter = spectral_fit if method == "spectral-factor" else fit_database
+            fit, cpu, wall = timed(lambda response=response, fitter=fitter: fitter(
+                ds, response=response, cache=False),
+                1 if method == "spectral-factor" else args.repeat)
             r = fit.report
             lo, hi = r.band
             errors = fit_response_errors(assembly.linear, fit, np.linspace(lo, hi, 200))
             outputs = max(v for k, v in errors.items() if k != "power")
             first = "" if r.response_error is None else (
                 f", first-order rows {r.response_error:.3%}")
-            print(f"case {case}, fit {label}: CPU {cpu:.2f} s, wall {wall:.2f} s (target "
-                  f"< 10 s); order {r.order}, subspace rank {r.subspace_rank}, "
+            entries = fit.entry_errors()
+            kept = entries["error"][entries["retained"]] if entries["retained"] is not None \
+                else entries["error"].ravel()
+            target = "" if method == "spectral-factor" else " (target < 10 s)"
+            print(f"case {case}, fit {label}: CPU {cpu:.2f} s, wall {wall:.2f} s{target}; "
+                  f"worst retained entry {kept.max():.2%} of its own size; order {r.order}, "
+                  f"subspace rank {r.subspace_rank}, "
                   f"{r.n_states} states; Frobenius max {r.max_rel_error:.4f}{first}; "
                   f"frequency model with the fitted A, B: outputs {outputs:.3%} of their "
                   f"peaks (target 0.2 %), power {errors['power']:.3%} (0.3 %); passivity "

@@ -7,9 +7,11 @@ fmi2DoStep alone, each call timed: initialisation, first, median, 99.99th percen
 worst step) and the accuracy of Co-Simulation at the default step against Model Exchange
 (fmpy CVode, rtol 1e-9) over the first --accuracy-window seconds.
 Hydrodynamics: the case's BEM database (bagwec/hydro/data/hydro_M.nc when present,
-else the cache) with its radiation fit; ``--hydro synthetic`` avoids BEM.
+else the cache) with its radiation fit (``--radiation-fit``, default the scenario's:
+common-pole); ``--hydro synthetic`` avoids BEM.
 
     python benchmarks/bench_fmu.py [--hydro bem|strip|synthetic] [--duration 10800]
+        [--radiation-fit common-pole|spectral-factor]
 """
 
 import argparse
@@ -39,15 +41,18 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=10800.0)
     parser.add_argument("--output-interval", type=float, default=0.1)
     parser.add_argument("--accuracy-window", type=float, default=300.0)
+    parser.add_argument("--radiation-fit", default=None,
+                        choices=("common-pole", "spectral-factor"))
     parser.add_argument("--steps", default="0.025,0.01",
                         help="largest internal ETD2RK steps [s], comma separated")
     args = parser.parse_args()
     database = REPO / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc"
     t0 = time.perf_counter()
     model = assemble(REPO / "scenarios" / "case_M.toml", hydro=args.hydro,
-                     database=database if args.hydro == "bem" and database.exists() else None
-                     ).nonlinear
-    print(f"model build ({args.hydro} hydrodynamics): {time.perf_counter() - t0:.1f} s, "
+                     database=database if args.hydro == "bem" and database.exists() else None,
+                     radiation_method=args.radiation_fit).nonlinear
+    fit = "" if args.hydro != "bem" else f", {args.radiation_fit or 'common-pole'} fit"
+    print(f"model build ({args.hydro} hydrodynamics{fit}): {time.perf_counter() - t0:.1f} s, "
           f"{model.n_x} states ({model.n_r} radiation)")
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "case_M.fmu"

@@ -43,6 +43,20 @@ def built(tmp_path_factory):
     return {"model": model, "excitation": excitation, "path": str(path), "result": result}
 
 
+@pytest.fixture(scope="session")
+def built_spectral(tmp_path_factory):
+    """Case M's FMU with the spectral-factor radiation fit (``[run] radiation_fit``)."""
+    from bagwec.fmu.export import export_fmu
+    from bagwec.workflow.case import assemble
+
+    model = assemble(scenario_path("M"), hydro="bem", database=reference_path("M"),
+                     radiation_method="spectral-factor").nonlinear
+    path = tmp_path_factory.mktemp("fmu_spectral") / "case_M.fmu"
+    result = export_fmu(model, path, model_identifier="bagwec_M_sf")
+    excitation = (model.excitation.omega, model.excitation.force)
+    return {"model": model, "excitation": excitation, "path": str(path), "result": result}
+
+
 def _run(built, fmi_type="CoSimulation", stop=20.0, dt=0.05, outputs=None, **start):
     names = outputs or ["eta", "z_float", "z_top", "z_bottom", "p1", "p2", "tension",
                         "pto_power", "mass_flow"]
@@ -402,15 +416,21 @@ def test_jonswap_equals_simulate(built):
     _compare_ds(res, ds, 0.01)
 
 
-def test_small_regular_waves_reproduce_raos(built):
+@pytest.mark.parametrize("fit", ["common-pole",
+                                 pytest.param("spectral-factor", marks=pytest.mark.slow)])
+def test_small_regular_waves_reproduce_raos(fit, request):
     """Steady-state harmonics at 6 periods (a = 1 mm) against bagwec.frequency.linear with
     the same BEM database (its tabulated A, B, X; the FMU carries the fitted memory model).
     Measured with the radiation fit made on the responses (2026-12-15): amplitudes <= 0.74 %
     (z_top at 0.8 s, where the FMU's step adds most), phases <= 2.2e-3 rad, mean power
-    <= 0.79 % (0.8 s); bounds 1.5 %, 0.01 rad, 1.6 % (before: 2 %, 0.05 rad, 2 %)."""
+    <= 0.79 % (0.8 s); bounds 1.5 %, 0.01 rad, 1.6 % (before: 2 %, 0.05 rad, 2 %). The
+    spectral-factor fit (every retained entry within 5 %; slow, its fit takes about 50 s):
+    measured 0.45 %, 1.3e-3 rad, 0.90 %, the same bounds."""
     from bagwec.frequency import linear as frequency
 
+    built = request.getfixturevalue("built" if fit == "common-pole" else "built_spectral")
     model = built["model"]
+    worst = {"amplitude": 0.0, "phase": 0.0, "power": 0.0}
     periods = np.linspace(0.8, 2.5, 6)[::-1]  # omega increasing
     omegas = 2 * np.pi / periods
     lin = frequency.linear_model(model.equilibrium, model.case)
@@ -434,10 +454,16 @@ def test_small_regular_waves_reproduce_raos(built):
         for name, expected in (("z_top", ref["xi"][k, 0]), ("z_bottom", ref["xi"][k, 1]),
                                ("p1", ref["p1"][k]), ("p2", ref["p2"][k])):
             z = harmonic(name)
+            worst["amplitude"] = max(worst["amplitude"], abs(abs(z) / abs(expected) - 1))
+            worst["phase"] = max(worst["phase"], abs(np.angle(z / expected)))
             assert abs(z) == pytest.approx(abs(expected), rel=0.015), (name, period)
             assert abs(np.angle(z / expected)) < 0.01, (name, period)
         power = np.mean(res["pto_power"][sel]) / amp**2
+        worst["power"] = max(worst["power"], abs(power / ref["power"][k] - 1))
         assert power == pytest.approx(ref["power"][k], rel=0.016), ("power", period)
+    print(f"FMU RAOs, {fit} fit ({model.n_r} radiation states): amplitudes within "
+          f"{worst['amplitude']:.2%}, phases {worst['phase']:.1e} rad, power "
+          f"{worst['power']:.2%}")
 
 
 def _slave(built, name="a"):

@@ -176,14 +176,18 @@ def test_fabric_damping_spares_the_wave_frequency_modes(model):
     assert np.all(np.linalg.eigvalsh(0.5 * (c_f + c_f.T)) > -1e-9 * np.abs(c_f).max())
 
 
-@pytest.mark.parametrize("name", CASES)
-def test_linearisation_with_fitted_memory_within_fit_error(name):
+@pytest.mark.parametrize("name, method", [(c, "common-pole") for c in CASES]
+                         + [pytest.param(c, "spectral-factor", marks=pytest.mark.slow)
+                            for c in CASES])
+def test_linearisation_with_fitted_memory_within_fit_error(name, method):
     """With A(w), B(w) of the fitted state space (what the time-domain model integrates),
     the linear response differs from bagwec.frequency.linear on the BEM data by no more than
     the fit's response targets (issue 13.2): 0.2 % of the peak for p1, p2, z_top, z_bottom,
     0.3 % for the power, over 20 periods in 0.8-2.5 s. Measured with the fit made on the
     responses: U 0.031-0.041 % / 0.052 %, M 0.058-0.112 % / 0.077 %, L 0.035-0.044 % /
-    0.038 %; with the fit judged on the kernel alone 0.37-0.60 % / 0.77-1.09 %, which fails."""
+    0.038 %; with the fit judged on the kernel alone 0.37-0.60 % / 0.77-1.09 %, which fails.
+    The spectral-factor fit (``[run] radiation_fit``, every retained entry within 5 %) in
+    the same model: see the figures in the README (Radiation)."""
 
     from bagwec.frequency import linear as frequency
     from bagwec.hydro import bem as hydro
@@ -192,7 +196,8 @@ def test_linearisation_with_fitted_memory_within_fit_error(name):
 
     database = reference_path(name)
     sc = load_case(name)
-    case = assemble(sc, database=database)
+    case = assemble(sc, database=database, radiation_method=method)
+    assert case.radiation_fit.report.method == method
     model = case.nonlinear
     ds = hydro.load_database(database)
     lin = frequency.linear_model(model.equilibrium, sc.case)
@@ -202,9 +207,14 @@ def test_linearisation_with_fitted_memory_within_fit_error(name):
     a, b = model.hydro.frequency_coefficients(omegas)
     x = coeffs.at(omegas)[2]
     mine = linearised_response(model, omegas, a, b, x, model.parameters(fabric_damping=0.0))
+    errors = {}
     for key, bound in (("p1", 2e-3), ("p2", 2e-3), ("power", 3e-3)):
-        assert np.max(np.abs(mine[key] - ref[key])) < bound * np.max(np.abs(ref[key])), key
+        errors[key] = np.max(np.abs(mine[key] - ref[key])) / np.max(np.abs(ref[key]))
+        assert errors[key] < bound, (key, errors)
     err = np.max(np.abs(mine["xi"] - ref["xi"]), axis=0) / np.max(np.abs(ref["xi"]), axis=0)
+    print(f"{name} {method}: {model.n_r} radiation states, p1 {errors['p1']:.3%}, p2 "
+          f"{errors['p2']:.3%}, power {errors['power']:.3%}, z_float {err[0]:.3%}, "
+          f"z_cylinder {err[1]:.3%}")
     assert np.all(err[:2] < 2e-3), err[:2]
 
 

@@ -111,6 +111,68 @@ def test_fit_recovers_a_known_factor_passive_and_symmetric():
     np.testing.assert_allclose(a_fit, a_fit.T)
 
 
+def test_froude_image_of_a_spectral_fit():
+    """`froude_scale_fit` of a realisation that is not the common-pole sections' (a x
+    S^-0.5, c x r S^2): K_p(i w / S^0.5) = r S^2.5 K_m(i w) to round-off, A_inf x r S^3,
+    and the scaled data and band with it."""
+    factor, a_inf, a, b = known_database()
+    band, rows = rows_for(a, b, a_inf)
+    ss = factor.kernel_state_space(a_inf, DOFS)
+    report = rad.FitReport(order=3, n_states=ss.n_states, max_rel_error=0.0,
+                           mean_rel_error=0.0, passivity_margin=0.0, stable=True,
+                           passivity_enforced=False, states_per_mode=3.0, subspace_rank=4,
+                           band=band, a_inf_correction=0.0, dofs=DOFS,
+                           method="spectral-factor")
+    fit = rad.RadiationFit(state_space=ss, report=report, omega=OMEGA, added_mass=a,
+                           damping=b, response=rows)
+    s, r = 20.0, 1.025
+    proto = rad.froude_scale_fit(fit, length_ratio=s, density_ratio=r)
+    w = np.array([0.5, 2.0, 7.0, 20.0])
+    k_m = ss.transfer(w)
+    k_p = proto.state_space.transfer(w / s**0.5)
+    np.testing.assert_allclose(k_p, r * s**2.5 * k_m, rtol=1e-12,
+                               atol=1e-12 * np.abs(r * s**2.5 * k_m).max())
+    np.testing.assert_allclose(proto.state_space.added_mass_inf, r * s**3 * a_inf, rtol=1e-14)
+    np.testing.assert_allclose(proto.omega, OMEGA / s**0.5, rtol=1e-14)
+    np.testing.assert_allclose(proto.damping, r * s**2.5 * b, rtol=1e-14)
+    assert proto.report.band == pytest.approx(tuple(x / s**0.5 for x in band))
+    assert proto.report.method == "spectral-factor"
+
+
+def _dataset(omega, a, b, attrs=None):
+    xr = pytest.importorskip("xarray")
+    dims = ("omega", "influenced_dof", "radiating_dof")
+    coords = {"omega": omega, "influenced_dof": list(DOFS), "radiating_dof": list(DOFS)}
+    return xr.Dataset({"added_mass": (dims, a), "radiation_damping": (dims, b)},
+                      coords=coords, attrs=attrs or {})
+
+
+def test_database_fit_of_a_froude_scaled_database_is_the_image_of_the_models():
+    """`spectral.fit_database` of a Froude-scaled database (S = 20, r = 1.025): fitted in
+    the model's units and scaled back, so its kernel is the exact image of the model's fit
+    (to 1e-9), and the method is named in the report."""
+    _, a_inf, a, b = known_database()
+    band, rows = rows_for(a, b, a_inf)
+    s, r = 20.0, 1.025
+    model = sp.fit_database(_dataset(OMEGA, a, b), response=rows, band=band)
+    scaled_rows = rad.ResponseWeights(omega=rows.omega / s**0.5,
+                                      left=rows.left / (r * s**2.5), right=rows.right,
+                                      dofs=DOFS)
+    proto = sp.fit_database(
+        _dataset(OMEGA / s**0.5, a * r * s**3, b * r * s**2.5,
+                 {"froude_length_ratio": s, "froude_density_ratio": r}),
+        response=scaled_rows, band=tuple(x / s**0.5 for x in band))
+    assert model.report.method == proto.report.method == "spectral-factor"
+    w = np.linspace(1.0, 20.0, 40)
+    k_m = model.state_space.transfer(w)
+    k_p = proto.state_space.transfer(w / s**0.5) / (r * s**2.5)
+    assert np.max(np.abs(k_p - k_m)) < 1e-9 * np.max(np.abs(k_m))
+    # the same inputs give the same fit object (kept in the process)
+    assert sp.fit_database(_dataset(OMEGA, a, b), response=rows, band=band) is model
+    with pytest.raises(ValueError, match="response = None"):
+        sp.fit_database(_dataset(OMEGA, a, b), response=None)
+
+
 def test_bad_input_raises():
     _, a_inf, a, b = known_database()
     band, rows = rows_for(a, b, a_inf)

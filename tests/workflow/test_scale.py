@@ -111,9 +111,13 @@ def test_scaled_database_is_cached_and_used(cache):
                                    atol=1e-12 * scale)
 
 
-def test_radiation_fit_is_the_froude_image_of_the_models(cache):
-    model = bagwec.assemble(SCENARIOS / "case_M.toml").radiation_fit
-    proto = bagwec.assemble(SCENARIOS / "prototype_M.toml").radiation_fit
+@pytest.mark.parametrize("method", ["common-pole",
+                                    pytest.param("spectral-factor", marks=pytest.mark.slow)])
+def test_radiation_fit_is_the_froude_image_of_the_models(cache, method):
+    model = bagwec.assemble(SCENARIOS / "case_M.toml", radiation_method=method).radiation_fit
+    proto = bagwec.assemble(SCENARIOS / "prototype_M.toml",
+                            radiation_method=method).radiation_fit
+    assert model.report.method == proto.report.method == method
     w = np.linspace(0.3, 14.0, 60)
     k_model = model.state_space.realised_transfer(w)
     k_proto = proto.state_space.realised_transfer(w / S**0.5) / (R * S**2.5)

@@ -8,10 +8,11 @@ fitted on the database's own basis modes, after dropping modes whose added-mass 
 negligible; ``--transform T.npy`` (array (n_basis, n_q)) fits it on model coordinates
 A_q = T^T A T.
 
-``--method spectral-factor`` refits the same data on the same response rows as K = Z + Z^T
+``--method spectral-factor`` fits the same data on the same response rows as K = Z + Z^T
 from a rank-one spectral factor (`bagwec.timedomain.spectral`): passive and symmetric by
-construction, every retained entry within 5 % of its own size. The default, common-pole, is
-the fit `simulate` and the FMU use.
+construction, every retained entry within 5 % of its own size. The default is the
+scenario's ``[run] radiation_fit`` (common-pole unless it says otherwise), the fit
+`simulate`, `run` and the FMU of that scenario use.
 
 The report judges every entry K_ij by its own size (the data's causal kernel, Ogilvie A_inf)
 and marks it retained (the 5 % goal applies) or left out with the reason: data not causal to
@@ -29,6 +30,7 @@ import numpy as np
 
 from bagwec.cli.common import plot_path, print_json
 from bagwec.config.paths import writable_file
+from bagwec.config.runspec import RADIATION_FITS
 from bagwec.timedomain.radiation import ENTRY_TOLERANCE
 
 __all__ = ["register", "fit_summary", "fit_scenario"]
@@ -81,11 +83,8 @@ def fit_summary(fit, linear=None) -> dict:
     return out
 
 
-METHODS = ("common-pole", "spectral-factor")
-
-
 def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error: float = 0.02,
-                 max_response_error: float = 1.5e-3, method: str = "common-pole"):
+                 max_response_error: float = 1.5e-3, method: str | None = None):
     """The radiation fit of a case's database and the case's linear model.
 
     Parameters
@@ -102,11 +101,11 @@ def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error:
         (``transform``) [-]; reported for the others.
     max_response_error : float
         Target of the response rows the case's fit is made on [-].
-    method : {"common-pole", "spectral-factor"}
-        The case's fit (common poles, passivity by cutting planes,
-        `bagwec.timedomain.radiation.fit_radiation`) or the spectral-factor fit of the same
-        data and rows, passive and symmetric by construction and judged entry by entry
-        (`bagwec.timedomain.spectral.spectral_factor_fit`); not with ``transform``.
+    method : {"common-pole", "spectral-factor"}, optional
+        The radiation fit: common poles (`bagwec.timedomain.radiation.fit_database`) with
+        passivity by cutting planes, or the spectral factor, passive and symmetric by
+        construction and judged entry by entry (`bagwec.timedomain.spectral`; not with
+        ``transform``). Default: the scenario's ``[run] radiation_fit``.
 
     Returns
     -------
@@ -117,18 +116,14 @@ def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error:
     """
     from bagwec.workflow.case import assemble
 
-    if method not in METHODS:
-        raise ValueError(f"method = {method!r}: must be one of {', '.join(METHODS)}")
+    if method is not None and method not in RADIATION_FITS:
+        raise ValueError(f"method = {method!r}: must be one of {', '.join(RADIATION_FITS)}")
     if method == "spectral-factor" and transform is not None:
         raise ValueError("method = 'spectral-factor' is fitted on the case's response rows, "
                          "which are on the basis modes: not with a transform")
     case = assemble(scenario_path, hydro="bem", database=database,
-                    max_rel_error=max_rel_error, max_response_error=max_response_error)
-    if method == "spectral-factor":
-        from bagwec.timedomain.spectral import spectral_factor_fit
-
-        return spectral_factor_fit(case.radiation_fit,
-                                   max_response_error=max_response_error), case.linear
+                    max_rel_error=max_rel_error, max_response_error=max_response_error,
+                    radiation_method=method)
     if transform is None:
         return case.radiation_fit, case.linear
     from bagwec.timedomain.radiation import fit_database
@@ -157,12 +152,13 @@ def _run(args) -> int:
         from bagwec.plotting.radiation import plot_fit
 
         written = plot_fit(fit, plot)
-    summary = {"method": args.method, **fit_summary(fit, linear)}
+    summary = fit_summary(fit, linear)
+    method = fit.report.method
     if args.json:
         print_json(summary)
         return 0
     r = fit.report
-    print(f"{args.method} fit, {len(summary['dofs'])} modes: order {r.order}, {r.n_states} states "
+    print(f"{method} fit, {len(summary['dofs'])} modes: order {r.order}, {r.n_states} states "
           f"(subspace rank {r.subspace_rank}), max rel error {r.max_rel_error:.4f}, mean "
           f"{r.mean_rel_error:.4f} over {r.band[0]:.3f}-{r.band[1]:.3f} rad/s, passivity margin "
           f"{r.passivity_margin:.3g}, stable {r.stable}")
@@ -223,12 +219,11 @@ def register(subparsers) -> None:
                    help="kernel error target (Frobenius) over periods 0.6-4 s of the fit on "
                    "the kernel alone, i.e. with --transform (default 0.02; otherwise only "
                    "reported)")
-    p.add_argument("--method", choices=METHODS, default="common-pole",
-                   help="common-pole: the case's fit (common poles, passivity by cutting "
-                   "planes; what simulate and the FMU use); spectral-factor: K = Z + Z^T "
-                   "from a rank-one spectral factor, passive and symmetric by construction, "
-                   "every retained entry fitted to 5 %% of its own size (default "
-                   "common-pole)")
+    p.add_argument("--method", choices=RADIATION_FITS, default=None,
+                   help="common-pole: common poles, passivity by cutting planes; "
+                   "spectral-factor: K = Z + Z^T from a rank-one spectral factor, passive and "
+                   "symmetric by construction, every retained entry fitted to 5 %% of its own "
+                   "size (default: the scenario's [run] radiation_fit, itself common-pole)")
     p.add_argument("--max-response-error", type=float, default=1.5e-3,
                    help="target of the response rows the fit is made on: the first-order "
                    "change of each output relative to its peak (default 0.0015)")

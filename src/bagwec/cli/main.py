@@ -74,6 +74,7 @@ STAGES = (
     ("bagwec.frequency", "linear model"),
     ("bagwec.timedomain.radiation", "radiation fit"),
     ("bagwec.timedomain.vectorfit", "radiation fit"),
+    ("bagwec.timedomain.spectral", "radiation fit"),
     ("bagwec.timedomain.integrate", "time domain"),
     ("bagwec.timedomain.codegen", "time domain (compiled)"),
     ("bagwec.timedomain.waves", "time domain"),

@@ -34,6 +34,8 @@ the values written in its file are taken as they are, at full scale.
     hydro = "bem"           # "bem" (database + fit) or "strip" (no BEM; development only)
     database = "path.nc"    # BEM database (relative to the scenario file); default: the
                             # committed reference database of the case, else the cache
+    radiation_fit = "common-pole"   # or "spectral-factor" (bagwec.timedomain.spectral:
+                            # every retained entry of K within 5 %; more states)
     rtol = 1e-6             # CVODES tolerances
     atol = 1e-9
     fmu_step_s = 0.01       # largest Co-Simulation step of the FMU [s] (ETD2RK; 0.025 s:
@@ -58,7 +60,7 @@ from bagwec.config.scenario import ScenarioError
 
 __all__ = ["SeaState", "RunSettings", "SEA_KEYS", "RUN_KEYS", "sea_states", "run_settings",
            "SEA_DEFAULTS", "DEFAULT_SEA", "SIMULATE_KEYS", "MAX_SAMPLES", "check_simulation",
-           "froude_spec", "froude_default"]
+           "froude_spec", "froude_default", "RADIATION_FITS"]
 
 SEA_KINDS = ("jonswap", "regular", "calm")
 #: key -> (kind, lower, upper, unit, meaning); lower/upper are inclusive bounds
@@ -82,6 +84,8 @@ RUN_KEYS = {
     "fmu": ("bool", None, None, "", "export and run the FMU"),
     "hydro": ("str", None, None, "", 'hydrodynamics: "bem" or "strip"'),
     "database": ("str", None, None, "", "BEM database file"),
+    "radiation_fit": ("str", None, None, "",
+                      'radiation fit: "common-pole" or "spectral-factor"'),
     "rtol": ("real", 1e-12, 1e-2, "", "CVODES relative tolerance"),
     "atol": ("real", 1e-14, 1e-2, "", "CVODES absolute tolerance"),
     "fmu_step_s": ("real", 1e-5, 0.1, "s", "largest Co-Simulation step of the FMU"),
@@ -94,6 +98,8 @@ RUN_KEYS = {
     "tol_fmu": ("real", 1e-6, 1.0, "", "FMU vs nonlinear tolerance"),
 }
 HYDRO_KINDS = ("bem", "strip")
+#: Radiation fits of a case (`bagwec.timedomain.radiation.fit_database`, ``method``).
+RADIATION_FITS = ("common-pole", "spectral-factor")
 #: The numbers of one time-domain run (``bagwec simulate``, `bagwec.workflow.simulate`):
 #: key -> the spec of `RUN_KEYS` (kind, lower, upper, unit, meaning), inclusive bounds.
 SIMULATE_KEYS = {
@@ -192,6 +198,7 @@ class RunSettings:
     fmu: bool = True
     hydro: str = "bem"
     database: str | None = None
+    radiation_fit: str = "common-pole"
     rtol: float = 1e-6
     atol: float = 1e-9
     fmu_step: float = 0.01
@@ -381,6 +388,9 @@ def run_settings(scenario) -> RunSettings:
     if values.get("hydro", "bem") not in HYDRO_KINDS:
         raise ScenarioError(f"{where}.hydro = {values['hydro']!r}: must be one of "
                             f"{', '.join(HYDRO_KINDS)}")
+    if values.get("radiation_fit", RADIATION_FITS[0]) not in RADIATION_FITS:
+        raise ScenarioError(f"{where}.radiation_fit = {values['radiation_fit']!r}: must be one "
+                            f"of {', '.join(RADIATION_FITS)}")
     settings = RunSettings(**values)
     steps = settings.window / settings.dt
     if abs(steps - round(steps)) > 1e-9 * steps:

@@ -501,6 +501,9 @@ class FitReport:
         With `ResponseWeights`: the largest first-order change of any output row (relative
         to its peak; power rows scaled so 2/3 of the value is 0.2 %) over the rows'
         frequencies [-]; None for a fit made on the kernel alone.
+    method : str
+        "common-pole" (`fit_radiation`) or "spectral-factor" (`bagwec.timedomain.spectral`;
+        ``order`` is then its number of sections, 4 states each).
     """
 
     order: int
@@ -516,6 +519,7 @@ class FitReport:
     a_inf_correction: float
     dofs: tuple = ()
     response_error: float | None = None
+    method: str = "common-pole"
 
     def as_dict(self) -> dict:
         """Plain types for JSON."""
@@ -525,7 +529,7 @@ class FitReport:
                 "passivity_enforced": self.passivity_enforced,
                 "states_per_mode": self.states_per_mode, "subspace_rank": self.subspace_rank,
                 "band_rad_s": list(self.band), "a_inf_correction": self.a_inf_correction,
-                "response_error": self.response_error}
+                "response_error": self.response_error, "method": self.method}
 
 
 @dataclass(frozen=True)
@@ -1029,7 +1033,8 @@ def froude_scale_fit(fit: RadiationFit, *, length_ratio: float,
     frequency), Gamma_k x r S^2, M_k (dc) x r S^2.5, A_inf x r S^3. In the realisation
     (x1' = x2, x2' = -beta x1 - alpha x2 + V^T q', mu = V (beta M x1 + Gamma x2)) the
     -beta and -alpha blocks of ``a`` take those factors, ``b`` is unchanged and the x1 and
-    x2 columns of ``c`` take r S^1.5 and r S^2.
+    x2 columns of ``c`` take r S^1.5 and r S^2. Any other realisation (the spectral
+    factor's): a x S^-0.5, b unchanged, c x r S^2.
 
     Parameters
     ----------
@@ -1040,6 +1045,18 @@ def froude_scale_fit(fit: RadiationFit, *, length_ratio: float,
     """
     s, r = float(length_ratio), float(density_ratio)
     ss = fit.state_space
+    report = replace(fit.report, band=tuple(float(w) / s**0.5 for w in fit.report.band))
+    if not isinstance(ss, RadiationStateSpace):
+        # any realisation: K_p(s / S^0.5) = c_p (s/S^0.5 - a/S^0.5)^-1 b_p = r S^2.5 K_m(s)
+        # with a_p = a / S^0.5, b_p = b, c_p = r S^2 c
+        scaled = StateSpace(a=np.asarray(ss.a, dtype=float) / s**0.5,
+                            b=np.array(ss.b, dtype=float),
+                            c=np.asarray(ss.c, dtype=float) * r * s**2,
+                            added_mass_inf=np.asarray(ss.added_mass_inf) * r * s**3,
+                            dofs=ss.dofs)
+        return replace(fit, state_space=scaled, report=report, omega=fit.omega / s**0.5,
+                       added_mass=fit.added_mass * r * s**3,
+                       damping=fit.damping * r * s**2.5)
     a, c = np.array(ss.a, dtype=float), np.array(ss.c, dtype=float)
     rank = fit.report.subspace_rank
     for k in range(ss.alpha.size):
@@ -1054,6 +1071,5 @@ def froude_scale_fit(fit: RadiationFit, *, length_ratio: float,
                                  alpha=ss.alpha / s**0.5, beta=ss.beta / s,
                                  gamma=ss.gamma * r * s**2, dc=ss.dc * r * s**2.5,
                                  dofs=ss.dofs)
-    report = replace(fit.report, band=tuple(float(w) / s**0.5 for w in fit.report.band))
     return RadiationFit(state_space=scaled, report=report, omega=fit.omega / s**0.5,
                         added_mass=fit.added_mass * r * s**3, damping=fit.damping * r * s**2.5)

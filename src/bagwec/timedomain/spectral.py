@@ -50,6 +50,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.linalg import null_space, solve_continuous_lyapunov
 
+from bagwec.timedomain import radiation
 from bagwec.timedomain import vectorfit as vf
 from bagwec.timedomain.radiation import (
     ENTRY_TOLERANCE,
@@ -59,13 +60,14 @@ from bagwec.timedomain.radiation import (
     added_mass_from_impulse_response,
     causality_deviation,
     damping_from_impulse_response,
+    froude_scale_fit,
     impulse_response,
     judge_entries,
     passivity_check,
     relative_error,
 )
 
-__all__ = ["SpectralFactor", "fit_spectral_factor", "spectral_factor_fit"]
+__all__ = ["SpectralFactor", "fit_spectral_factor", "spectral_factor_fit", "fit_database"]
 
 #: Weight of an entry left out of the judgement, relative to a retained one: it keeps them
 #: bounded (a left-out entry still enters the model) without letting them steer the fit.
@@ -363,6 +365,52 @@ def spectral_factor_fit(fit: RadiationFit, *, max_sections: int = 10, min_sectio
     return replace(cand, report=_report(cand, factor, rows))
 
 
+def fit_database(ds, *, response, max_response_error: float = 1.5e-3, cache: bool = True,
+                 **kwargs) -> RadiationFit:
+    """The spectral-factor fit of a database: `spectral_factor_fit` of the common-pole fit
+    `bagwec.timedomain.radiation.fit_database` makes of it (its modes, data, rows, band).
+
+    A Froude-scaled database (its attributes ``froude_length_ratio`` S and
+    ``froude_density_ratio`` r) is fitted in the model's units and the fit scaled back
+    (`froude_scale_fit`, exact), as the common-pole fit is: the prototype's time-domain model
+    is then the Froude image of the model's. Fits are kept in this process, one per
+    common-pole fit (``cache=False``: fit again, e.g. to time it). ``kwargs`` go to
+    `radiation.fit_database` (not ``transform``: the rows are on the basis modes).
+    """
+    if response is None:
+        raise ValueError("spectral-factor fit: response = None: it is fitted on the response "
+                         "rows (`ResponseWeights`)")
+    if kwargs.get("transform") is not None:
+        raise ValueError("spectral-factor fit: the response rows are on the basis modes: "
+                         "not with a transform")
+    common = radiation.fit_database(ds, response=response, cache=cache,
+                                    max_response_error=max_response_error, **kwargs)
+    held = _FITS.get(id(common))
+    if cache and held is not None and held[0] is common:
+        return held[1]
+    s_len = float(ds.attrs.get("froude_length_ratio", 1.0))
+    r_rho = float(ds.attrs.get("froude_density_ratio", 1.0))
+    if s_len != 1.0 or r_rho != 1.0:
+        model = replace(froude_scale_fit(common, length_ratio=1.0 / s_len,
+                                         density_ratio=1.0 / r_rho),
+                        response=common.response.froude_to_model(s_len, r_rho))
+        fit = spectral_factor_fit(model, max_response_error=max_response_error)
+        fit = replace(froude_scale_fit(fit, length_ratio=s_len, density_ratio=r_rho),
+                      response=common.response)
+    else:
+        fit = spectral_factor_fit(common, max_response_error=max_response_error)
+    if len(_FITS) >= 32:
+        _FITS.pop(next(iter(_FITS)))
+    _FITS[id(common)] = (common, fit)
+    return fit
+
+
+#: id(common-pole fit) -> (that fit, its spectral-factor fit): the common-pole fits are
+#: themselves kept by a hash of their inputs (`radiation.fit_database`), so the same inputs
+#: give the same object and find its spectral fit here.
+_FITS: dict = {}
+
+
 def _row_error(fit: RadiationFit) -> float:
     rw = fit.response
     idx = np.searchsorted(fit.omega, np.asarray(rw.omega) * (1 - 1e-9))
@@ -394,4 +442,4 @@ def _report(fit: RadiationFit, factor: SpectralFactor, rows: float) -> FitReport
                      states_per_mode=ss.n_states / max(n, 1), subspace_rank=n,
                      band=(lo, hi),
                      a_inf_correction=float(np.linalg.norm(a_inf - c) / np.linalg.norm(c)),
-                     dofs=tuple(ss.dofs), response_error=rows)
+                     dofs=tuple(ss.dofs), response_error=rows, method="spectral-factor")

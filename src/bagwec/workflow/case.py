@@ -132,6 +132,9 @@ class CaseAssembly:
     max_response_error : float
         Target of the radiation fit's response rows (`response_weights`: the first-order
         change of each output relative to its peak) [-].
+    radiation_method : str
+        The radiation fit, "common-pole" or "spectral-factor"
+        (`bagwec.timedomain.radiation.fit_database`; the scenario's ``[run] radiation_fit``).
     pto_law : str or None
         "linear" or "quadratic" (None: the device's).
     pto_quadratic : float
@@ -145,6 +148,7 @@ class CaseAssembly:
     database_file: Path | None = None
     max_rel_error: float = 0.02
     max_response_error: float = 1.5e-3
+    radiation_method: str = "common-pole"
     pto_law: str | None = None
     pto_quadratic: float = 0.0
     progress: bool = False
@@ -167,6 +171,11 @@ class CaseAssembly:
         if not 0 < self.max_response_error < 1:
             raise ValueError(f"max_response_error = {self.max_response_error!r}: must be in "
                              "(0, 1)")
+        from bagwec.config.runspec import RADIATION_FITS
+
+        if self.radiation_method not in RADIATION_FITS:
+            raise ValueError(f"radiation_method = {self.radiation_method!r}: must be one of "
+                             f"{', '.join(RADIATION_FITS)}")
 
     # --- identity ----------------------------------------------------------------------
     @property
@@ -282,9 +291,19 @@ class CaseAssembly:
                                    density_ratio=scenario.device.water.rho
                                    / scenario.model.device.water.rho)
             return replace(fit, dropped=model.dropped, response=self.response_weights)
-        return fit_database(self.database.dataset, max_rel_error=self.max_rel_error,
-                            response=self.response_weights,
-                            max_response_error=self.max_response_error)
+        if self.radiation_method == "common-pole":
+            return fit_database(self.database.dataset, max_rel_error=self.max_rel_error,
+                                response=self.response_weights,
+                                max_response_error=self.max_response_error)
+        if self.response_weights is None:
+            raise ValueError(f"radiation_fit = {self.radiation_method!r}: case {self.name} has "
+                             "no linear model to take response rows from (the spectral-factor "
+                             "fit is made on them); use common-pole")
+        from bagwec.timedomain import spectral
+
+        return spectral.fit_database(self.database.dataset, max_rel_error=self.max_rel_error,
+                                     response=self.response_weights,
+                                     max_response_error=self.max_response_error)
 
     @functools.cached_property
     def _model_assembly(self) -> CaseAssembly:
@@ -293,6 +312,7 @@ class CaseAssembly:
                             database_file=self.database.scaled_from.path,
                             max_rel_error=self.max_rel_error,
                             max_response_error=self.max_response_error,
+                            radiation_method=self.radiation_method,
                             progress=self.progress)
 
     @functools.cached_property
@@ -378,7 +398,7 @@ def settings_database(scenario: Scenario, settings) -> Path | None:
 
 def assemble(scenario, *, hydro: str | None = None, database=None,
              max_rel_error: float = 0.02, max_response_error: float = 1.5e-3,
-             pto_law: str | None = None,
+             radiation_method: str | None = None, pto_law: str | None = None,
              pto_quadratic: float = 0.0, progress: bool = False) -> CaseAssembly:
     """The case of a scenario, every stage computed on first use (`CaseAssembly`).
 
@@ -393,6 +413,8 @@ def assemble(scenario, *, hydro: str | None = None, database=None,
         scenario file), else the cache / the reference databases / the BEM.
     max_rel_error, max_response_error : float
         Targets of the radiation fit (`CaseAssembly`) [-].
+    radiation_method : {"common-pole", "spectral-factor"}, optional
+        The radiation fit; default the scenario's ``[run] radiation_fit`` ("common-pole").
     pto_law, pto_quadratic
         PTO law of the nonlinear model (`bagwec.timedomain.model.build_model`).
     progress : bool
@@ -410,5 +432,7 @@ def assemble(scenario, *, hydro: str | None = None, database=None,
     return CaseAssembly(scenario=scenario, hydro=hydro,
                         database_file=None if database is None else Path(database),
                         max_rel_error=max_rel_error, max_response_error=max_response_error,
+                        radiation_method=(settings.radiation_fit if radiation_method is None
+                                          else radiation_method),
                         pto_law=pto_law,
                         pto_quadratic=pto_quadratic, progress=progress)

@@ -71,7 +71,8 @@ def _model_lines(outcome) -> list[str]:
              f"- hydrodynamics: {outcome.database_source}"]
     if outcome.fit is not None:
         r = outcome.fit.report
-        lines.append(f"- radiation fit: {r.n_states} states (order {r.order}, subspace rank "
+        lines.append(f"- radiation fit ({r.method}): {r.n_states} states (order {r.order}, "
+                     f"subspace rank "
                      f"{r.subspace_rank}), max relative error {r.max_rel_error:.3g} over "
                      f"{r.band[0]:.3g}-{r.band[1]:.3g} rad/s, stable {r.stable}, passivity "
                      f"margin {r.passivity_margin:.2g}"
