@@ -143,6 +143,12 @@ def _continue(omega, a, b, c, extend):
             np.concatenate([np.zeros(omega.size, bool), np.ones(wx.size, bool)]))
 
 
+def _weighted_gram(w2, x, y):
+    """Re sum_w w2[w, e] conj(x[w, e, a]) y[w, e, b], shape (e, a, b), as batched matmuls."""
+    xt = np.conj(x).transpose(1, 2, 0) * w2.T[:, None, :]
+    return np.real(xt @ y.transpose(1, 0, 2))
+
+
 def _entry_normal_equations(u, r_e, w_e, omega, ii, jj, n):
     """J^T J and J^T r of the entry residuals r_e = w_e (y_i^T M y_j + i w A_inf,e - data).
 
@@ -160,11 +166,11 @@ def _entry_normal_equations(u, r_e, w_e, omega, ii, jj, n):
     s = 1j * omega[:, None]                                # d/dA_inf of K
     h = np.zeros((n, n, nr, nr))
     # d/dy_i: two w_e u_j ; d/dy_j (i != j): w_e u_i
-    g_ii = np.real(np.einsum("we,wea,web->eab", w2, np.conj(uj), uj)) * (two**2)[:, None, None]
+    g_ii = _weighted_gram(w2, uj, uj) * (two**2)[:, None, None]
     np.add.at(h, (ii, ii), g_ii)
-    g_jj = np.real(np.einsum("we,wea,web->eab", w2[:, off], np.conj(ui[:, off]), ui[:, off]))
+    g_jj = _weighted_gram(w2[:, off], ui[:, off], ui[:, off])
     np.add.at(h, (jj[off], jj[off]), g_jj)
-    g_ij = np.real(np.einsum("we,wea,web->eab", w2[:, off], np.conj(uj[:, off]), ui[:, off]))
+    g_ij = _weighted_gram(w2[:, off], uj[:, off], ui[:, off])
     np.add.at(h, (ii[off], jj[off]), g_ij)
     np.add.at(h, (jj[off], ii[off]), np.swapaxes(g_ij, 1, 2))
     jtj = np.zeros((n_c + n_e, n_c + n_e))
@@ -280,12 +286,18 @@ def fit_spectral_factor(omega, added_mass, damping, *, band, response, n_section
         raise ValueError(f"n_sections = {n_sections}: must be an integer >= 1")
     if not (np.isfinite(extend) and extend >= 1.0):
         raise ValueError(f"extend = {extend}: must be >= 1 (1: no continuation)")
+    prepared = _prepare(omega, added_mass, damping, band, response, extend, outside_weight)
+    return _fit_prepared(prepared, int(n_sections), max_response_error, n_iter)
+
+
+def _prepare(omega, added_mass, damping, band, response, extend, outside_weight) -> dict:
+    """What every order of `fit_spectral_factor` shares: the judgement, the continued data,
+    the weights and the lead row."""
     omega = np.asarray(omega, dtype=float)
     a = np.asarray(added_mass, dtype=float)
     b = np.asarray(damping, dtype=float)
     judgement, size, c = judge_entries(omega, a, b, band, response)
     retained = judgement.retained
-    idx = np.searchsorted(omega, np.asarray(response.omega) * (1 - 1e-9))
     om_x, a_x, b_x, beyond = _continue(omega, a, b, c, extend)
     in_band = (om_x >= band[0] * (1 - 1e-9)) & (om_x <= band[1] * (1 + 1e-9)) & ~beyond
     wt = np.where(in_band, 1.0, outside_weight)
@@ -296,7 +308,19 @@ def fit_spectral_factor(omega, added_mass, damping, *, band, response, n_section
     lead = int(np.argmax(np.max(judgement.whole, axis=1)))
     cols = np.nonzero(retained[lead])[0]
     row = k_c[:, lead, cols] / np.where(size[lead, cols] > 0, size[lead, cols], 1.0)
-    poles = vf.identify_poles(om_x, row, wt, int(n_sections), fit_e=False)
+    return {"judgement": judgement, "c": c, "om_x": om_x, "a_x": a_x, "b_x": b_x, "wt": wt,
+            "we": we, "k_c": k_c, "lead": lead, "row": row, "response": response,
+            "idx": np.searchsorted(omega, np.asarray(response.omega) * (1 - 1e-9))}
+
+
+def _fit_prepared(prepared: dict, n_sections: int, max_response_error: float, n_iter: int):
+    """`fit_spectral_factor` of one order on `_prepare`'s data."""
+    judgement, c, lead = prepared["judgement"], prepared["c"], prepared["lead"]
+    om_x, a_x, b_x, wt = prepared["om_x"], prepared["a_x"], prepared["b_x"], prepared["wt"]
+    we, k_c, response, idx = (prepared["we"], prepared["k_c"], prepared["response"],
+                              prepared["idx"])
+    retained = judgement.retained
+    poles = vf.identify_poles(om_x, prepared["row"], wt, n_sections, fit_e=False)
     alpha, beta = vf.poles_to_sections(poles)
     a_g, b_g = _sections_matrix(alpha, beta)
     gram = solve_continuous_lyapunov(a_g, -np.outer(b_g, b_g))
@@ -326,7 +350,8 @@ def fit_spectral_factor(omega, added_mass, damping, *, band, response, n_section
 
 def spectral_factor_fit(fit: RadiationFit, *, max_sections: int = 10, min_sections: int = 4,
                         max_response_error: float | None = None,
-                        tolerance: float = ENTRY_TOLERANCE, **kwargs) -> RadiationFit:
+                        tolerance: float = ENTRY_TOLERANCE, extend: float = 2.0,
+                        outside_weight: float = 0.3, n_iter: int = 60) -> RadiationFit:
     """The spectral-factor fit of the data and rows of ``fit``, order chosen automatically.
 
     Orders ``min_sections``, ... ``max_sections`` are tried; the first whose retained
@@ -342,13 +367,15 @@ def spectral_factor_fit(fit: RadiationFit, *, max_sections: int = 10, min_sectio
     if not (1 <= int(min_sections) <= int(max_sections)):
         raise ValueError(f"min_sections = {min_sections}, max_sections = {max_sections}: "
                          "need 1 <= min_sections <= max_sections")
+    if not (np.isfinite(extend) and extend >= 1.0):
+        raise ValueError(f"extend = {extend}: must be >= 1 (1: no continuation)")
     target = 1.5e-3 if max_response_error is None else float(max_response_error)
     dofs = tuple(fit.state_space.dofs)
+    prepared = _prepare(fit.omega, fit.added_mass, fit.damping, fit.report.band, fit.response,
+                        extend, outside_weight)
     best = None
     for m in range(int(min_sections), int(max_sections) + 1):
-        factor, a_inf, _ = fit_spectral_factor(
-            fit.omega, fit.added_mass, fit.damping, band=fit.report.band,
-            response=fit.response, n_sections=m, max_response_error=target, **kwargs)
+        factor, a_inf, _ = _fit_prepared(prepared, m, target, n_iter)
         ss = factor.kernel_state_space(a_inf, dofs)
         cand = RadiationFit(state_space=ss, report=fit.report, omega=fit.omega,
                             added_mass=fit.added_mass, damping=fit.damping,
