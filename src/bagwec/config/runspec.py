@@ -35,7 +35,7 @@ the values written in its file are taken as they are, at full scale.
     database = "path.nc"    # BEM database (relative to the scenario file); default: the
                             # committed reference database of the case, else the cache
     radiation_fit = "common-pole"   # or "spectral-factor" (bagwec.timedomain.spectral:
-                            # every retained entry of K within 5 %; more states)
+                            # every retained entry of K within 5 %; a slower fit)
     rtol = 1e-6             # CVODES tolerances
     atol = 1e-9
     fmu_step_s = 0.01       # largest Co-Simulation step of the FMU [s] (ETD2RK; 0.025 s:
@@ -98,7 +98,8 @@ RUN_KEYS = {
     "tol_fmu": ("real", 1e-6, 1.0, "", "FMU vs nonlinear tolerance"),
 }
 HYDRO_KINDS = ("bem", "strip")
-#: Radiation fits of a case (`bagwec.timedomain.radiation.fit_database`, ``method``).
+#: Radiation fits of a case: `bagwec.timedomain.radiation.fit_database` (common poles) and
+#: `bagwec.timedomain.spectral.fit_database` (the spectral factor).
 RADIATION_FITS = ("common-pole", "spectral-factor")
 #: The numbers of one time-domain run (``bagwec simulate``, `bagwec.workflow.simulate`):
 #: key -> the spec of `RUN_KEYS` (kind, lower, upper, unit, meaning), inclusive bounds.

@@ -133,8 +133,9 @@ class CaseAssembly:
         Target of the radiation fit's response rows (`response_weights`: the first-order
         change of each output relative to its peak) [-].
     radiation_method : str
-        The radiation fit, "common-pole" or "spectral-factor"
-        (`bagwec.timedomain.radiation.fit_database`; the scenario's ``[run] radiation_fit``).
+        The radiation fit, "common-pole" (`bagwec.timedomain.radiation.fit_database`) or
+        "spectral-factor" (`bagwec.timedomain.spectral.fit_database`); the scenario's
+        ``[run] radiation_fit``.
     pto_law : str or None
         "linear" or "quadratic" (None: the device's).
     pto_quadratic : float
