@@ -111,6 +111,24 @@ def test_fit_recovers_a_known_factor_passive_and_symmetric():
     np.testing.assert_allclose(a_fit, a_fit.T)
 
 
+def test_fit_does_not_depend_on_the_blas_thread_count():
+    """The same data give the same fit bit for bit whatever the caller's BLAS threads: a
+    resumed power matrix (one thread per worker) must equal its first run. Before the fit
+    set its own thread count, two threads gave a different C in the last bits."""
+    from threadpoolctl import threadpool_limits
+
+    _, a_inf, a, b = known_database()
+    band, rows = rows_for(a, b, a_inf)
+    fits = []
+    for threads in (1, 2):
+        with threadpool_limits(threads):
+            factor, a_fit, _ = sp.fit_spectral_factor(OMEGA, a, b, band=band, response=rows,
+                                                      n_sections=3)
+        fits.append((factor.c, factor.a, a_fit))
+    for one, two in zip(*fits):
+        assert np.array_equal(one, two)
+
+
 def test_froude_image_of_a_spectral_fit():
     """`froude_scale_fit` of a realisation that is not the common-pole sections' (a x
     S^-0.5, c x r S^2): K_p(i w / S^0.5) = r S^2.5 K_m(i w) to round-off, A_inf x r S^3,

@@ -49,6 +49,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.linalg import null_space, solve_continuous_lyapunov
+from threadpoolctl import threadpool_limits
 
 from bagwec.timedomain import radiation
 from bagwec.timedomain import vectorfit as vf
@@ -286,8 +287,10 @@ def fit_spectral_factor(omega, added_mass, damping, *, band, response, n_section
         raise ValueError(f"n_sections = {n_sections}: must be an integer >= 1")
     if not (np.isfinite(extend) and extend >= 1.0):
         raise ValueError(f"extend = {extend}: must be >= 1 (1: no continuation)")
-    prepared = _prepare(omega, added_mass, damping, band, response, extend, outside_weight)
-    return _fit_prepared(prepared, int(n_sections), max_response_error, n_iter)
+    with threadpool_limits(1):  # bit-reproducible: see `spectral_factor_fit`
+        prepared = _prepare(omega, added_mass, damping, band, response, extend,
+                            outside_weight)
+        return _fit_prepared(prepared, int(n_sections), max_response_error, n_iter)
 
 
 def _prepare(omega, added_mass, damping, band, response, extend, outside_weight) -> dict:
@@ -371,25 +374,29 @@ def spectral_factor_fit(fit: RadiationFit, *, max_sections: int = 10, min_sectio
         raise ValueError(f"extend = {extend}: must be >= 1 (1: no continuation)")
     target = 1.5e-3 if max_response_error is None else float(max_response_error)
     dofs = tuple(fit.state_space.dofs)
-    prepared = _prepare(fit.omega, fit.added_mass, fit.damping, fit.report.band, fit.response,
-                        extend, outside_weight)
-    best = None
-    for m in range(int(min_sections), int(max_sections) + 1):
-        factor, a_inf, _ = _fit_prepared(prepared, m, target, n_iter)
-        ss = factor.kernel_state_space(a_inf, dofs)
-        cand = RadiationFit(state_space=ss, report=fit.report, omega=fit.omega,
-                            added_mass=fit.added_mass, damping=fit.damping,
-                            dropped=fit.dropped, response=fit.response)
-        judged = cand.entry_errors()
-        worst = float(np.max(judged["error"][judged["retained"]], initial=0.0))
-        rows = _row_error(cand)
-        score = (worst > tolerance or rows > target, worst)
-        if best is None or score < best[0]:
-            best = (score, cand, factor, rows, worst)
-        if not score[0]:
-            break
-    _, cand, factor, rows, _ = best
-    return replace(cand, report=_report(cand, factor, rows))
+    # One BLAS thread: the Levenberg-Marquardt path amplifies the last bit of a threaded
+    # product's reduction order (measured on case M: rows 6.2224679e-4 with 1 thread and
+    # 6.2224680e-4 with 2), so a fit must not depend on the caller's thread count.
+    with threadpool_limits(1):
+        prepared = _prepare(fit.omega, fit.added_mass, fit.damping, fit.report.band,
+                            fit.response, extend, outside_weight)
+        best = None
+        for m in range(int(min_sections), int(max_sections) + 1):
+            factor, a_inf, _ = _fit_prepared(prepared, m, target, n_iter)
+            ss = factor.kernel_state_space(a_inf, dofs)
+            cand = RadiationFit(state_space=ss, report=fit.report, omega=fit.omega,
+                                added_mass=fit.added_mass, damping=fit.damping,
+                                dropped=fit.dropped, response=fit.response)
+            judged = cand.entry_errors()
+            worst = float(np.max(judged["error"][judged["retained"]], initial=0.0))
+            rows = _row_error(cand)
+            score = (worst > tolerance or rows > target, worst)
+            if best is None or score < best[0]:
+                best = (score, cand, factor, rows, worst)
+            if not score[0]:
+                break
+        _, cand, factor, rows, _ = best
+        return replace(cand, report=_report(cand, factor, rows))
 
 
 def fit_database(ds, *, response, max_response_error: float = 1.5e-3, cache: bool = True,
