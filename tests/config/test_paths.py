@@ -24,7 +24,8 @@ def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
     monkeypatch.setenv("BAGWEC_CACHE_DIR", str(tmp_path))
     assert [cache_dir(kind) for kind in CACHE_KINDS] == [tmp_path / "hydro",
                                                          tmp_path / "codegen",
-                                                         tmp_path / "capytaine"]
+                                                         tmp_path / "capytaine",
+                                                         tmp_path / "radiation"]
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
     for unset in (True, False):  # unset, or set but empty: the home default
         if unset:
@@ -36,7 +37,7 @@ def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
 
 def test_cache_dir_rejects_an_unknown_kind():
     with pytest.raises(ValueError,
-                       match=r"kind = 'fmu': must be one of hydro, codegen, capytaine"):
+                       match=r"kind = 'fmu': must be one of hydro, codegen, capytaine, radiation"):
         cache_dir("fmu")
 
 

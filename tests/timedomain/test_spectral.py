@@ -191,6 +191,42 @@ def test_database_fit_of_a_froude_scaled_database_is_the_image_of_the_models():
         sp.fit_database(_dataset(OMEGA, a, b), response=None)
 
 
+def test_database_fits_are_kept_on_disk(monkeypatch, tmp_path):
+    """`spectral.fit_database` writes its fit to cache_dir("radiation"); another process
+    (here: the in-process memo emptied) reads the same fit bit for bit, report included;
+    a corrupt file is fitted again and replaced; other rows are another file."""
+    monkeypatch.setenv("BAGWEC_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(sp, "_FITS", {})
+    _, a_inf, a, b = known_database()
+    band, rows = rows_for(a, b, a_inf)
+    ds = _dataset(OMEGA, a, b)
+    first = sp.fit_database(ds, response=rows, band=band)
+    files = list((tmp_path / "radiation").glob("spectral_*.npz"))
+    assert len(files) == 1
+    monkeypatch.setattr(sp, "_FITS", {})
+    calls = []
+    real = sp.spectral_factor_fit
+    monkeypatch.setattr(sp, "spectral_factor_fit", lambda *x, **k: calls.append(1) or real(*x, **k))
+    again = sp.fit_database(ds, response=rows, band=band)
+    assert calls == [] and again is not first
+    for name in ("a", "b", "c", "added_mass_inf"):
+        assert np.array_equal(getattr(again.state_space, name),
+                              getattr(first.state_space, name)), name
+    assert again.report == first.report and again.dropped == first.dropped
+    files[0].write_bytes(b"not a zip file")
+    monkeypatch.setattr(sp, "_FITS", {})
+    mended = sp.fit_database(ds, response=rows, band=band)
+    assert calls == [1]
+    assert np.array_equal(mended.state_space.c, first.state_space.c)
+    assert np.load(files[0])["c"].shape == first.state_space.c.shape
+    other = rad.ResponseWeights(omega=rows.omega, left=2.0 * rows.left, right=rows.right,
+                                dofs=DOFS)
+    sp.fit_database(ds, response=other, band=band)
+    names = [f.name for f in (tmp_path / "radiation").iterdir()]
+    assert len(names) == 2 and all(n.startswith("spectral_") for n in names), names
+    assert calls == [1, 1]
+
+
 def test_bad_input_raises():
     _, a_inf, a, b = known_database()
     band, rows = rows_for(a, b, a_inf)

@@ -3,8 +3,9 @@
 ``cache_dir(kind)`` is ``$BAGWEC_CACHE_DIR/<kind>`` if the variable is set and not empty,
 else ``~/.cache/bagwec/<kind>``. The kinds are the BEM databases (``hydro``, by
 `bagwec.hydro.bem`), the compiled model libraries (``codegen``, by
-`bagwec.timedomain.codegen`) and capytaine's own cache (``capytaine``, its tabulated Green
-function, see `prepare_capytaine_cache`). The folder is not created here.
+`bagwec.timedomain.codegen`), capytaine's own cache (``capytaine``, its tabulated Green
+function, see `prepare_capytaine_cache`) and the spectral-factor radiation fits
+(``radiation``, by `bagwec.timedomain.spectral`). The folder is not created here.
 
 Output paths are checked before any expensive work (a BEM solve, a C build, a long run), so
 that a bad path fails in a second with a message naming the option and the path, not after
@@ -28,7 +29,7 @@ __all__ = ["CACHE_KINDS", "CACHE_ENV", "CAPYTAINE_CACHE_ENV", "PathError", "cach
 #: Environment variable of the cache root.
 CACHE_ENV = "BAGWEC_CACHE_DIR"
 #: Subfolders of the cache root, one per kind of cached file.
-CACHE_KINDS = ("hydro", "codegen", "capytaine")
+CACHE_KINDS = ("hydro", "codegen", "capytaine", "radiation")
 #: capytaine's own variable for its cache folder (capytaine/tools/cache_on_disk.py).
 CAPYTAINE_CACHE_ENV = "CAPYTAINE_CACHE_DIR"
 

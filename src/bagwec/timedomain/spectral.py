@@ -45,7 +45,15 @@ z' = A_g^T z + C^T q', mu = C x + C z (Z and Z^T; P = I).
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
+import sys
+import tempfile
+import zipfile
 from dataclasses import dataclass, replace
+from dataclasses import fields as dataclass_fields
+from pathlib import Path
 
 import numpy as np
 from scipy.linalg import null_space, solve_continuous_lyapunov
@@ -408,8 +416,12 @@ def fit_database(ds, *, response, max_response_error: float = 1.5e-3, cache: boo
     ``froude_density_ratio`` r) is fitted in the model's units and the fit scaled back
     (`froude_scale_fit`, exact), as the common-pole fit is: the prototype's time-domain model
     is then the Froude image of the model's. Fits are kept in this process, one per
-    common-pole fit (``cache=False``: fit again, e.g. to time it). ``kwargs`` go to
-    `radiation.fit_database` (not ``transform``: the rows are on the basis modes).
+    common-pole fit, and on disk under ``bagwec.config.paths.cache_dir("radiation")``
+    (`_disk_key`: a hash of the data, the rows, the target and this code), so another
+    process (a CLI call, a pool worker, the next test tier) reads in milliseconds what
+    costs 20-40 s to fit. ``cache=False``: fit again, e.g. to time it (the result is still
+    written). ``kwargs`` go to `radiation.fit_database` (not ``transform``: the rows are
+    on the basis modes).
     """
     if response is None:
         raise ValueError("spectral-factor fit: response = None: it is fitted on the response "
@@ -424,19 +436,69 @@ def fit_database(ds, *, response, max_response_error: float = 1.5e-3, cache: boo
         return held[1]
     s_len = float(ds.attrs.get("froude_length_ratio", 1.0))
     r_rho = float(ds.attrs.get("froude_density_ratio", 1.0))
+    model = common
     if s_len != 1.0 or r_rho != 1.0:
         model = replace(froude_scale_fit(common, length_ratio=1.0 / s_len,
                                          density_ratio=1.0 / r_rho),
                         response=common.response.froude_to_model(s_len, r_rho))
-        fit = spectral_factor_fit(model, max_response_error=max_response_error)
+    fit = _stored_fit(model, max_response_error, read=cache)
+    if s_len != 1.0 or r_rho != 1.0:
         fit = replace(froude_scale_fit(fit, length_ratio=s_len, density_ratio=r_rho),
                       response=common.response)
-    else:
-        fit = spectral_factor_fit(common, max_response_error=max_response_error)
     if len(_FITS) >= 32:
         _FITS.pop(next(iter(_FITS)))
     _FITS[id(common)] = (common, fit)
     return fit
+
+
+def _stored_fit(model: RadiationFit, max_response_error: float, *, read: bool):
+    """`spectral_factor_fit` of ``model``, read from the disk cache when it holds it (and
+    ``read``), else fitted and written there (atomic rename: a file is whole or absent; an
+    unreadable one is fitted again and replaced)."""
+    from bagwec.config import paths
+
+    folder = paths.cache_dir("radiation")
+    path = folder / f"spectral_{_disk_key(model, max_response_error)[:24]}.npz"
+    if read and path.exists():
+        try:
+            with np.load(path, allow_pickle=False) as held:
+                ss = StateSpace(a=held["a"], b=held["b"], c=held["c"],
+                                added_mass_inf=held["added_mass_inf"],
+                                dofs=tuple(model.state_space.dofs))
+                fields = json.loads(str(held["report"]))
+            fields["band"], fields["dofs"] = tuple(fields["band"]), tuple(fields["dofs"])
+            return replace(model, state_space=ss, report=FitReport(**fields))
+        except (OSError, ValueError, KeyError, TypeError, zipfile.BadZipFile):
+            pass  # fitted again below, and the file replaced
+    fit = spectral_factor_fit(model, max_response_error=max_response_error)
+    paths.writable_cache_dir(folder)
+    ss, report = fit.state_space, fit.report
+    fields = {f.name: getattr(report, f.name) for f in dataclass_fields(FitReport)}
+    with tempfile.NamedTemporaryFile(dir=folder, suffix=".npz", delete=False) as tmp:
+        np.savez(tmp, a=ss.a, b=ss.b, c=ss.c, added_mass_inf=ss.added_mass_inf,
+                 report=np.array(json.dumps(fields)))
+    os.replace(tmp.name, path)
+    return fit
+
+
+def _disk_key(model: RadiationFit, max_response_error: float) -> str:
+    """sha256 of everything a spectral-factor fit depends on: the data and rows of
+    ``model``, its band and modes, the target, the source of the fitting modules and the
+    numpy / scipy versions (a changed fit code is a new key, never a stale fit)."""
+    import scipy
+
+    from bagwec.timedomain import vectorfit
+
+    h = hashlib.sha256()
+    rw = model.response
+    for arr in (model.omega, model.added_mass, model.damping, rw.omega, rw.left, rw.right):
+        h.update(np.ascontiguousarray(arr).tobytes())
+    h.update(repr((tuple(model.report.band), tuple(model.state_space.dofs), rw.dofs,
+                   rw.labels, float(max_response_error), np.__version__,
+                   scipy.__version__)).encode())
+    for module in (sys.modules[__name__], radiation, vectorfit):
+        h.update(Path(module.__file__).read_bytes())
+    return h.hexdigest()
 
 
 #: id(common-pole fit) -> (that fit, its spectral-factor fit): the common-pole fits are
