@@ -101,7 +101,8 @@ def fit_response_errors(linear, fit, omegas) -> dict:
     realise; entries of modes the fit dropped keep the BEM's), the same X. For every output
     the largest difference over ``omegas`` relative to that output's own peak: ``z_top``,
     ``z_bottom`` [m/m], ``p1``, ``p2`` [Pa/m], ``tension`` (the worst element, each element
-    by its own peak), and ``power`` [W/m2].
+    by its own peak), and ``power`` [W/m2]. An output that is zero at every frequency (the
+    pressures and power of a case without air) is left out, not divided by zero.
 
     Returns
     -------
@@ -131,10 +132,15 @@ def fit_response_errors(linear, fit, omegas) -> dict:
         if column is not None:
             ref, got = ref[:, column], got[:, column]
         peak = np.max(np.abs(ref), axis=0)
-        return float(np.max(np.max(np.abs(got - ref), axis=0) / peak))
+        live = np.atleast_1d(peak > 0)
+        if not live.any():
+            return None  # the output is zero in this case (no air: no p1, p2, power)
+        err = np.atleast_1d(np.max(np.abs(got - ref), axis=0))[live]
+        return float(np.max(err / np.atleast_1d(peak)[live]))
 
-    return {"z_top": rel("xi", 0), "z_bottom": rel("xi", 1), "p1": rel("p1"),
-            "p2": rel("p2"), "tension": rel("tension"), "power": rel("power")}
+    out = {"z_top": rel("xi", 0), "z_bottom": rel("xi", 1), "p1": rel("p1"),
+           "p2": rel("p2"), "tension": rel("tension"), "power": rel("power")}
+    return {k: v for k, v in out.items() if v is not None}
 
 
 def wrap_phase(angle):
