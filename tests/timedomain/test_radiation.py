@@ -367,7 +367,8 @@ def test_state_space_matches_direct_convolution_in_irregular_sea(float_fit):
 
 @pytest.mark.parametrize("case", ["U", "M", "L"])
 def test_device_fit_acceptance(case, capsys):
-    """`bagwec fit --json` on the committed database (stdout must be that JSON alone): stable,
+    """`bagwec fit --method common-pole --json` on the committed database (stdout must be that
+    JSON alone; the default spectral-factor fit: `test_spectral.py`): stable,
     passive, the kernel within 3 % (Frobenius, measured 0.52-2.14 %), the responses within
     the issue's targets."""
     import json
@@ -375,8 +376,9 @@ def test_device_fit_acceptance(case, capsys):
     from bagwec.cli.main import main
 
     assert main(["fit", str(scenario_path(case)), "--database", str(reference_path(case)),
-                 "--json"]) == 0
+                 "--method", "common-pole", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
+    assert out["method"] == "common-pole"
     assert out["stable"] is True
     assert out["passivity_margin"] >= 0
     assert out["max_rel_error"] <= 0.03
@@ -524,14 +526,34 @@ def test_fit_database_keeps_its_fits(monkeypatch):
     assert rad.fit_database(changed) is not first and len(calls) == 3
 
 
-def test_max_response_error_option_sets_the_target(capsys):
-    """`bagwec fit --max-response-error 0.005`: the first order whose rows meet 0.5 % (case
-    M, measured: order 2, 12 states, 0.35 %), fewer states than the default 1.5e-3 (18)."""
+def test_fit_of_the_deflated_case_is_strict_json(capsys):
+    """The deflated case (no air: p1, p2 and power are zero) fits with the common-pole fit
+    its scenario names, and its response errors leave those outputs out instead of
+    dividing by their zero peaks. Before this test the JSON held NaN (not JSON) for them."""
     import json
 
     from bagwec.cli.main import main
 
-    argv = ["fit", str(scenario_path("M")), "--database", str(reference_path("M")), "--json"]
+    def no_nan(text):
+        raise ValueError(f"{text} in the JSON")
+
+    assert main(["fit", str(scenario_path("deflated")), "--database",
+                 str(reference_path("deflated")), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out, parse_constant=no_nan)
+    assert out["method"] == "common-pole"
+    assert set(out["response_errors"]) == {"z_top", "z_bottom", "tension"}
+    assert max(out["response_errors"].values()) <= 0.002
+
+
+def test_max_response_error_option_sets_the_target(capsys):
+    """`bagwec fit --method common-pole --max-response-error 0.005`: the first order whose
+    rows meet 0.5 % (case M, measured: order 2, 12 states, 0.35 %), fewer states than the default 1.5e-3 (18)."""
+    import json
+
+    from bagwec.cli.main import main
+
+    argv = ["fit", str(scenario_path("M")), "--database", str(reference_path("M")), "--json",
+            "--method", "common-pole"]
     assert main(argv + ["--max-response-error", "0.005"]) == 0
     loose = json.loads(capsys.readouterr().out)
     assert main(argv) == 0

@@ -1,5 +1,5 @@
 """``bagwec fit SCENARIO [--json] [--plot FILE.png] [--database FILE.nc] [--transform T.npy]
-[--method common-pole|spectral-factor]``.
+[--method spectral-factor|common-pole]``.
 
 The MIMO radiation state-space fit of the case's BEM database (`bagwec.timedomain.radiation`). The
 database is the cached one of the case's mean equilibrium (`bagwec.hydro.bem.load_or_compute`,
@@ -8,11 +8,13 @@ fitted on the database's own basis modes, after dropping modes whose added-mass 
 negligible; ``--transform T.npy`` (array (n_basis, n_q)) fits it on model coordinates
 A_q = T^T A T.
 
-``--method spectral-factor`` fits the same data on the same response rows as K = Z + Z^T
-from a rank-one spectral factor (`bagwec.timedomain.spectral`): passive and symmetric by
-construction, every retained entry within 5 % of its own size. The default is the
-scenario's ``[run] radiation_fit`` (common-pole unless it says otherwise), the fit
-`simulate`, `run` and the FMU of that scenario use.
+``--method spectral-factor`` fits K = Z + Z^T from a rank-one spectral factor
+(`bagwec.timedomain.spectral`): passive and symmetric by construction, every retained entry
+within 5 % of its own size. ``--method common-pole`` fits the same data on the same response
+rows with common poles and passivity by cutting planes. The default is the scenario's
+``[run] radiation_fit`` (spectral-factor unless it says otherwise), the fit `simulate`,
+`run` and the FMU of that scenario use. ``--transform`` (model coordinates, no response
+rows) is always the common-pole fit; the output names the method.
 
 The report judges every entry K_ij by its own size (the data's causal kernel, Ogilvie A_inf)
 and marks it retained (the 5 % goal applies) or left out with the reason: data not causal to
@@ -101,11 +103,12 @@ def fit_scenario(scenario_path, *, database=None, transform=None, max_rel_error:
         (``transform``) [-]; reported for the others.
     max_response_error : float
         Target of the response rows the case's fit is made on [-].
-    method : {"common-pole", "spectral-factor"}, optional
+    method : {"spectral-factor", "common-pole"}, optional
         The radiation fit: common poles (`bagwec.timedomain.radiation.fit_database`) with
         passivity by cutting planes, or the spectral factor, passive and symmetric by
         construction and judged entry by entry (`bagwec.timedomain.spectral`; not with
-        ``transform``). Default: the scenario's ``[run] radiation_fit``.
+        ``transform``). Default: the scenario's ``[run] radiation_fit``; with
+        ``transform`` the common-pole fit.
 
     Returns
     -------
@@ -220,10 +223,11 @@ def register(subparsers) -> None:
                    "the kernel alone, i.e. with --transform (default 0.02; otherwise only "
                    "reported)")
     p.add_argument("--method", choices=RADIATION_FITS, default=None,
-                   help="common-pole: common poles, passivity by cutting planes; "
-                   "spectral-factor: K = Z + Z^T from a rank-one spectral factor, passive and "
-                   "symmetric by construction, every retained entry fitted to 5 %% of its own "
-                   "size (default: the scenario's [run] radiation_fit, itself common-pole)")
+                   help="spectral-factor: K = Z + Z^T from a rank-one spectral factor, passive "
+                   "and symmetric by construction, every retained entry fitted to 5 %% of its "
+                   "own size; common-pole: common poles, passivity by cutting planes (default: "
+                   "the scenario's [run] radiation_fit, itself spectral-factor; with "
+                   "--transform always common-pole)")
     p.add_argument("--max-response-error", type=float, default=1.5e-3,
                    help="target of the response rows the fit is made on: the first-order "
                    "change of each output relative to its peak (default 0.0015)")

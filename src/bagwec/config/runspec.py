@@ -34,8 +34,9 @@ the values written in its file are taken as they are, at full scale.
     hydro = "bem"           # "bem" (database + fit) or "strip" (no BEM; development only)
     database = "path.nc"    # BEM database (relative to the scenario file); default: the
                             # committed reference database of the case, else the cache
-    radiation_fit = "common-pole"   # or "spectral-factor" (bagwec.timedomain.spectral:
-                            # every retained entry of K within 5 %; a slower fit)
+    radiation_fit = "spectral-factor"   # or "common-pole" (bagwec.timedomain.spectral:
+                            # every retained entry of K within 5 %; radiation: a faster fit
+                            # judged on the response rows, not entry by entry)
     rtol = 1e-6             # CVODES tolerances
     atol = 1e-9
     fmu_step_s = 0.01       # largest Co-Simulation step of the FMU [s] (ETD2RK; 0.025 s:
@@ -85,7 +86,7 @@ RUN_KEYS = {
     "hydro": ("str", None, None, "", 'hydrodynamics: "bem" or "strip"'),
     "database": ("str", None, None, "", "BEM database file"),
     "radiation_fit": ("str", None, None, "",
-                      'radiation fit: "common-pole" or "spectral-factor"'),
+                      'radiation fit: "spectral-factor" or "common-pole"'),
     "rtol": ("real", 1e-12, 1e-2, "", "CVODES relative tolerance"),
     "atol": ("real", 1e-14, 1e-2, "", "CVODES absolute tolerance"),
     "fmu_step_s": ("real", 1e-5, 0.1, "s", "largest Co-Simulation step of the FMU"),
@@ -98,9 +99,9 @@ RUN_KEYS = {
     "tol_fmu": ("real", 1e-6, 1.0, "", "FMU vs nonlinear tolerance"),
 }
 HYDRO_KINDS = ("bem", "strip")
-#: Radiation fits of a case: `bagwec.timedomain.radiation.fit_database` (common poles) and
-#: `bagwec.timedomain.spectral.fit_database` (the spectral factor).
-RADIATION_FITS = ("common-pole", "spectral-factor")
+#: Radiation fits of a case, the default first: `bagwec.timedomain.spectral.fit_database`
+#: (the spectral factor) and `bagwec.timedomain.radiation.fit_database` (common poles).
+RADIATION_FITS = ("spectral-factor", "common-pole")
 #: The numbers of one time-domain run (``bagwec simulate``, `bagwec.workflow.simulate`):
 #: key -> the spec of `RUN_KEYS` (kind, lower, upper, unit, meaning), inclusive bounds.
 SIMULATE_KEYS = {
@@ -199,7 +200,7 @@ class RunSettings:
     fmu: bool = True
     hydro: str = "bem"
     database: str | None = None
-    radiation_fit: str = "common-pole"
+    radiation_fit: str = RADIATION_FITS[0]
     rtol: float = 1e-6
     atol: float = 1e-9
     fmu_step: float = 0.01

@@ -40,6 +40,7 @@ import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from bagwec.config.runspec import RADIATION_FITS
 from bagwec.config.scenario import Scenario, ScenarioError, load_scenario
 
 __all__ = ["assemble", "settings_database", "CaseAssembly", "DatabaseRecord", "LinearCase",
@@ -133,9 +134,9 @@ class CaseAssembly:
         Target of the radiation fit's response rows (`response_weights`: the first-order
         change of each output relative to its peak) [-].
     radiation_method : str
-        The radiation fit, "common-pole" (`bagwec.timedomain.radiation.fit_database`) or
-        "spectral-factor" (`bagwec.timedomain.spectral.fit_database`); the scenario's
-        ``[run] radiation_fit``.
+        The radiation fit, "spectral-factor" (`bagwec.timedomain.spectral.fit_database`,
+        the default) or "common-pole" (`bagwec.timedomain.radiation.fit_database`); the
+        scenario's ``[run] radiation_fit``.
     pto_law : str or None
         "linear" or "quadratic" (None: the device's).
     pto_quadratic : float
@@ -149,7 +150,7 @@ class CaseAssembly:
     database_file: Path | None = None
     max_rel_error: float = 0.02
     max_response_error: float = 1.5e-3
-    radiation_method: str = "common-pole"
+    radiation_method: str = RADIATION_FITS[0]
     pto_law: str | None = None
     pto_quadratic: float = 0.0
     progress: bool = False
@@ -172,8 +173,6 @@ class CaseAssembly:
         if not 0 < self.max_response_error < 1:
             raise ValueError(f"max_response_error = {self.max_response_error!r}: must be in "
                              "(0, 1)")
-        from bagwec.config.runspec import RADIATION_FITS
-
         if self.radiation_method not in RADIATION_FITS:
             raise ValueError(f"radiation_method = {self.radiation_method!r}: must be one of "
                              f"{', '.join(RADIATION_FITS)}")
@@ -414,8 +413,9 @@ def assemble(scenario, *, hydro: str | None = None, database=None,
         scenario file), else the cache / the reference databases / the BEM.
     max_rel_error, max_response_error : float
         Targets of the radiation fit (`CaseAssembly`) [-].
-    radiation_method : {"common-pole", "spectral-factor"}, optional
-        The radiation fit; default the scenario's ``[run] radiation_fit`` ("common-pole").
+    radiation_method : {"spectral-factor", "common-pole"}, optional
+        The radiation fit; default the scenario's ``[run] radiation_fit``
+        ("spectral-factor").
     pto_law, pto_quadratic
         PTO law of the nonlinear model (`bagwec.timedomain.model.build_model`).
     progress : bool
