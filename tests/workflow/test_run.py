@@ -257,7 +257,7 @@ def _scenario(tmp_path, sea: str = "", run_: str = "") -> Path:
     ("", "fmu = 1\n", "run.fmu = 1: must be true or false"),
     ("", "hydro = 'cfd'\n", "run.hydro = 'cfd': must be one of bem, strip"),
     ("", "radiation_fit = 'prony'\n",
-     "run.radiation_fit = 'prony': must be one of common-pole, spectral-factor"),
+     "run.radiation_fit = 'prony': must be one of spectral-factor, common-pole"),
     ("", "window_s = 10.01\n", "must be a whole number of dt_s"),
     ("", "transient_s = 5.0\n", r"run.transient_s = 5.0: must be >= the sea's ramp_s = 10.0"),
     ("", "duration = 5.0\n", "unknown key 'duration'"),
