@@ -547,7 +547,8 @@ def test_fit_of_the_deflated_case_is_strict_json(capsys):
 
 def test_max_response_error_option_sets_the_target(capsys):
     """`bagwec fit --method common-pole --max-response-error 0.005`: the first order whose
-    rows meet 0.5 % (case M, measured: order 2, 12 states, 0.35 %), fewer states than the default 1.5e-3 (18)."""
+    rows meet 0.5 % (case M, measured: order 2, 12 states, 0.35 %), fewer states than the
+    default 1.5e-3 (18)."""
     import json
 
     from bagwec.cli.main import main

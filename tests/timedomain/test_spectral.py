@@ -263,3 +263,29 @@ def test_device_spectral_fit_acceptance(case, capsys):
     assert max(v for k, v in resp.items() if k != "power") <= 0.002, resp
     assert resp["power"] <= 0.003, resp
     assert out["response_error"] <= 1.5e-3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case, worst_bound", [("M1", 0.06), ("M2", 0.05), ("M3", 0.06)])
+def test_calibration_cases_meet_the_response_targets(case, worst_bound, capsys):
+    """Cases M1-M3 (the paper's table cases) with the default fit: the rows and the
+    frequency model with the fitted A and B within the targets (0.2 %, 0.3 % in power).
+    Their worst retained entries, measured: M1 5.26 % (6 sections), M2 3.89 %, M3 5.34 %
+    (5 sections); no order of 4-10 brings M1 and M3 within 5 %, so the bound is 6 % there.
+    M3 failed this before the order rule preferred fits meeting the rows: 10 sections,
+    rows 3.1e-3, z_top 0.31 %."""
+    import json
+
+    from bagwec.cli.main import main
+
+    assert main(["fit", str(scenario_path(case)), "--database", str(reference_path(case)),
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["method"] == "spectral-factor"
+    assert out["stable"] is True and out["passivity_margin"] >= 0
+    assert out["response_error"] <= 1.5e-3
+    resp = out["response_errors"]
+    assert max(v for k, v in resp.items() if k != "power") <= 0.002, resp
+    assert resp["power"] <= 0.003, resp
+    worst = max(e["max_rel_error"] for e in out["entry_errors"] if e["retained"])
+    assert worst <= worst_bound, worst

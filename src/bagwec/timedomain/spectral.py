@@ -78,6 +78,9 @@ from bagwec.timedomain.radiation import (
 
 __all__ = ["SpectralFactor", "fit_spectral_factor", "spectral_factor_fit", "fit_database"]
 
+#: Orders tried past the best one before `spectral_factor_fit` gives up improving it.
+PATIENCE = 2
+
 #: Weight of an entry left out of the judgement, relative to a retained one: it keeps them
 #: bounded (a left-out entry still enters the model) without letting them steer the fit.
 LEFT_OUT_WEIGHT = 0.2
@@ -367,8 +370,12 @@ def spectral_factor_fit(fit: RadiationFit, *, max_sections: int = 10, min_sectio
 
     Orders ``min_sections``, ... ``max_sections`` are tried; the first whose retained
     entries are all within ``tolerance`` of their own size and whose rows are within
-    ``max_response_error`` (default: the target ``fit`` was made to, 1.5e-3) is returned,
-    else the one with the smallest worst retained entry. The result is a `RadiationFit`
+    ``max_response_error`` (default: the target ``fit`` was made to, 1.5e-3) is returned.
+    Failing that, the best so far: one that meets the rows (what the responses see) before
+    one that does not, then the smallest worst retained entry; the search stops after
+    `PATIENCE` orders in a row that do not improve on it (past the best order, more sections
+    did not help: case M3, 5.3 % at 5 sections, 5.5-5.9 % at 6-9, and 4.8 % at 10 with rows
+    of 3.1e-3, twice the target, which the former rule chose). The result is a `RadiationFit`
     with the same data, rows and band, a `StateSpace` of 4 states per section and its
     `FitReport` (``subspace_rank`` = n: the factor spans every mode; ``a_inf_correction``
     against the Ogilvie A_inf of the data, the value consistent with its A and B).
@@ -398,10 +405,12 @@ def spectral_factor_fit(fit: RadiationFit, *, max_sections: int = 10, min_sectio
             judged = cand.entry_errors()
             worst = float(np.max(judged["error"][judged["retained"]], initial=0.0))
             rows = _row_error(cand)
-            score = (worst > tolerance or rows > target, worst)
+            score = (worst > tolerance or rows > target, rows > target, worst)
             if best is None or score < best[0]:
-                best = (score, cand, factor, rows, worst)
-            if not score[0]:
+                best, stale = (score, cand, factor, rows, worst), 0
+            else:
+                stale += 1
+            if not score[0] or stale >= PATIENCE:
                 break
         _, cand, factor, rows, _ = best
         return replace(cand, report=_report(cand, factor, rows))
