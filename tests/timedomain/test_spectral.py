@@ -237,6 +237,45 @@ def test_bad_input_raises():
                                extend=0.5)
 
 
+def test_damped_poles_raise_light_poles_to_the_bound():
+    """`damped_poles`: zeta = -Re p / |p| raised to the bound with |p| kept; poles already
+    damped enough (and real ones) unchanged; bad input refused by name."""
+    p = np.array([-0.108 + 11.215j, -2.976 + 4.464j, -0.372 + 0.0j])
+    out = sp.damped_poles(p, 0.2)
+    np.testing.assert_allclose(np.abs(out), np.abs(p), rtol=1e-14)
+    np.testing.assert_allclose(-out[0].real / abs(out[0]), 0.2, rtol=1e-14)
+    assert out[0].imag > 0
+    np.testing.assert_array_equal(out[1:], p[1:])
+    with pytest.raises(ValueError, match="zeta_min = 1.0"):
+        sp.damped_poles(p, 1.0)
+    with pytest.raises(ValueError, match="must be stable"):
+        sp.damped_poles(np.array([0.1 + 1j]), 0.2)
+
+
+@pytest.mark.slow
+def test_fitted_kernel_of_case_m_does_not_ring():
+    """The default fit of case M: its float-heave kernel K_fit(t) = c e^(a t) b follows the
+    BEM's K(t) (`impulse_response`) after the first 5 s within 0.05 % of K's peak, and no
+    pole pair is damped less than `MIN_POLE_DAMPING`. Measured: 0.01 % (the common-pole fit
+    0.01 %); before the bound a pair at 11.2 rad/s with zeta 0.0096 made it ring at 0.16 %
+    (this test failed), where the BEM's K(t) is below 0.03 % of its peak."""
+    import bagwec
+
+    fit = bagwec.assemble(scenario_path("M"), database=reference_path("M")).radiation_fit
+    assert fit.report.method == "spectral-factor"
+    ss = fit.state_space
+    lam = ss.poles()
+    assert np.min(-lam.real / np.abs(lam)) >= sp.MIN_POLE_DAMPING * (1 - 1e-9)
+    i = list(ss.dofs).index("float_heave")
+    t = np.linspace(0.0, 40.0, 4001)
+    k_bem = rad.impulse_response(fit.omega, fit.damping, t)[0][:, i, i]
+    vals, vecs = np.linalg.eig(ss.a)
+    weights = (ss.c @ vecs)[i] * np.linalg.solve(vecs, ss.b)[:, i]
+    k_fit = np.real(np.exp(np.outer(t, vals)) @ weights)
+    late = t >= 5.0
+    assert np.max(np.abs(k_fit - k_bem)[late]) <= 5e-4 * np.max(np.abs(k_bem))
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("case", ["U", "M", "L"])
 def test_device_spectral_fit_acceptance(case, capsys):
@@ -266,14 +305,14 @@ def test_device_spectral_fit_acceptance(case, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case, worst_bound", [("M1", 0.06), ("M2", 0.05), ("M3", 0.06)])
-def test_calibration_cases_meet_the_response_targets(case, worst_bound, capsys):
-    """Cases M1-M3 (the paper's table cases) with the default fit: the rows and the
-    frequency model with the fitted A and B within the targets (0.2 %, 0.3 % in power).
-    Their worst retained entries, measured: M1 5.26 % (6 sections), M2 3.89 %, M3 5.34 %
-    (5 sections); no order of 4-10 brings M1 and M3 within 5 %, so the bound is 6 % there.
-    M3 failed this before the order rule preferred fits meeting the rows: 10 sections,
-    rows 3.1e-3, z_top 0.31 %."""
+@pytest.mark.parametrize("case", ["M1", "M2", "M3"])
+def test_calibration_cases_meet_the_fit_targets(case, capsys):
+    """Cases M1-M3 (the paper's table cases) with the default fit: every retained entry
+    within 5 % of its own size, the rows and the frequency model with the fitted A and B
+    within the targets (0.2 %, 0.3 % in power). Measured, worst retained entry: M1 4.36 %,
+    M2 3.94 %, M3 4.82 % (5 sections each). Before `MIN_POLE_DAMPING` M1 reached 5.26 % and
+    M3 5.34 % at best, at no order of 4-10 within 5 % (this test failed); before the order
+    rule preferred fits meeting the rows M3 took 10 sections, rows 3.1e-3, z_top 0.31 %."""
     import json
 
     from bagwec.cli.main import main
@@ -288,4 +327,5 @@ def test_calibration_cases_meet_the_response_targets(case, worst_bound, capsys):
     assert max(v for k, v in resp.items() if k != "power") <= 0.002, resp
     assert resp["power"] <= 0.003, resp
     worst = max(e["max_rel_error"] for e in out["entry_errors"] if e["retained"])
-    assert worst <= worst_bound, worst
+    assert worst <= out["entry_tolerance"] == 0.05, worst
+    assert out["retained_over_tolerance"] == 0

@@ -39,6 +39,17 @@ the band depends on B at every frequency. The data outside the band (the BEM's a
 continuation's) carry weight ``outside_weight``: the entries are judged in the band
 (case U, 6 sections: 4.2 % with 0.3, 7.4 % with weight 1 on all the BEM data).
 
+Every pole pair is held to a damping ratio of at least `MIN_POLE_DAMPING` (0.2: its
+natural frequency |p| kept, Re p = -0.2 |p|). The kernel of a body radiating into open
+water decays without ringing (the common-pole fit's least damped pole has zeta = 0.54, case
+M), but the vector fit, free outside the band where the weight is low, put a pair at
+11.2 rad/s with zeta = 0.0096 in case M: K_fit(t) of float heave rang at 0.16 % of its
+peak 5-10 s after an impulse, where the BEM's K(t) is below 0.03 %, and B_fit had a notch
+there. With the bound (measured on the six cases, worst retained entry, states): U 4.35 %,
+20; M 2.80 %, 24; L 4.14 %, 20; M1 4.36 %, 20; M2 3.94 %, 20; M3 4.82 %, 20; without it
+U 4.24 %, 24; M 3.76 %, 24; L 4.39 %, 20; M1 5.26 %, 24 and M3 5.34 %, 20 missed the 5 %
+goal at every order (zeta 0.1 met it with 24-32 states; 0.3 failed M: 11.5 %).
+
 Realisation, 4 states per section (2 N, N = 2 sections): x' = A_g x + C^T q',
 z' = A_g^T z + C^T q', mu = C x + C z (Z and Z^T; P = I).
 """
@@ -76,10 +87,14 @@ from bagwec.timedomain.radiation import (
     relative_error,
 )
 
-__all__ = ["SpectralFactor", "fit_spectral_factor", "spectral_factor_fit", "fit_database"]
+__all__ = ["SpectralFactor", "fit_spectral_factor", "spectral_factor_fit", "fit_database",
+           "damped_poles"]
 
 #: Orders tried past the best one before `spectral_factor_fit` gives up improving it.
 PATIENCE = 2
+
+#: Smallest damping ratio -Re p / |p| of a pole pair of g (see the module docstring).
+MIN_POLE_DAMPING = 0.2
 
 #: Weight of an entry left out of the judgement, relative to a retained one: it keeps them
 #: bounded (a left-out entry still enters the model) without letting them steer the fit.
@@ -327,6 +342,20 @@ def _prepare(omega, added_mass, damping, band, response, extend, outside_weight)
             "idx": np.searchsorted(omega, np.asarray(response.omega) * (1 - 1e-9))}
 
 
+def damped_poles(poles, zeta_min: float) -> np.ndarray:
+    """``poles`` (stable, one entry per pair) with every damping ratio zeta = -Re p / |p|
+    raised to at least ``zeta_min``, the natural frequency |p| kept:
+    p -> |p| (-zeta_min + i sqrt(1 - zeta_min^2)). Real poles (zeta = 1) are unchanged."""
+    p = np.asarray(poles, dtype=complex)
+    if not (0.0 <= zeta_min < 1.0):
+        raise ValueError(f"zeta_min = {zeta_min}: must be in [0, 1)")
+    if np.any(p.real >= 0):
+        raise ValueError(f"poles {p[p.real >= 0]}: must be stable (Re p < 0)")
+    r = np.abs(p)
+    light = -p.real / r < zeta_min
+    return np.where(light, r * (-zeta_min + 1j * np.sqrt(1.0 - zeta_min ** 2)), p)
+
+
 def _fit_prepared(prepared: dict, n_sections: int, max_response_error: float, n_iter: int):
     """`fit_spectral_factor` of one order on `_prepare`'s data."""
     judgement, c, lead = prepared["judgement"], prepared["c"], prepared["lead"]
@@ -334,7 +363,8 @@ def _fit_prepared(prepared: dict, n_sections: int, max_response_error: float, n_
     we, k_c, response, idx = (prepared["we"], prepared["k_c"], prepared["response"],
                               prepared["idx"])
     retained = judgement.retained
-    poles = vf.identify_poles(om_x, prepared["row"], wt, n_sections, fit_e=False)
+    poles = damped_poles(vf.identify_poles(om_x, prepared["row"], wt, n_sections,
+                                           fit_e=False), MIN_POLE_DAMPING)
     alpha, beta = vf.poles_to_sections(poles)
     a_g, b_g = _sections_matrix(alpha, beta)
     gram = solve_continuous_lyapunov(a_g, -np.outer(b_g, b_g))
@@ -374,11 +404,12 @@ def spectral_factor_fit(fit: RadiationFit, *, max_sections: int = 10, min_sectio
     Failing that, the best so far: one that meets the rows (what the responses see) before
     one that does not, then the smallest worst retained entry; the search stops after
     `PATIENCE` orders in a row that do not improve on it (past the best order, more sections
-    did not help: case M3, 5.3 % at 5 sections, 5.5-5.9 % at 6-9, and 4.8 % at 10 with rows
-    of 3.1e-3, twice the target, which the former rule chose). The result is a `RadiationFit`
-    with the same data, rows and band, a `StateSpace` of 4 states per section and its
-    `FitReport` (``subspace_rank`` = n: the factor spans every mode; ``a_inf_correction``
-    against the Ogilvie A_inf of the data, the value consistent with its A and B).
+    did not help: case M3 before `MIN_POLE_DAMPING`, 5.3 % at 5 sections, 5.5-5.9 % at 6-9,
+    and 4.8 % at 10 with rows of 3.1e-3, twice the target, which the former rule chose).
+    The result is a `RadiationFit` with the same data, rows and band, a `StateSpace` of 4
+    states per section and its `FitReport` (``subspace_rank`` = n: the factor spans every
+    mode; ``a_inf_correction`` against the Ogilvie A_inf of the data, the value consistent
+    with its A and B).
     """
     if fit.response is None:
         raise ValueError("spectral_factor_fit: the fit has no ResponseWeights to judge on")
