@@ -8,10 +8,10 @@ worst step) and the accuracy of Co-Simulation at the default step against Model 
 (fmpy CVode, rtol 1e-9) over the first --accuracy-window seconds.
 Hydrodynamics: the case's BEM database (bagwec/hydro/data/hydro_M.nc when present,
 else the cache) with its radiation fit (``--radiation-fit``, default the scenario's:
-common-pole); ``--hydro synthetic`` avoids BEM.
+spectral-factor); ``--hydro synthetic`` avoids BEM.
 
     python benchmarks/bench_fmu.py [--hydro bem|strip|synthetic] [--duration 10800]
-        [--radiation-fit common-pole|spectral-factor]
+        [--radiation-fit spectral-factor|common-pole]
 """
 
 import argparse
@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 from fmpy import simulate_fmu
 
+from bagwec.config.runspec import RADIATION_FITS
 from bagwec.fmu.export import export_fmu, model_identifier_for
 from bagwec.workflow.case import assemble
 
@@ -41,17 +42,17 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=10800.0)
     parser.add_argument("--output-interval", type=float, default=0.1)
     parser.add_argument("--accuracy-window", type=float, default=300.0)
-    parser.add_argument("--radiation-fit", default=None,
-                        choices=("common-pole", "spectral-factor"))
+    parser.add_argument("--radiation-fit", default=None, choices=RADIATION_FITS)
     parser.add_argument("--steps", default="0.025,0.01",
                         help="largest internal ETD2RK steps [s], comma separated")
     args = parser.parse_args()
     database = REPO / "src" / "bagwec" / "hydro" / "data" / "hydro_M.nc"
     t0 = time.perf_counter()
-    model = assemble(REPO / "scenarios" / "case_M.toml", hydro=args.hydro,
-                     database=database if args.hydro == "bem" and database.exists() else None,
-                     radiation_method=args.radiation_fit).nonlinear
-    fit = "" if args.hydro != "bem" else f", {args.radiation_fit or 'common-pole'} fit"
+    case = assemble(REPO / "scenarios" / "case_M.toml", hydro=args.hydro,
+                    database=database if args.hydro == "bem" and database.exists() else None,
+                    radiation_method=args.radiation_fit)
+    model = case.nonlinear
+    fit = "" if args.hydro != "bem" else f", {case.radiation_fit.report.method} fit"
     print(f"model build ({args.hydro} hydrodynamics{fit}): {time.perf_counter() - t0:.1f} s, "
           f"{model.n_x} states ({model.n_r} radiation)")
     with tempfile.TemporaryDirectory() as tmp:

@@ -9,16 +9,17 @@ drift checks (mean float position per hour, constraint error, air volume transfe
 Database: src/bagwec/hydro/data/hydro_M.nc if present, else the cache of case M's equilibrium
 (computed on the first run: minutes of BEM), or the file given as the first argument.
 
-Run:  .venv/bin/python benchmarks/bench_simulate.py [DATABASE.nc]
+Run:  .venv/bin/python benchmarks/bench_simulate.py [DATABASE.nc] [--radiation-fit METHOD]
+(METHOD: spectral-factor, the default, or common-pole: to compare the two fits' cost)
 """
 
-import sys
+import argparse
 import time
 from pathlib import Path
 
 import numpy as np
 
-from bagwec.config.runspec import SeaState
+from bagwec.config.runspec import RADIATION_FITS, SeaState
 from bagwec.timedomain.integrate import simulate
 from bagwec.timedomain.waves import REPEAT_FACTOR
 from bagwec.workflow.case import assemble
@@ -31,12 +32,19 @@ RUN = dict(dt=0.1, rtol=1e-3, atol=1e-6)  # output at 10 Hz (16 samples per Tp)
 
 
 def main() -> None:
-    database = sys.argv[1] if len(sys.argv) > 1 else None  # default: the case's own
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("database", nargs="?", default=None,
+                        help="BEM database (default: the case's own)")
+    parser.add_argument("--radiation-fit", choices=RADIATION_FITS, default=None,
+                        help="default: the scenario's [run] radiation_fit")
+    args = parser.parse_args()
     start = time.perf_counter()
-    cm = assemble(ROOT / "scenarios" / "case_M.toml", database=database)
+    cm = assemble(ROOT / "scenarios" / "case_M.toml", database=args.database,
+                  radiation_method=args.radiation_fit)
     model = cm.nonlinear
     print(f"model: case M, N = {model.equilibrium.n_elements} elements, {model.n_x} states "
-          f"({2 * model.n_q} mechanical, 1 air, {model.n_r} radiation); "
+          f"({2 * model.n_q} mechanical, 1 air, {model.n_r} radiation, "
+          f"{cm.radiation_fit.report.method} fit); "
           f"build + fit {time.perf_counter() - start:.1f} s; database {model.hydro.source}")
     start = time.perf_counter()
     simulate_case(cm, SEA, duration=5.0, compiled=True, **RUN)

@@ -89,20 +89,28 @@ def _check_regular(model, ref, k, period):
     ds = res.dataset
     power = ds["pto_power"].values[sel].mean()
     own = _fitted_reference(model, omega)
+    seen = {}
+
+    def note(key, value):
+        seen[key] = max(seen.get(key, 0.0), float(value))
+        return value
+
     for name, z in harm.items():
         fd = own[name] * AMPLITUDE
-        assert abs(abs(z) / abs(fd) - 1) < 2e-3, (name, period)
-        assert abs(np.angle(z / fd)) < 4e-3, (name, period)
-    assert power == pytest.approx(own["power"] * AMPLITUDE**2, rel=4e-3)
+        assert note("own amplitude", abs(abs(z) / abs(fd) - 1)) < 2e-3, (name, period)
+        assert note("own phase", abs(np.angle(z / fd))) < 4e-3, (name, period)
+    p_own = own["power"] * AMPLITUDE**2
+    assert note("own power", abs(power / p_own - 1)) < 4e-3
     for name, z in harm.items():
         fd = ref[name][k] * AMPLITUDE
         peak = np.max(np.abs(ref[name])) * AMPLITUDE
-        assert abs(z - fd) < 4e-3 * peak, (name, period)
-        assert abs(abs(z) / abs(fd) - 1) < 0.02, (name, period)
-        assert abs(np.angle(z / fd)) < 0.03, (name, period)
+        assert note("of peak", abs(z - fd) / peak) < 4e-3, (name, period)
+        assert note("local amplitude", abs(abs(z) / abs(fd) - 1)) < 0.02, (name, period)
+        assert note("local phase", abs(np.angle(z / fd))) < 0.03, (name, period)
     p_fd = ref["power"][k] * AMPLITUDE**2
-    assert abs(power - p_fd) < 4e-3 * np.max(ref["power"]) * AMPLITUDE**2
-    assert power == pytest.approx(p_fd, rel=0.035)
+    peak_power = np.max(ref["power"]) * AMPLITUDE**2
+    assert note("power of peak", abs(power - p_fd) / peak_power) < 4e-3
+    assert note("local power", abs(power / p_fd - 1)) < 0.035
     absorbed = (ds["excitation_power"].values[sel].mean() - ds["radiation_power"].values[sel].mean()
                 - ds["damping_power"].values[sel].mean())
     assert absorbed == pytest.approx(power, rel=0.01)
@@ -118,6 +126,7 @@ def _check_regular(model, ref, k, period):
     share = ds["damping_power"].values[sel].mean() / power
     bound = 5e-5 if model.equilibrium.branch == "upper" else 5e-3 * linear_share
     assert abs(share - linear_share) < bound, (share, linear_share, period)
+    return seen
 
 
 def test_calm_water_stays_at_rest(case_m):
@@ -152,8 +161,12 @@ def test_regular_waves_match_frequency_model(name):
     model = assemble(scenario, database=database).nonlinear
     periods = np.linspace(0.8, 2.5, 6)
     ref = _frequency_reference(model, scenario, database, 2 * np.pi / periods)
+    worst = {}
     for k, period in enumerate(periods):
-        _check_regular(model, ref, k, period)
+        for key, value in _check_regular(model, ref, k, period).items():
+            worst[key] = max(worst.get(key, 0.0), value)
+    print(f"case {name}, {model.n_r} radiation states: "
+          + ", ".join(f"{key} {value:.2e}" for key, value in worst.items()))
 
 
 @pytest.mark.integration
