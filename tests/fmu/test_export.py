@@ -32,29 +32,29 @@ pytestmark = pytest.mark.integration
 
 @pytest.fixture(scope="session")
 def built(tmp_path_factory):
-    from bagwec.fmu.export import export_fmu
-    from bagwec.workflow.case import assemble
-
-    model = assemble(scenario_path("M"), hydro="bem", database=reference_path("M")).nonlinear
-    path = tmp_path_factory.mktemp("fmu") / "case_M.fmu"
-    result = export_fmu(model, path, model_identifier="bagwec_M")
-    # (omega, X) arrays of the model's own table, for the reference computations below
-    excitation = (model.excitation.omega, model.excitation.force)
-    return {"model": model, "excitation": excitation, "path": str(path), "result": result}
+    """Case M's FMU with the default radiation fit (spectral-factor)."""
+    return _build(tmp_path_factory, None, "bagwec_M")
 
 
 @pytest.fixture(scope="session")
-def built_spectral(tmp_path_factory):
-    """Case M's FMU with the spectral-factor radiation fit (``[run] radiation_fit``)."""
+def built_common_pole(tmp_path_factory):
+    """Case M's FMU with the common-pole radiation fit (``[run] radiation_fit``)."""
+    return _build(tmp_path_factory, "common-pole", "bagwec_M_cp")
+
+
+def _build(tmp_path_factory, method, identifier):
     from bagwec.fmu.export import export_fmu
     from bagwec.workflow.case import assemble
 
-    model = assemble(scenario_path("M"), hydro="bem", database=reference_path("M"),
-                     radiation_method="spectral-factor").nonlinear
-    path = tmp_path_factory.mktemp("fmu_spectral") / "case_M.fmu"
-    result = export_fmu(model, path, model_identifier="bagwec_M_sf")
+    case = assemble(scenario_path("M"), hydro="bem", database=reference_path("M"),
+                    radiation_method=method)
+    model = case.nonlinear
+    path = tmp_path_factory.mktemp("fmu") / "case_M.fmu"
+    result = export_fmu(model, path, model_identifier=identifier)
+    # (omega, X) arrays of the model's own table, for the reference computations below
     excitation = (model.excitation.omega, model.excitation.force)
-    return {"model": model, "excitation": excitation, "path": str(path), "result": result}
+    return {"model": model, "excitation": excitation, "path": str(path), "result": result,
+            "method": case.radiation_fit.report.method}
 
 
 def _run(built, fmi_type="CoSimulation", stop=20.0, dt=0.05, outputs=None, **start):
@@ -416,19 +416,20 @@ def test_jonswap_equals_simulate(built):
     _compare_ds(res, ds, 0.01)
 
 
-@pytest.mark.parametrize("fit", ["common-pole",
-                                 pytest.param("spectral-factor", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("fit", ["spectral-factor",
+                                 pytest.param("common-pole", marks=pytest.mark.slow)])
 def test_small_regular_waves_reproduce_raos(fit, request):
     """Steady-state harmonics at 6 periods (a = 1 mm) against bagwec.frequency.linear with
     the same BEM database (its tabulated A, B, X; the FMU carries the fitted memory model).
-    Measured with the radiation fit made on the responses (2026-12-15): amplitudes <= 0.74 %
-    (z_top at 0.8 s, where the FMU's step adds most), phases <= 2.2e-3 rad, mean power
-    <= 0.79 % (0.8 s); bounds 1.5 %, 0.01 rad, 1.6 % (before: 2 %, 0.05 rad, 2 %). The
-    spectral-factor fit (every retained entry within 5 %; slow, its fit takes about 50 s):
-    measured 0.45 %, 1.3e-3 rad, 0.90 %, the same bounds."""
+    Measured with the default spectral-factor fit (2026-12-25): amplitudes <= 0.46 %,
+    phases <= 1.1e-3 rad, mean power <= 0.91 % (0.8 s, where the FMU's step adds most);
+    with the common-pole fit (slow; 2026-12-15) 0.74 %, 2.2e-3 rad, 0.79 %; bounds 1.5 %,
+    0.01 rad, 1.6 % (before: 2 %, 0.05 rad, 2 %). Until 2026-12-25 the "common-pole" case
+    ran the default fit: the fit is asserted now."""
     from bagwec.frequency import linear as frequency
 
-    built = request.getfixturevalue("built" if fit == "common-pole" else "built_spectral")
+    built = request.getfixturevalue("built" if fit == "spectral-factor" else "built_common_pole")
+    assert built["method"] == fit
     model = built["model"]
     worst = {"amplitude": 0.0, "phase": 0.0, "power": 0.0}
     periods = np.linspace(0.8, 2.5, 6)[::-1]  # omega increasing

@@ -58,23 +58,26 @@ def _fitted_reference(model, omega):
 
 
 def _check_regular(model, ref, k, period):
-    """A 1 mm regular wave against the linear model, in two steps (2026-12-15 measurements
-    over U, M, L at the 6 periods of the slow sweep, compiled right-hand side):
+    """A 1 mm regular wave against the linear model, in two steps (measured over U, M, L at
+    the 6 periods of the slow sweep, compiled right-hand side, with the default
+    spectral-factor fit, 2026-12-25; the slow test prints these figures):
 
     1. against the model's own linearisation with the fitted memory (`_fitted_reference`),
        which leaves only the time integration, the harmonic estimate and the nonlinearity
-       at 1 mm: measured amplitudes <= 5.1e-4, phases <= 1.0e-3 rad, power <= 1.2e-3 (all
-       three case U; the power at 1.48 s, where it doubled at 2 mm: nonlinearity); bounds
-       2e-3, 4e-3 rad, 4e-3;
-    2. against the frequency model on the BEM data, which adds the radiation fit's error.
-       Relative to each output's peak over the periods checked (the fit's own criterion,
-       issue 13.2): measured complex error |z - z_fd| <= 1.5e-3 of the peak, power error
-       <= 1.8e-3 of the peak power (both M); bounds 4e-3 (the fit judged on the kernel alone
-       was 0.55-0.68 % of the peak in the frequency model, 1.17 % in power: it fails them).
-       Relative to the local value: measured amplitudes <= 8.7e-3, phases <= 0.012 rad,
-       power <= 1.7e-2, all case U at 0.8 s, where p1 is 0.7 % of its peak and the power
-       1e-4 of its peak; bounds 2 %, 0.03 rad, 3.5 %. The fit's error itself is bounded in
-       tests/timedomain/test_model.py.
+       at 1 mm: measured amplitudes <= 4.9e-4, phases <= 1.0e-3 rad, power <= 1.2e-3 (all
+       three case U, the most nonlinear; M and L below 1.7e-4); bounds 1.5e-3, 3e-3 rad,
+       3.5e-3 (before 2026-12-25: 2e-3, 4e-3 rad, 4e-3);
+    2. against the frequency model on the BEM data, which adds the radiation fit's error
+       and the interpolation of X between database frequencies. Relative to each output's
+       peak over the periods checked (the fit's own criterion, issue 13.2): measured complex
+       error |z - z_fd| <= 1.5e-3 of the peak, power error <= 1.5e-3 of the peak power
+       (both M; the common-pole fit: 1.5e-3 and 1.8e-3); bounds 4e-3 (the fit judged on the
+       kernel alone was 0.55-0.68 % of the peak in the frequency model, 1.17 % in power: it
+       fails them). Relative to the local value: measured amplitudes <= 5.0e-3, phases
+       <= 2.9e-3 rad, power <= 9.2e-3, all case U, where p1 is 0.7 % of its peak at 0.8 s
+       and the power 1e-4 of its peak (the common-pole fit: 8.7e-3, 0.012 rad, 1.7e-2);
+       bounds 1.5 %, 0.01 rad, 3 % (before: 2 %, 0.03 rad, 3.5 %). The fit's error itself
+       is bounded in tests/timedomain/test_model.py.
 
     And the energy balance (excitation - radiation - fabric damping = PTO) to 1 %.
     """
@@ -97,20 +100,20 @@ def _check_regular(model, ref, k, period):
 
     for name, z in harm.items():
         fd = own[name] * AMPLITUDE
-        assert note("own amplitude", abs(abs(z) / abs(fd) - 1)) < 2e-3, (name, period)
-        assert note("own phase", abs(np.angle(z / fd))) < 4e-3, (name, period)
+        assert note("own amplitude", abs(abs(z) / abs(fd) - 1)) < 1.5e-3, (name, period)
+        assert note("own phase", abs(np.angle(z / fd))) < 3e-3, (name, period)
     p_own = own["power"] * AMPLITUDE**2
-    assert note("own power", abs(power / p_own - 1)) < 4e-3
+    assert note("own power", abs(power / p_own - 1)) < 3.5e-3
     for name, z in harm.items():
         fd = ref[name][k] * AMPLITUDE
         peak = np.max(np.abs(ref[name])) * AMPLITUDE
         assert note("of peak", abs(z - fd) / peak) < 4e-3, (name, period)
-        assert note("local amplitude", abs(abs(z) / abs(fd) - 1)) < 0.02, (name, period)
-        assert note("local phase", abs(np.angle(z / fd))) < 0.03, (name, period)
+        assert note("local amplitude", abs(abs(z) / abs(fd) - 1)) < 0.015, (name, period)
+        assert note("local phase", abs(np.angle(z / fd))) < 0.01, (name, period)
     p_fd = ref["power"][k] * AMPLITUDE**2
     peak_power = np.max(ref["power"]) * AMPLITUDE**2
     assert note("power of peak", abs(power - p_fd) / peak_power) < 4e-3
-    assert note("local power", abs(power / p_fd - 1)) < 0.035
+    assert note("local power", abs(power / p_fd - 1)) < 0.03
     absorbed = (ds["excitation_power"].values[sel].mean() - ds["radiation_power"].values[sel].mean()
                 - ds["damping_power"].values[sel].mean())
     assert absorbed == pytest.approx(power, rel=0.01)

@@ -176,18 +176,19 @@ def test_fabric_damping_spares_the_wave_frequency_modes(model):
     assert np.all(np.linalg.eigvalsh(0.5 * (c_f + c_f.T)) > -1e-9 * np.abs(c_f).max())
 
 
-@pytest.mark.parametrize("name, method", [(c, "common-pole") for c in CASES]
-                         + [pytest.param(c, "spectral-factor", marks=pytest.mark.slow)
+@pytest.mark.parametrize("name, method", [(c, "spectral-factor") for c in CASES]
+                         + [pytest.param(c, "common-pole", marks=pytest.mark.slow)
                             for c in CASES])
 def test_linearisation_with_fitted_memory_within_fit_error(name, method):
     """With A(w), B(w) of the fitted state space (what the time-domain model integrates),
     the linear response differs from bagwec.frequency.linear on the BEM data by no more than
     the fit's response targets (issue 13.2): 0.2 % of the peak for p1, p2, z_top, z_bottom,
-    0.3 % for the power, over 20 periods in 0.8-2.5 s. Measured with the fit made on the
+    0.3 % for the power, over 20 periods in 0.8-2.5 s. Measured with the common-pole fit made on the
     responses: U 0.031-0.041 % / 0.052 %, M 0.058-0.112 % / 0.077 %, L 0.035-0.044 % /
     0.038 %; with the fit judged on the kernel alone 0.37-0.60 % / 0.77-1.09 %, which fails.
-    The spectral-factor fit (``[run] radiation_fit``, every retained entry within 5 %) in
-    the same model: see the figures in the README (Radiation)."""
+    With the default spectral-factor fit (every retained entry within 5 %; 2026-12-25):
+    U 0.019-0.033 % / 0.039 %, M 0.030-0.049 % / 0.050 %, L 0.029-0.041 % / 0.043 %; the
+    common-pole fit (above) is the slow case."""
 
     from bagwec.frequency import linear as frequency
     from bagwec.hydro import bem as hydro
