@@ -6,7 +6,12 @@ Uses the session FMU of tests/fmu/test_export.py (case M, BEM database, radiatio
 import numpy as np
 import pytest
 
-from tests.fmu.test_export import _slave, _start, built  # noqa: F401  (session fixture)
+from tests.fmu.test_export import (  # noqa: F401  (session fixtures)
+    _slave,
+    _start,
+    built,
+    built_common_pole,
+)
 
 pytest.importorskip("fmpy")
 pytestmark = pytest.mark.integration
@@ -306,7 +311,13 @@ def test_accuracy_at_amplitude_against_model_exchange(built):  # noqa: F811
 #: U 2.0 s, M and L moved by 1-4 mm against the BEM's own excitation) and with the radiation
 #: fit made on the responses (issue 13: U 1.0 s -1.25 mm, U 1.4 s +1.25 mm, M 2.0 s +2.5 mm,
 #: L 1.0 s -3.75 mm, L 2.0 s +1.25 mm; U 1.4 s at the former value + 2 mm ran valid, which
-#: failed the check above it)
+#: failed the check above it). The fit moves these limits (M at 1.38 s: 110.0 mm with the
+#: common-pole fit, 103.8 mm with the spectral-factor fit, scenarios/linear_vs_nonlinear.py),
+#: so the tests that use the table run the FMUs of the fit it was measured with,
+#: ``radiation_fit = "common-pole"`` (`case_fmus`), not the default; with the default,
+#: 2026-12-25, L 1.0 s and 2.0 s ran valid above the table and U 1.4 s left the valid range
+#: at 90 % of it
+RADIATION_FIT_OF_A_MAX = "common-pole"
 A_MAX = {("U", 1.0): 0.11625, ("U", 1.4): 0.09875, ("U", 2.0): 0.11625,
          ("M", 1.0): 0.1125, ("M", 1.4): 0.0875, ("M", 2.0): 0.12125,
          ("L", 1.0): 0.09, ("L", 1.4): 0.04375, ("L", 2.0): 0.07375}
@@ -325,17 +336,19 @@ def _accuracy_module():
 
 
 @pytest.fixture(scope="session")
-def case_fmus(built, tmp_path_factory):  # noqa: F811
-    """{case: FMU path}: U and L exported like M (BEM database, radiation fit)."""
+def case_fmus(built_common_pole, tmp_path_factory):  # noqa: F811
+    """{case: FMU path}: U and L exported like M (BEM database), all three with the radiation
+    fit `A_MAX` was measured with (`RADIATION_FIT_OF_A_MAX`)."""
     from bagwec.fmu.export import export_fmu
     from bagwec.workflow.case import assemble
     from tests.conftest import reference_path, scenario_path
 
-    paths = {"M": built["path"]}
+    assert built_common_pole["method"] == RADIATION_FIT_OF_A_MAX
+    paths = {"M": built_common_pole["path"]}
     folder = tmp_path_factory.mktemp("case_fmus")
     for case in ("U", "L"):
-        model = assemble(scenario_path(case), hydro="bem",
-                         database=reference_path(case)).nonlinear
+        model = assemble(scenario_path(case), hydro="bem", database=reference_path(case),
+                         radiation_method=RADIATION_FIT_OF_A_MAX).nonlinear
         paths[case] = str(folder / f"case_{case}.fmu")
         export_fmu(model, paths[case], model_identifier=f"bagwec_{case}")
     return paths
@@ -444,7 +457,8 @@ def test_reference_model_exchange_equals_an_independent_integrator(case_fmus):
     period, dt, amplitude = 1.4, 0.025, acc._down(0.9 * A_MAX["U", 1.4])
     stop = acc.duration(period)
     control = acc.histories(period, round(8 * period / dt) * dt, stop, dt)["step up 1 -> 3"]
-    model = assemble(scenario_path("U"), hydro="bem", database=reference_path("U")).nonlinear
+    model = assemble(scenario_path("U"), hydro="bem", database=reference_path("U"),
+                     radiation_method=RADIATION_FIT_OF_A_MAX).nonlinear
     ref, limits, _t, _wall = ref_module.cvodes_reference(model, amplitude, period, stop, dt,
                                                          control, 1e-10, 1e-10, 0.0)
     assert np.all(limits >= 0)  # valid all along
