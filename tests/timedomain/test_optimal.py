@@ -179,16 +179,22 @@ def test_free_conductance_is_a_steady_state_of_cvodes(case_m, g_max, period):
 
 
 @pytest.mark.slow
-def test_horizon_beats_the_best_constant_conductance(case_m, g_max):
+def test_horizon_beats_the_best_constant_conductance(g_max):
     """An irregular record (JONSWAP Hs 1 cm, Tp 1.6 s) over a 1.5 s horizon with a 1 s tail:
     IPOPT converges, the collocation agrees with its CVODES replay over the horizon, and the
     bound is at least the power of the best constant conductance over the same horizon from
     the same state (CVODES, a bounded scalar search over [0, g_max]).
 
-    Measured 2026-12-15: 19 iterations, 0.05879 W (replay 0.05905 W, +4.4e-3), best constant
-    0.395 g_max with 0.05506 W: gain 1.068."""
+    Measured 2026-12-15 with the common-pole radiation fit: 19 iterations, 0.05879 W (replay
+    0.05905 W, +4.4e-3), best constant 0.395 g_max with 0.05506 W: gain 1.068. Run with
+    that fit: with the default spectral-factor fit (24 radiation states instead of 18) IPOPT
+    stopped at the 60-iteration limit (clean-clone CI, 2026-12-25)."""
     from scipy.optimize import minimize_scalar
 
+    from bagwec.workflow.case import assemble
+
+    case_m = assemble(load_case("M"), hydro="bem", database=reference_path("M"),
+                      radiation_method="common-pole")
     model = case_m.nonlinear
     sea = jonswap_wave(hs=0.01, tp=1.6, duration=40.0, seed=3,
                        omega_range=model.excitation.omega_range)
